@@ -1,0 +1,1 @@
+# fem: see issue 5

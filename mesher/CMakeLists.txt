@@ -1,0 +1,30 @@
+# The mesher: a core library without deal.II (fast to build and test), the ITK image reader, the
+# deal.II adapter, and the command-line tool. The folders are the pipeline's stages.
+
+file(GLOB LABELMESH_CORE_SOURCES CONFIGURE_DEPENDS
+  volume/*.cc octree/*.cc hermite/*.cc minimizers/*.cc elements/*.cc quality/*.cc output/*.cc
+  report/*.cc)
+list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
+
+add_library(labelmesh_core STATIC ${LABELMESH_CORE_SOURCES})
+target_include_directories(labelmesh_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(labelmesh_core PUBLIC Eigen3::Eigen Threads::Threads)
+target_compile_options(labelmesh_core PRIVATE -Wall -Wextra)
+
+# Image input through ITK (NIfTI, NRRD, MetaImage, MRC, TIFF, VTK).
+file(GLOB LABELMESH_IO_SOURCES CONFIGURE_DEPENDS volume/read_*.cc)
+add_library(labelmesh_io STATIC ${LABELMESH_IO_SOURCES})
+target_include_directories(labelmesh_io PRIVATE ${ITK_INCLUDE_DIRS})
+target_link_libraries(labelmesh_io PUBLIC labelmesh_core PRIVATE ${ITK_LIBRARIES})
+
+# deal.II adapter: the only mesher code that includes deal.II headers.
+file(GLOB LABELMESH_DEALII_SOURCES CONFIGURE_DEPENDS dealii/*.cc)
+add_library(labelmesh_dealii STATIC ${LABELMESH_DEALII_SOURCES})
+target_link_libraries(labelmesh_dealii PUBLIC labelmesh_core)
+deal_ii_setup_target(labelmesh_dealii)
+
+file(GLOB LABELMESH_CLI_SOURCES CONFIGURE_DEPENDS cli/*.cc)
+add_executable(labelmesh ${LABELMESH_CLI_SOURCES})
+target_link_libraries(labelmesh labelmesh_io labelmesh_core)
+deal_ii_setup_target(labelmesh)
+set_target_properties(labelmesh PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

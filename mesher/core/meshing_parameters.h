@@ -1,0 +1,42 @@
+// Everything that steers the mesher, with the defaults a user gets from the CLI.
+// parameters/*.prm files set the same fields through the CLI (deal.II ParameterHandler).
+#pragma once
+
+#include "mesher/core/types.h"
+
+#include <map>
+#include <optional>
+#include <set>
+#include <vector>
+
+namespace labelmesh {
+
+struct MeshingParameters {
+  // Target edge length in world units; 0 means the voxel size. The octree leaf level is the
+  // power of two of voxels closest to it.
+  double size = 0;
+
+  // Which labels become elements. Empty means all labels present, less the background unless
+  // mesh_background is set. Labels not meshed still define interfaces: the mesh stops on them.
+  std::set<Label> meshed_labels;
+  bool mesh_background = false;
+  Label background_label = 0;
+
+  // Hermite data from per-material indicators smoothed with a binomial kernel of this many
+  // passes (each pass is [1 2 1]/4 per axis, variance 1/2 voxel^2); 0 gives edge midpoints.
+  unsigned int indicator_smoothing_passes = 1;
+
+  // QEF: singular values below this fraction of the largest are truncated (Lindstrom).
+  double qef_truncation = 0.1;
+  // Minimizers stay this fraction of a cell width away from the cell faces.
+  double cell_margin = 0.02;
+
+  // A tetrahedron (triangle) must keep at least this fraction of the volume (area) it has when
+  // all its minimizers sit at cell centres; minimizers of smaller ones are pulled back.
+  double min_relative_volume = 0.02;
+
+  unsigned int threads = 1;
+  bool verbose = false;
+};
+
+} // namespace labelmesh

@@ -1,0 +1,40 @@
+# Unit and integration tests (GoogleTest, run by ctest). Benchmarks live in benchmarks/ and are
+# not part of the test run.
+include(GoogleTest)
+
+set(LABELMESH_DATA_DIR ${PROJECT_SOURCE_DIR}/examples/data)
+
+# Core tests: no deal.II, no ITK; quick to build.
+file(GLOB CORE_TEST_SOURCES CONFIGURE_DEPENDS unit/*.cc)
+add_executable(core_tests ${CORE_TEST_SOURCES})
+target_link_libraries(core_tests labelmesh_core GTest::gtest_main)
+target_compile_definitions(core_tests PRIVATE LABELMESH_DATA_DIR="${LABELMESH_DATA_DIR}")
+gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+
+# Image reading tests (ITK).
+file(GLOB IO_TEST_SOURCES CONFIGURE_DEPENDS io/*.cc)
+if(IO_TEST_SOURCES)
+  add_executable(io_tests ${IO_TEST_SOURCES})
+  target_include_directories(io_tests PRIVATE ${ITK_INCLUDE_DIRS})
+  target_link_libraries(io_tests labelmesh_io labelmesh_core ${ITK_LIBRARIES} GTest::gtest_main)
+  target_compile_definitions(io_tests PRIVATE LABELMESH_DATA_DIR="${LABELMESH_DATA_DIR}")
+  gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+endif()
+
+# Tests that go through deal.II (adapter, read-back, a Poisson solve).
+file(GLOB DEALII_TEST_SOURCES CONFIGURE_DEPENDS dealii/*.cc)
+if(DEALII_TEST_SOURCES)
+  add_executable(dealii_tests ${DEALII_TEST_SOURCES})
+  target_link_libraries(dealii_tests labelmesh_dealii labelmesh_io labelmesh_core GTest::gtest)
+  target_compile_definitions(dealii_tests PRIVATE LABELMESH_DATA_DIR="${LABELMESH_DATA_DIR}")
+  deal_ii_setup_target(dealii_tests)
+  gtest_discover_tests(dealii_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+endif()
+
+# The command-line tool end to end: real data, bad input, every output format.
+file(GLOB CLI_TESTS CONFIGURE_DEPENDS cli/*.sh)
+foreach(script ${CLI_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:labelmesh> ${LABELMESH_DATA_DIR})
+  set_tests_properties(cli.${name} PROPERTIES TIMEOUT 900)
+endforeach()
