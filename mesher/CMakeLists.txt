@@ -19,12 +19,16 @@ target_link_libraries(labelmesh_io PUBLIC labelmesh_core PRIVATE ${ITK_LIBRARIES
 
 # deal.II adapter: the only mesher code that includes deal.II headers.
 file(GLOB LABELMESH_DEALII_SOURCES CONFIGURE_DEPENDS dealii/*.cc)
-add_library(labelmesh_dealii STATIC ${LABELMESH_DEALII_SOURCES})
-target_link_libraries(labelmesh_dealii PUBLIC labelmesh_core)
-deal_ii_setup_target(labelmesh_dealii)
+if(LABELMESH_DEALII_SOURCES)
+  add_library(labelmesh_dealii STATIC ${LABELMESH_DEALII_SOURCES})
+  target_link_libraries(labelmesh_dealii labelmesh_core)
+  deal_ii_setup_target(labelmesh_dealii)
+endif()
 
 file(GLOB LABELMESH_CLI_SOURCES CONFIGURE_DEPENDS cli/*.cc)
-add_executable(labelmesh ${LABELMESH_CLI_SOURCES})
-target_link_libraries(labelmesh labelmesh_io labelmesh_core)
-deal_ii_setup_target(labelmesh)
-set_target_properties(labelmesh PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+if(LABELMESH_CLI_SOURCES)
+  add_executable(labelmesh ${LABELMESH_CLI_SOURCES})
+  target_link_libraries(labelmesh labelmesh_dealii labelmesh_io labelmesh_core)
+  deal_ii_setup_target(labelmesh)
+  set_target_properties(labelmesh PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+endif()

@@ -1,7 +1,7 @@
 // Basic types shared by every stage of the labelmesh pipeline.
 #pragma once
 
-#include <Eigen/Core>
+#include <Eigen/Dense>
 
 #include <array>
 #include <cstdint>

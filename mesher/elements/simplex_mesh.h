@@ -25,6 +25,12 @@ struct SimplexMesh {
   std::vector<std::array<std::uint32_t, dim>> boundary_facets; // outward oriented
   std::vector<BoundaryId> boundary_ids;                        // per boundary facet
 
+  // Facets between two meshed materials, each once, oriented from interface_materials[f][0]
+  // (the smaller label) towards interface_materials[f][1]. Where 3+ materials meet, these
+  // surfaces (curves in 2D) share their non-manifold edges (points) exactly.
+  std::vector<std::array<std::uint32_t, dim>> interface_facets;
+  std::vector<std::array<Label, 2>> interface_materials;
+
   std::size_t n_vertices() const { return vertices.size(); }
   std::size_t n_cells() const { return cells.size(); }
 };

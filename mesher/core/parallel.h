@@ -1,0 +1,27 @@
+// Deterministic data parallelism: work is split into fixed index ranges and each range writes only
+// its own results, so the output does not depend on the number of threads.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <thread>
+#include <vector>
+
+namespace labelmesh {
+
+// Calls body(begin, end, thread) on `threads` contiguous ranges covering [0, n).
+template <typename Body>
+void parallel_for_chunks(std::size_t n, unsigned int threads, const Body& body) {
+  threads = std::max(1u, std::min<unsigned int>(threads, static_cast<unsigned int>(std::max<std::size_t>(n, 1))));
+  if (threads == 1) {
+    body(std::size_t(0), n, 0u);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (unsigned int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] { body(n * t / threads, n * (t + 1) / threads, t); });
+  for (auto& thread : pool)
+    thread.join();
+}
+
+} // namespace labelmesh

@@ -1,0 +1,587 @@
+#include "mesher/elements/simplex_builder.h"
+
+#include "mesher/core/parallel.h"
+#include "mesher/hermite/hermite_data.h"
+#include "mesher/minimizers/cell_minimizer.h"
+#include "mesher/octree/octree.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace labelmesh {
+
+namespace {
+
+using Index = std::ptrdiff_t;
+
+// Pull levels: a minimizer at level k sits at centre + 2^-k (target - centre); past the last level
+// it sits at the centre.
+constexpr std::uint8_t centred_level = 7;
+
+template <int dim>
+double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
+  Matrix<dim> m;
+  for (int d = 0; d < dim; ++d)
+    m.col(d) = x[d + 1] - x[0];
+  return m.determinant() / (dim == 3 ? 6.0 : 2.0);
+}
+
+// The lattice of leaf grid points and of leaf cells (ghosts included, stored with offset 1).
+template <int dim>
+struct Lattice {
+  std::array<std::size_t, dim> n_points, n_cells;
+  std::array<std::size_t, dim> point_stride, cell_stride;
+  std::size_t total_points = 1, total_cells = 1;
+
+  explicit Lattice(const Octree<dim>& octree) {
+    n_points = octree.n_points();
+    n_cells = octree.n_cells_with_ghosts();
+    for (int d = 0; d < dim; ++d) {
+      point_stride[d] = total_points;
+      cell_stride[d] = total_cells;
+      total_points *= n_points[d];
+      total_cells *= n_cells[d];
+    }
+  }
+  std::array<Index, dim> point_index(std::size_t p) const {
+    std::array<Index, dim> i;
+    for (int d = 0; d < dim; ++d)
+      i[d] = static_cast<Index>((p / point_stride[d]) % n_points[d]);
+    return i;
+  }
+  std::array<Index, dim> cell_index(std::size_t s) const {
+    std::array<Index, dim> i;
+    for (int d = 0; d < dim; ++d)
+      i[d] = static_cast<Index>((s / cell_stride[d]) % n_cells[d]);
+    return i;
+  }
+  std::size_t point(const std::array<Index, dim>& i) const {
+    std::size_t p = 0;
+    for (int d = 0; d < dim; ++d)
+      p += static_cast<std::size_t>(i[d]) * point_stride[d];
+    return p;
+  }
+  // Storage index of the cell whose (ghost-offset) index is s.
+  std::size_t cell(const std::array<Index, dim>& s) const {
+    std::size_t c = 0;
+    for (int d = 0; d < dim; ++d)
+      c += static_cast<std::size_t>(s[d]) * cell_stride[d];
+    return c;
+  }
+};
+
+// An edge unit: the edge from grid point p along +axis (slot axis) or, at the lower box face, the
+// half edge from p to that face (slot dim + axis). A forward slot at the upper box face is the half
+// edge from p to the upper face.
+template <int dim>
+struct Unit {
+  int axis;
+  bool backward;
+  std::int64_t low_apex = -1, high_apex = -1; // grid points, -1 where the box face is
+  std::array<std::size_t, 2 * (dim - 1)> cells; // around the edge, counter-clockwise from +axis
+};
+
+template <int dim>
+Unit<dim> make_unit(const Lattice<dim>& lattice, std::size_t p, int slot) {
+  Unit<dim> unit;
+  unit.axis = slot % dim;
+  unit.backward = slot >= dim;
+  const int d = unit.axis;
+  const auto i = lattice.point_index(p);
+  if (unit.backward)
+    unit.high_apex = static_cast<std::int64_t>(p);
+  else {
+    unit.low_apex = static_cast<std::int64_t>(p);
+    if (i[d] + 1 < static_cast<Index>(lattice.n_points[d]))
+      unit.high_apex = static_cast<std::int64_t>(p + lattice.point_stride[d]);
+  }
+  std::array<Index, dim> s;
+  s[d] = unit.backward ? 0 : i[d] + 1;
+  if constexpr (dim == 2) {
+    const int u = 1 - d;
+    std::array<Index, 2> lo = s, hi = s;
+    lo[u] = i[u];
+    hi[u] = i[u] + 1;
+    // Ordered so that (m0, m1, high apex) is counter-clockwise.
+    if (d == 0)
+      unit.cells = {lattice.cell(hi), lattice.cell(lo)};
+    else
+      unit.cells = {lattice.cell(lo), lattice.cell(hi)};
+  } else {
+    const int u = (d + 1) % 3, v = (d + 2) % 3;
+    const Index around[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int k = 0; k < 4; ++k) {
+      std::array<Index, 3> c = s;
+      c[u] = i[u] + around[k][0];
+      c[v] = i[v] + around[k][1];
+      unit.cells[k] = lattice.cell(c);
+    }
+  }
+  return unit;
+}
+
+// The facets of a unit's base (the minimizers' segment or quad) for a diagonal choice, ordered so
+// that (facet, high apex) is a positively oriented simplex.
+template <int dim>
+std::vector<std::array<std::size_t, dim>> base_facets(const Unit<dim>& unit, int diagonal) {
+  const auto& m = unit.cells;
+  if constexpr (dim == 2)
+    return {{m[0], m[1]}};
+  else {
+    if (diagonal == 0)
+      return {{m[0], m[1], m[2]}, {m[0], m[2], m[3]}};
+    return {{m[0], m[1], m[3]}, {m[1], m[2], m[3]}};
+  }
+}
+
+template <int dim>
+class SimplexBuilder {
+public:
+  SimplexBuilder(const LabelVolume<dim>& volume, const MeshingParameters& parameters, PhaseLog& log,
+                 SimplexBuildStatistics& statistics)
+      : volume_(volume), parameters_(parameters), log_(log), statistics_(statistics),
+        octree_(volume.size, leaf_level_for_size(volume, parameters.size)), lattice_(octree_) {}
+
+  SimplexMesh<dim> run() {
+    const auto meshed_labels = select_meshed_labels(volume_, parameters_);
+    statistics_.meshed_labels = meshed_labels;
+    for (int d = 0; d < dim; ++d)
+      if (lattice_.n_points[d] < 2) {
+        std::ostringstream message;
+        message << "the image (" << volume_.size[0];
+        for (int e = 1; e < dim; ++e)
+          message << " x " << volume_.size[e];
+        message << " voxels) is too small to hold one leaf cell at size "
+                << leaf_width_geometric_mean() << "; use a smaller --size";
+        throw Error(message.str());
+      }
+    statistics_.leaf_level = octree_.leaf_level();
+    statistics_.leaf_size = leaf_width_geometric_mean();
+    statistics_.n_leaf_points = lattice_.total_points;
+
+    log_.begin("hermite data");
+    HermiteData<dim> hermite(volume_, octree_, parameters_.indicator_smoothing_passes,
+                             parameters_.threads);
+    statistics_.n_material_change_edges = hermite.edges().size();
+    labels_ = &hermite.point_labels();
+    meshed_.assign(labels_->size(), 0);
+    for (std::size_t p = 0; p < labels_->size(); ++p)
+      meshed_[p] = std::binary_search(meshed_labels.begin(), meshed_labels.end(), (*labels_)[p]);
+
+    log_.begin("minimizers");
+    compute_minimizers(hermite);
+
+    log_.begin("elements");
+    choose_diagonals_and_repair();
+    SimplexMesh<dim> mesh = emit();
+    log_.end();
+    return mesh;
+  }
+
+private:
+  double leaf_width_geometric_mean() const {
+    double product = 1;
+    for (int d = 0; d < dim; ++d)
+      product *= volume_.spacing[d] * double(octree_.stride());
+    return std::pow(product, 1.0 / dim);
+  }
+
+  CellBox<dim> cell_box(std::size_t s) const {
+    const auto c = lattice_.cell_index(s);
+    CellBox<dim> box;
+    for (int d = 0; d < dim; ++d) {
+      const Index real = c[d] - 1; // cell spans grid points real and real + 1
+      const double h = volume_.spacing[d];
+      if (real < 0) {
+        box.pinned[d] = true;
+        box.pinned_value[d] = -0.5 * h;
+      } else if (real + 1 >= static_cast<Index>(lattice_.n_points[d])) {
+        box.pinned[d] = true;
+        box.pinned_value[d] = (double(volume_.size[d]) - 0.5) * h;
+      }
+      box.lower[d] = box.pinned[d] ? box.pinned_value[d] : double(octree_.voxel_of(d, real)) * h;
+      box.upper[d] = box.pinned[d] ? box.pinned_value[d] : double(octree_.voxel_of(d, real + 1)) * h;
+    }
+    return box;
+  }
+
+  void compute_minimizers(const HermiteData<dim>& hermite) {
+    const std::size_t n = lattice_.total_cells;
+    target_.assign(n, Point<dim>::Zero());
+    centre_.assign(n, Point<dim>::Zero());
+    level_.assign(n, 0);
+    std::vector<std::size_t> boundary_cells(std::max(1u, parameters_.threads), 0);
+    parallel_for_chunks(n, parameters_.threads,
+                        [&](std::size_t begin, std::size_t end, unsigned int thread) {
+      CellMinimizer<dim> minimizer(parameters_.qef_truncation, parameters_.cell_margin);
+      for (std::size_t s = begin; s < end; ++s) {
+        const auto box = cell_box(s);
+        const auto c = lattice_.cell_index(s);
+        minimizer.clear();
+        // The cell's edges: for each axis, the 2^(dim-1) edges between corners that are real
+        // grid points.
+        for (int d = 0; d < dim; ++d)
+          for (int corner = 0; corner < (1 << dim); ++corner) {
+            if (corner & (1 << d))
+              continue;
+            std::array<Index, dim> k;
+            bool real = true;
+            for (int e = 0; e < dim; ++e) {
+              k[e] = c[e] - 1 + ((corner >> e) & 1);
+              const Index limit = static_cast<Index>(lattice_.n_points[e]) - (e == d ? 1 : 0);
+              real = real && k[e] >= 0 && k[e] < limit;
+            }
+            if (!real)
+              continue;
+            if (const auto* edge = hermite.find(lattice_.point(k), d))
+              minimizer.add(edge->position, edge->normal);
+          }
+        centre_[s] = box.centre();
+        target_[s] = minimizer.solve(box);
+        if (!minimizer.empty())
+          ++boundary_cells[thread];
+        else
+          level_[s] = centred_level;
+      }
+    });
+    for (auto b : boundary_cells)
+      statistics_.n_boundary_cells += b;
+  }
+
+  Point<dim> position(std::size_t s) const {
+    const std::uint8_t k = level_[s];
+    if (k == 0)
+      return target_[s];
+    if (k >= centred_level)
+      return centre_[s];
+    return centre_[s] + std::ldexp(1.0, -int(k)) * (target_[s] - centre_[s]);
+  }
+
+  Point<dim> point_position(std::int64_t p) const {
+    const auto i = lattice_.point_index(static_cast<std::size_t>(p));
+    Point<dim> x;
+    for (int d = 0; d < dim; ++d)
+      x[d] = double(octree_.voxel_of(d, i[d])) * volume_.spacing[d];
+    return x;
+  }
+
+  bool is_meshed(std::int64_t p) const { return p >= 0 && meshed_[static_cast<std::size_t>(p)]; }
+
+  std::size_t n_units() const { return lattice_.total_points * 2 * dim; }
+
+  bool unit_exists(std::size_t p, int slot) const {
+    if (slot < dim)
+      return true;
+    return lattice_.point_index(p)[slot - dim] == 0;
+  }
+
+  // The simplices of a unit for a diagonal: each is (base facet reversed as needed, apex) so that
+  // it is positively oriented. Calls visit(cells of the base, apex point, apex is high).
+  template <typename Visit>
+  void for_each_simplex(const Unit<dim>& unit, int diagonal, const Visit& visit) const {
+    for (const auto& facet : base_facets(unit, diagonal)) {
+      // A high apex completes the facet positively, a low apex needs it reversed.
+      if (is_meshed(unit.high_apex))
+        visit(facet, unit.high_apex, true);
+      if (is_meshed(unit.low_apex)) {
+        auto reversed = facet;
+        std::swap(reversed[0], reversed[1]);
+        visit(reversed, unit.low_apex, false);
+      }
+    }
+  }
+
+  // Smallest relative measure of the unit's meshed simplices for a diagonal, and the cells of
+  // those below the threshold.
+  double evaluate(const Unit<dim>& unit, int diagonal, std::vector<std::size_t>* bad) const {
+    double worst = std::numeric_limits<double>::infinity();
+    for_each_simplex(unit, diagonal, [&](const std::array<std::size_t, dim>& facet,
+                                         std::int64_t apex, bool) {
+      std::array<Point<dim>, dim + 1> x, reference;
+      for (int k = 0; k < dim; ++k) {
+        x[k] = position(facet[k]);
+        reference[k] = centre_[facet[k]];
+      }
+      x[dim] = reference[dim] = point_position(apex);
+      const double ratio = simplex_measure<dim>(x) / simplex_measure<dim>(reference);
+      worst = std::min(worst, ratio);
+      if (bad && ratio < parameters_.min_relative_volume)
+        for (int k = 0; k < dim; ++k)
+          if (level_[facet[k]] < centred_level)
+            bad->push_back(facet[k]);
+    });
+    return worst;
+  }
+
+  // Picks the better diagonal of the unit; returns false (and the cells to pull) if even the
+  // better one has a simplex below the threshold.
+  bool settle(std::size_t p, int slot, std::vector<std::size_t>& bad) {
+    const Unit<dim> unit = make_unit(lattice_, p, slot);
+    int best = 0;
+    if constexpr (dim == 3) {
+      const double q0 = evaluate(unit, 0, nullptr), q1 = evaluate(unit, 1, nullptr);
+      best = q1 > q0 ? 1 : 0;
+    }
+    diagonal_[p * 2 * dim + slot] = static_cast<std::uint8_t>(best);
+    const std::size_t before = bad.size();
+    evaluate(unit, best, &bad);
+    return bad.size() == before;
+  }
+
+  void choose_diagonals_and_repair() {
+    diagonal_.assign(n_units(), 0);
+    // First pass over all units, in fixed chunks so the result is thread independent.
+    const unsigned int threads = std::max(1u, parameters_.threads);
+    std::vector<std::vector<std::size_t>> bad_per_thread(threads);
+    parallel_for_chunks(lattice_.total_points, threads,
+                        [&](std::size_t begin, std::size_t end, unsigned int thread) {
+      for (std::size_t p = begin; p < end; ++p)
+        for (int slot = 0; slot < 2 * dim; ++slot)
+          if (unit_exists(p, slot) && touches_meshed(p, slot))
+            settle(p, slot, bad_per_thread[thread]);
+    });
+    std::vector<std::size_t> bad;
+    for (auto& b : bad_per_thread)
+      bad.insert(bad.end(), b.begin(), b.end());
+
+    std::vector<char> pulled(lattice_.total_cells, 0);
+    while (!bad.empty()) {
+      ++statistics_.repair_rounds;
+      std::sort(bad.begin(), bad.end());
+      bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
+      std::vector<std::pair<std::size_t, int>> units;
+      for (const std::size_t s : bad) {
+        level_[s] = level_[s] + 1 >= 6 ? centred_level : level_[s] + 1;
+        pulled[s] = 1;
+        units_around_cell(s, units);
+      }
+      std::sort(units.begin(), units.end());
+      units.erase(std::unique(units.begin(), units.end()), units.end());
+      bad.clear();
+      for (const auto& [p, slot] : units)
+        if (touches_meshed(p, slot))
+          settle(p, slot, bad);
+    }
+    for (std::size_t s = 0; s < lattice_.total_cells; ++s)
+      if (pulled[s]) {
+        ++statistics_.n_pulled_minimizers;
+        if (level_[s] >= centred_level)
+          ++statistics_.n_centred_minimizers;
+      }
+  }
+
+  bool touches_meshed(std::size_t p, int slot) const {
+    const Unit<dim> unit = make_unit(lattice_, p, slot);
+    return is_meshed(unit.low_apex) || is_meshed(unit.high_apex);
+  }
+
+  // Units whose base contains cell s: the cell's edges (and half edges to the box).
+  void units_around_cell(std::size_t s, std::vector<std::pair<std::size_t, int>>& units) const {
+    const auto c = lattice_.cell_index(s);
+    for (int d = 0; d < dim; ++d)
+      for (int corner = 0; corner < (1 << dim); ++corner) {
+        if (corner & (1 << d))
+          continue;
+        std::array<Index, dim> k;
+        bool real = true;
+        for (int e = 0; e < dim; ++e) {
+          k[e] = c[e] - 1 + ((corner >> e) & 1);
+          if (e != d)
+            real = real && k[e] >= 0 && k[e] < static_cast<Index>(lattice_.n_points[e]);
+        }
+        if (!real)
+          continue;
+        const Index n = static_cast<Index>(lattice_.n_points[d]);
+        if (k[d] < 0) {
+          k[d] = 0;
+          units.emplace_back(lattice_.point(k), dim + d);
+        } else if (k[d] < n)
+          units.emplace_back(lattice_.point(k), d);
+      }
+  }
+
+  SimplexMesh<dim> emit() {
+    SimplexMesh<dim> mesh;
+    // Provisional vertex numbers: grid point p is p, cell s is total_points + s.
+    const std::size_t n_provisional = lattice_.total_points + lattice_.total_cells;
+    if (n_provisional >= std::numeric_limits<std::uint32_t>::max())
+      throw Error("the leaf lattice is too large for 32-bit vertex numbers; use a larger --size");
+    std::vector<std::array<std::uint32_t, dim + 1>> cells;
+    std::vector<Label> materials;
+    std::vector<std::array<std::uint32_t, dim>> boundary;
+    std::vector<BoundaryId> boundary_ids;
+    std::vector<std::array<std::uint32_t, dim>> interfaces;
+    std::vector<std::array<Label, 2>> interface_materials;
+    const auto cell_vertex = [&](std::size_t s) {
+      return static_cast<std::uint32_t>(lattice_.total_points + s);
+    };
+
+    for (std::size_t p = 0; p < lattice_.total_points; ++p)
+      for (int slot = 0; slot < 2 * dim; ++slot) {
+        if (!unit_exists(p, slot) || !touches_meshed(p, slot))
+          continue;
+        const Unit<dim> unit = make_unit(lattice_, p, slot);
+        const int diagonal = diagonal_[p * 2 * dim + slot];
+        for_each_simplex(unit, diagonal, [&](const std::array<std::size_t, dim>& facet,
+                                             std::int64_t apex, bool) {
+          std::array<std::uint32_t, dim + 1> cell;
+          for (int k = 0; k < dim; ++k)
+            cell[k] = cell_vertex(facet[k]);
+          cell[dim] = static_cast<std::uint32_t>(apex);
+          cells.push_back(cell);
+          materials.push_back((*labels_)[static_cast<std::size_t>(apex)]);
+        });
+        const bool low = is_meshed(unit.low_apex), high = is_meshed(unit.high_apex);
+        for (const auto& facet : base_facets(unit, diagonal)) {
+          // Facets are oriented by their right-hand normal ((b-a) x (c-a) in 3D, (b-a) turned
+          // clockwise in 2D); `up` has it along +axis.
+          std::array<std::uint32_t, dim> up;
+          for (int k = 0; k < dim; ++k)
+            up[k] = cell_vertex(facet[k]);
+          if (dim == 2)
+            std::swap(up[0], up[1]);
+          auto down = up;
+          std::swap(down[0], down[1]);
+          if (unit.low_apex < 0 || unit.high_apex < 0) {
+            // Half edge: the base lies on a box face; outward is away from the apex.
+            boundary.push_back(unit.backward ? down : up);
+            boundary_ids.push_back(static_cast<BoundaryId>(2 * unit.axis + (unit.backward ? 0 : 1)));
+          } else if (low != high) {
+            boundary.push_back(low ? up : down);
+            boundary_ids.push_back(label_surface_boundary_id);
+          } else if (low && high) {
+            const Label a = (*labels_)[static_cast<std::size_t>(unit.low_apex)];
+            const Label b = (*labels_)[static_cast<std::size_t>(unit.high_apex)];
+            if (a != b) {
+              interfaces.push_back(a < b ? up : down);
+              interface_materials.push_back({std::min(a, b), std::max(a, b)});
+            }
+          }
+        }
+      }
+
+    // Number the used vertices in provisional order.
+    std::vector<std::uint32_t> number(n_provisional, std::numeric_limits<std::uint32_t>::max());
+    for (const auto& cell : cells)
+      for (const auto v : cell)
+        number[v] = 0;
+    std::uint32_t next = 0;
+    for (std::size_t v = 0; v < n_provisional; ++v)
+      if (number[v] == 0)
+        number[v] = next++;
+    mesh.vertices.resize(next);
+    const Matrix<dim>& direction = volume_.direction;
+    for (std::size_t v = 0; v < n_provisional; ++v)
+      if (number[v] != std::numeric_limits<std::uint32_t>::max()) {
+        const Point<dim> aligned = v < lattice_.total_points
+                                       ? point_position(static_cast<std::int64_t>(v))
+                                       : position(v - lattice_.total_points);
+        mesh.vertices[number[v]] = volume_.origin + direction * aligned;
+      }
+    // A mirroring direction matrix (common in NIfTI) flips orientation: swap two vertices back.
+    const bool mirrored = direction.determinant() < 0;
+    const auto renumber = [&](auto& list) {
+      for (auto& item : list) {
+        for (auto& v : item)
+          v = number[v];
+        if (mirrored)
+          std::swap(item[0], item[1]);
+      }
+    };
+    renumber(cells);
+    renumber(boundary);
+    renumber(interfaces);
+    mesh.cells = std::move(cells);
+    mesh.materials = std::move(materials);
+    mesh.boundary_facets = std::move(boundary);
+    mesh.boundary_ids = std::move(boundary_ids);
+    mesh.interface_facets = std::move(interfaces);
+    mesh.interface_materials = std::move(interface_materials);
+    return mesh;
+  }
+
+  const LabelVolume<dim>& volume_;
+  const MeshingParameters& parameters_;
+  PhaseLog& log_;
+  SimplexBuildStatistics& statistics_;
+  Octree<dim> octree_;
+  Lattice<dim> lattice_;
+  const std::vector<Label>* labels_ = nullptr;
+  std::vector<char> meshed_;
+  std::vector<Point<dim>> target_, centre_;
+  std::vector<std::uint8_t> level_;
+  std::vector<std::uint8_t> diagonal_;
+};
+
+} // namespace
+
+template <int dim>
+unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size) {
+  if (!(size >= 0) || !std::isfinite(size))
+    throw Error("--size must be a positive number of world units");
+  if (size == 0)
+    return 0;
+  double product = 1;
+  for (int d = 0; d < dim; ++d)
+    product *= volume.spacing[d];
+  const double voxel = std::pow(product, 1.0 / dim);
+  const double ratio = size / voxel;
+  std::size_t largest = 0;
+  for (int d = 0; d < dim; ++d)
+    largest = std::max(largest, volume.size[d]);
+  if (ratio > double(largest))
+    throw Error("--size " + std::to_string(size) + " is larger than the image");
+  return static_cast<unsigned int>(std::max(0.0, std::round(std::log2(ratio))));
+}
+
+template <int dim>
+std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
+                                        const MeshingParameters& parameters) {
+  if (volume.n_points() == 0 || volume.labels.size() != volume.n_points())
+    throw Error("the label volume is empty");
+  std::vector<Label> present(volume.labels.begin(), volume.labels.end());
+  std::sort(present.begin(), present.end());
+  present.erase(std::unique(present.begin(), present.end()), present.end());
+  std::vector<Label> selected;
+  if (!parameters.meshed_labels.empty()) {
+    for (const Label l : parameters.meshed_labels) {
+      if (!std::binary_search(present.begin(), present.end(), l))
+        throw Error("label " + std::to_string(l) + " is not in the image");
+      selected.push_back(l);
+    }
+  } else
+    for (const Label l : present)
+      if (parameters.mesh_background || l != parameters.background_label)
+        selected.push_back(l);
+  std::sort(selected.begin(), selected.end());
+  if (selected.empty())
+    throw Error("nothing to mesh: the image holds only background (label " +
+                std::to_string(parameters.background_label) +
+                "); use --mesh-background or --labels");
+  return selected;
+}
+
+template <int dim>
+SimplexMesh<dim> mesh_simplices(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                                PhaseLog* log, SimplexBuildStatistics* statistics) {
+  PhaseLog quiet;
+  SimplexBuildStatistics ignored;
+  SimplexBuilder<dim> builder(volume, parameters, log ? *log : quiet,
+                              statistics ? *statistics : ignored);
+  return builder.run();
+}
+
+template SimplexMesh<2> mesh_simplices<2>(const LabelVolume<2>&, const MeshingParameters&,
+                                          PhaseLog*, SimplexBuildStatistics*);
+template SimplexMesh<3> mesh_simplices<3>(const LabelVolume<3>&, const MeshingParameters&,
+                                          PhaseLog*, SimplexBuildStatistics*);
+template unsigned int leaf_level_for_size<2>(const LabelVolume<2>&, double);
+template unsigned int leaf_level_for_size<3>(const LabelVolume<3>&, double);
+template std::vector<Label> select_meshed_labels<2>(const LabelVolume<2>&,
+                                                    const MeshingParameters&);
+template std::vector<Label> select_meshed_labels<3>(const LabelVolume<3>&,
+                                                    const MeshingParameters&);
+
+} // namespace labelmesh

@@ -1,0 +1,61 @@
+// Edge-based triangles (2D) and tetrahedra (3D) from the leaf lattice (seed paper, 4.3.1, 4.4.1).
+//
+// Every leaf edge, whether it changes material or not, is surrounded by 2 (2D) or 4 (3D) leaf
+// cells. Their minimizers form a segment or quadrilateral that, with each end point of the edge,
+// bounds a triangle or a pyramid (split into two tetrahedra); each belongs to the material of its
+// end point. Around the image, edges to the box faces are closed with ghost cells whose
+// minimizers are pinned to the faces, so the boundary lies exactly on the box.
+//
+// Minimizers may make elements flat or inverted. With all minimizers at the cell centres every
+// element is a regular piece of the voxel grid's dual, so a minimizer whose element gets too
+// small (min_relative_volume) is pulled halfway back to its centre, repeatedly. This terminates:
+// at the centre nothing is left to pull.
+#pragma once
+
+#include "mesher/core/meshing_parameters.h"
+#include "mesher/elements/simplex_mesh.h"
+#include "mesher/report/phase_log.h"
+#include "mesher/volume/label_volume.h"
+
+namespace labelmesh {
+
+struct SimplexBuildStatistics {
+  unsigned int leaf_level = 0;
+  double leaf_size = 0;                 // leaf cell width in world units (geometric mean)
+  std::size_t n_leaf_points = 0;
+  std::size_t n_material_change_edges = 0;
+  std::size_t n_boundary_cells = 0;     // cells with at least one material change edge
+  std::size_t n_pulled_minimizers = 0;  // minimizers pulled towards their centres for validity
+  std::size_t n_centred_minimizers = 0; // ... pulled all the way back
+  unsigned int repair_rounds = 0;
+  std::vector<Label> meshed_labels;
+};
+
+template <int dim>
+SimplexMesh<dim> mesh_simplices(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                                PhaseLog* log = nullptr,
+                                SimplexBuildStatistics* statistics = nullptr);
+
+inline TetMesh mesh_tetrahedra(const LabelVolume<3>& volume, const MeshingParameters& parameters,
+                               PhaseLog* log = nullptr,
+                               SimplexBuildStatistics* statistics = nullptr) {
+  return mesh_simplices<3>(volume, parameters, log, statistics);
+}
+
+inline TriMesh mesh_triangles(const LabelVolume<2>& volume, const MeshingParameters& parameters,
+                              PhaseLog* log = nullptr,
+                              SimplexBuildStatistics* statistics = nullptr) {
+  return mesh_simplices<2>(volume, parameters, log, statistics);
+}
+
+// The labels the parameters select from those present in the volume (sorted); throws Error if a
+// requested label is absent or nothing is left to mesh.
+template <int dim>
+std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
+                                        const MeshingParameters& parameters);
+
+// Leaf level for a target size: the power of two of voxels closest to it.
+template <int dim>
+unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size);
+
+} // namespace labelmesh

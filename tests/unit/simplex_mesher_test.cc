@@ -1,0 +1,181 @@
+// The simplex pipeline on synthetic phantoms: validity, conformity, volumes, determinism.
+#include "mesher/elements/conformity.h"
+#include "mesher/elements/mesh_statistics.h"
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/volume/phantoms.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+namespace labelmesh {
+namespace {
+
+template <int dim>
+std::map<Label, double> voxel_volumes(const LabelVolume<dim>& v) {
+  double voxel = 1;
+  for (int d = 0; d < dim; ++d)
+    voxel *= v.spacing[d];
+  std::map<Label, double> volumes;
+  for (const Label l : v.labels)
+    volumes[l] += voxel;
+  return volumes;
+}
+
+template <int dim>
+std::map<Label, std::size_t> voxel_counts(const LabelVolume<dim>& v) {
+  std::map<Label, std::size_t> counts;
+  for (const Label l : v.labels)
+    ++counts[l];
+  return counts;
+}
+
+// Valid, conforming, and every meshed region over 1000 voxels within 2% of its voxel volume.
+template <int dim>
+SimplexMesh<dim> expect_valid_mesh(const LabelVolume<dim>& volume, MeshingParameters parameters = {}) {
+  SimplexBuildStatistics statistics;
+  const auto mesh = mesh_simplices<dim>(volume, parameters, nullptr, &statistics);
+  EXPECT_GT(mesh.n_cells(), 0u);
+  const auto conformity = check_conformity(mesh);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+  const auto stats = compute_statistics(mesh);
+  const auto counts = voxel_counts(volume);
+  const auto volumes = voxel_volumes(volume);
+  for (const auto& [label, material] : stats.materials) {
+    EXPECT_GT(material.volume, 0);
+    if (counts.at(label) > 1000)
+      EXPECT_NEAR(material.volume / volumes.at(label), 1.0, 0.02) << "label " << label;
+  }
+  return mesh;
+}
+
+TEST(SimplexMesher, NestedSpheresMatchAnalyticVolumes) {
+  const auto volume = phantoms::nested_spheres<3>(64);
+  const auto mesh = expect_valid_mesh(volume);
+  const auto stats = compute_statistics(mesh);
+  const double core = phantoms::ball_measure<3>(0.25);
+  const double shell = phantoms::ball_measure<3>(0.40) - core;
+  EXPECT_NEAR(stats.materials.at(1).volume / core, 1.0, 0.01);
+  EXPECT_NEAR(stats.materials.at(2).volume / shell, 1.0, 0.01);
+  // The core's surface is the sphere of radius 0.25.
+  EXPECT_NEAR(stats.interface_areas.at({1, 2}) / (4 * M_PI * 0.25 * 0.25), 1.0, 0.02);
+}
+
+TEST(SimplexMesher, WholeBoxIsMeshedExactly) {
+  const auto volume = phantoms::nested_spheres<3>(24);
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  const auto mesh = expect_valid_mesh(volume, parameters);
+  EXPECT_NEAR(compute_statistics(mesh).total_volume, 1.0, 1e-9);
+  // The boundary facets lie on the six box faces and cover them.
+  EXPECT_NEAR(compute_statistics(mesh).boundary_area, 6.0, 1e-9);
+}
+
+TEST(SimplexMesher, FourMaterialsAlongALine) {
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  const auto mesh = expect_valid_mesh(phantoms::four_materials_along_line(32), parameters);
+  EXPECT_NEAR(compute_statistics(mesh).total_volume, 1.0, 1e-9);
+}
+
+TEST(SimplexMesher, VoronoiPolycrystal) {
+  const auto mesh = expect_valid_mesh(phantoms::voronoi_polycrystal(32, 12, 7));
+  EXPECT_EQ(compute_statistics(mesh).materials.size(), 12u);
+}
+
+TEST(SimplexMesher, ThinSheetsIslandsAndBoxContact) {
+  expect_valid_mesh(phantoms::thin_sheets(32));
+  expect_valid_mesh(phantoms::islands(24, 3));
+  expect_valid_mesh(phantoms::touching_box(32));
+}
+
+TEST(SimplexMesher, RandomNoise) {
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  for (std::uint32_t seed : {1u, 2u}) {
+    const auto mesh = expect_valid_mesh(phantoms::random_noise<3>(12, 4, seed), parameters);
+    EXPECT_NEAR(compute_statistics(mesh).total_volume, 1.0, 1e-9);
+  }
+}
+
+TEST(SimplexMesher, CoarserLeavesStayValid) {
+  MeshingParameters parameters;
+  parameters.size = 2.0 / 48; // two voxels
+  expect_valid_mesh(phantoms::nested_spheres<3>(48), parameters);
+  parameters.size = 4.0 / 48;
+  expect_valid_mesh(phantoms::voronoi_polycrystal(48, 8, 5), parameters);
+}
+
+TEST(SimplexMesher, MirroredDirectionKeepsOrientation) {
+  auto volume = phantoms::nested_spheres<3>(16);
+  volume.direction(0, 0) = -1; // as in a radiological NIfTI header
+  expect_valid_mesh(volume);
+}
+
+TEST(SimplexMesher, DeterministicForAnyThreadCount) {
+  const auto volume = phantoms::voronoi_polycrystal(24, 6, 11);
+  MeshingParameters parameters;
+  parameters.threads = 1;
+  const auto a = mesh_tetrahedra(volume, parameters);
+  parameters.threads = 2;
+  const auto b = mesh_tetrahedra(volume, parameters);
+  parameters.threads = 3;
+  const auto c = mesh_tetrahedra(volume, parameters);
+  EXPECT_EQ(a.cells, b.cells);
+  EXPECT_EQ(a.cells, c.cells);
+  EXPECT_EQ(a.materials, b.materials);
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  for (std::size_t v = 0; v < a.vertices.size(); ++v) {
+    EXPECT_EQ(a.vertices[v], b.vertices[v]);
+    EXPECT_EQ(a.vertices[v], c.vertices[v]);
+  }
+}
+
+TEST(SimplexMesher, SoftSegmentationVolumes) {
+  const auto volume = phantoms::nested_spheres<3>(32, 0.25, 0.40, true);
+  MeshingParameters parameters;
+  parameters.indicator_smoothing_passes = 0;
+  const auto mesh = mesh_tetrahedra(volume, parameters);
+  EXPECT_TRUE(check_conformity(mesh).ok());
+  const auto stats = compute_statistics(mesh);
+  const double core = phantoms::ball_measure<3>(0.25);
+  EXPECT_NEAR(stats.materials.at(1).volume / core, 1.0, 0.01);
+}
+
+TEST(TriangleMesher, DiscsAndQuadrants) {
+  const auto discs = phantoms::nested_spheres<2>(128);
+  const auto mesh = expect_valid_mesh(discs);
+  const auto stats = compute_statistics(mesh);
+  EXPECT_NEAR(stats.materials.at(1).volume / phantoms::ball_measure<2>(0.25), 1.0, 0.01);
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  const auto quadrants = expect_valid_mesh(phantoms::four_materials_at_point(40), parameters);
+  EXPECT_NEAR(compute_statistics(quadrants).total_volume, 1.0, 1e-9);
+  EXPECT_NEAR(compute_statistics(quadrants).boundary_area, 4.0, 1e-9);
+  expect_valid_mesh(phantoms::random_noise<2>(30, 5, 9), parameters);
+}
+
+TEST(SimplexMesher, RejectsNothingToMesh) {
+  auto volume = phantoms::nested_spheres<3>(8);
+  std::fill(volume.labels.begin(), volume.labels.end(), 0);
+  EXPECT_THROW(mesh_tetrahedra(volume, {}), Error);
+  MeshingParameters absent;
+  absent.meshed_labels = {5};
+  EXPECT_THROW(mesh_tetrahedra(phantoms::nested_spheres<3>(8), absent), Error);
+}
+
+TEST(SimplexMesher, RejectsTooSmallAndAbsurdSizes) {
+  auto volume = phantoms::nested_spheres<3>(8);
+  volume.size = {8, 8, 1};
+  volume.labels.resize(64);
+  EXPECT_THROW(mesh_tetrahedra(volume, {}), Error);
+  MeshingParameters huge;
+  huge.size = 1e6;
+  EXPECT_THROW(mesh_tetrahedra(phantoms::nested_spheres<3>(8), huge), Error);
+  MeshingParameters negative;
+  negative.size = -1;
+  EXPECT_THROW(mesh_tetrahedra(phantoms::nested_spheres<3>(8), negative), Error);
+}
+
+} // namespace
+} // namespace labelmesh
