@@ -1,0 +1,149 @@
+#include "mesher/output/abaqus_writer.h"
+
+#include "mesher/output/atomic_file.h"
+#include "mesher/output/check_mesh.h"
+#include "mesher/output/text_buffer.h"
+
+#include <algorithm>
+#include <map>
+#include <unordered_map>
+
+namespace labelmesh {
+
+namespace {
+
+std::string set_name(const char* prefix, std::int64_t id) {
+  return prefix + (id < 0 ? "M" + std::to_string(-id) : std::to_string(id));
+}
+
+template <int n> std::array<std::uint32_t, n> sorted(std::array<std::uint32_t, n> a) {
+  std::sort(a.begin(), a.end());
+  return a;
+}
+
+template <int n> struct FacetHash {
+  std::size_t operator()(const std::array<std::uint32_t, n>& a) const {
+    std::uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (const std::uint32_t v : a)
+      h = (h ^ v) * 0xff51afd7ed558ccdull;
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+};
+
+// Abaqus face k (S1, S2, ...) of a C3D4 / CPS3 element, by 0-based local node numbers.
+template <int dim> constexpr std::array<std::array<int, dim>, dim + 1> abaqus_faces();
+template <> constexpr std::array<std::array<int, 2>, 3> abaqus_faces<2>() {
+  return {{{0, 1}, {1, 2}, {2, 0}}};
+}
+template <> constexpr std::array<std::array<int, 3>, 4> abaqus_faces<3>() {
+  return {{{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}}};
+}
+
+// For every boundary facet the (element, face) pair that owns it.
+template <int dim>
+std::vector<std::pair<std::uint32_t, int>> boundary_faces(const SimplexMesh<dim>& mesh,
+                                                          const std::string& filename) {
+  using Facet = std::array<std::uint32_t, dim>;
+  std::unordered_map<Facet, std::uint32_t, FacetHash<dim>> facet_index;
+  facet_index.reserve(mesh.boundary_facets.size());
+  std::vector<bool> on_boundary(mesh.n_vertices(), false);
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f) {
+    facet_index.emplace(sorted<dim>(mesh.boundary_facets[f]), static_cast<std::uint32_t>(f));
+    for (const std::uint32_t v : mesh.boundary_facets[f])
+      on_boundary[v] = true;
+  }
+
+  constexpr std::uint32_t none = ~std::uint32_t(0);
+  std::vector<std::pair<std::uint32_t, int>> owner(mesh.boundary_facets.size(), {none, 0});
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+    const auto& cell = mesh.cells[c];
+    for (int k = 0; k < dim + 1; ++k) {
+      Facet facet;
+      bool candidate = true;
+      for (int i = 0; i < dim; ++i) {
+        facet[i] = cell[abaqus_faces<dim>()[k][i]];
+        candidate = candidate && on_boundary[facet[i]];
+      }
+      if (!candidate)
+        continue;
+      const auto it = facet_index.find(sorted<dim>(facet));
+      if (it != facet_index.end())
+        owner[it->second] = {static_cast<std::uint32_t>(c), k + 1};
+    }
+  }
+  for (std::size_t f = 0; f < owner.size(); ++f)
+    if (owner[f].first == none)
+      throw Error("cannot write " + filename + ": boundary facet " + std::to_string(f) +
+                  " is not a face of any cell");
+  return owner;
+}
+
+} // namespace
+
+template <int dim> void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
+  internal::check_mesh_for_output(mesh, filename);
+  const auto owners = boundary_faces(mesh, filename);
+
+  // Cells by material, in cell order within a material (one counting pass, not one per label).
+  std::map<Label, std::vector<std::uint32_t>> cells_of;
+  {
+    Label last_label = 0;
+    std::vector<std::uint32_t>* last = nullptr;
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+      if (last == nullptr || mesh.materials[c] != last_label) {
+        last_label = mesh.materials[c];
+        last = &cells_of[last_label];
+      }
+      last->push_back(static_cast<std::uint32_t>(c));
+    }
+  }
+  std::map<BoundaryId, std::vector<std::uint32_t>> facets_of;
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
+    facets_of[mesh.boundary_ids[f]].push_back(static_cast<std::uint32_t>(f));
+
+  AtomicFile file(filename);
+  {
+    internal::TextBuffer out(file.stream());
+    out << "*HEADING\nlabelmesh " << (dim == 2 ? "triangle" : "tetrahedron") << " mesh\n";
+    out << "*NODE\n";
+    for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
+      out << v + 1;
+      for (int d = 0; d < dim; ++d)
+        out << ", " << mesh.vertices[v][d];
+      out << '\n';
+    }
+    for (const auto& [label, cells] : cells_of) {
+      out << "*ELEMENT, TYPE=" << (dim == 2 ? "CPS3" : "C3D4")
+          << ", ELSET=" << set_name("MAT_", label) << '\n';
+      for (const std::uint32_t c : cells) {
+        out << std::size_t(c) + 1;
+        for (const std::uint32_t v : mesh.cells[c])
+          out << ", " << std::size_t(v) + 1;
+        out << '\n';
+      }
+    }
+    if (!cells_of.empty()) {
+      // Data lines hold at most 16 entries.
+      out << "*ELSET, ELSET=ALL_CELLS\n";
+      std::size_t i = 0;
+      for (const auto& entry : cells_of) {
+        out << (i % 16 == 0 ? "" : ", ") << set_name("MAT_", entry.first);
+        if (++i % 16 == 0)
+          out << '\n';
+      }
+      if (i % 16 != 0)
+        out << '\n';
+    }
+    for (const auto& [id, facets] : facets_of) {
+      out << "*SURFACE, TYPE=ELEMENT, NAME=" << set_name("BOUNDARY_", id) << '\n';
+      for (const std::uint32_t f : facets)
+        out << std::size_t(owners[f].first) + 1 << ", S" << owners[f].second << '\n';
+    }
+  }
+  file.commit();
+}
+
+template void write_abaqus<2>(const SimplexMesh<2>&, const std::string&);
+template void write_abaqus<3>(const SimplexMesh<3>&, const std::string&);
+
+} // namespace labelmesh
