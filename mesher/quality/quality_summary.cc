@@ -1,0 +1,365 @@
+#include "mesher/quality/quality_summary.h"
+
+#include "mesher/quality/tet_quality.h"
+#include "mesher/quality/triangle_quality.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <locale>
+#include <sstream>
+
+namespace labelmesh {
+
+namespace {
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+std::size_t bin_of(const double x, const double lo, const double hi, const std::size_t n_bins) {
+  const double t = (x - lo) / (hi - lo) * n_bins;
+  return std::min(static_cast<std::size_t>(std::max(t, 0.)), n_bins - 1);
+}
+
+// Collects one figure over all cells. min/max/mean/thresholds/fixed-range histogram come from the
+// exact doubles; the percentiles (and a data-range histogram) come from a float copy, which
+// halves the memory for 20M cells and is far more precise than any quality figure needs.
+class FigureAccumulator {
+public:
+  FigureAccumulator(std::string name, FigureSpec spec, const std::size_t n_expected)
+      : spec_(std::move(spec)) {
+    summary_.name = std::move(name);
+    for (const double t : spec_.below)
+      summary_.below.emplace_back(t, 0);
+    for (const double t : spec_.above)
+      summary_.above.emplace_back(t, 0);
+    summary_.histogram.lo = spec_.lo;
+    summary_.histogram.hi = spec_.hi;
+    summary_.histogram.counts.assign(std::max(spec_.n_bins, 1u), 0);
+    summary_.min = std::numeric_limits<double>::infinity();
+    summary_.max = -std::numeric_limits<double>::infinity();
+    values_.reserve(n_expected);
+  }
+
+  void add(double x) {
+    // A NaN would break the ordering the percentiles rely on; only absurd input makes one.
+    if (std::isnan(x))
+      x = std::numeric_limits<double>::infinity();
+    values_.push_back(static_cast<float>(x));
+    summary_.min = std::min(summary_.min, x);
+    summary_.max = std::max(summary_.max, x);
+    // Neumaier's compensated sum: the mean of 20M volumes stays exact to round-off.
+    const double t = sum_ + x;
+    if (std::isfinite(t))
+      compensation_ += std::abs(sum_) >= std::abs(x) ? (sum_ - t) + x : (x - t) + sum_;
+    sum_ = t;
+    for (auto& [t, n] : summary_.below)
+      n += x < t;
+    for (auto& [t, n] : summary_.above)
+      n += x > t;
+    if (fixed_range())
+      add_to_histogram(x);
+  }
+
+  FigureSummary finish() {
+    FigureSummary& s = summary_;
+    s.count = values_.size();
+    if (s.count == 0) {
+      s.min = s.max = s.mean = s.p01 = s.p99 = nan;
+      return std::move(s);
+    }
+    s.mean = (sum_ + compensation_) / s.count;
+    if (!fixed_range()) {
+      s.histogram.lo = s.min;
+      s.histogram.hi = s.max;
+      if (!std::isfinite(s.min) || !std::isfinite(s.max)) {
+        // Bin the finite values over their own range; the infinite ones go to under/overflow.
+        s.histogram.lo = std::numeric_limits<double>::infinity();
+        s.histogram.hi = -s.histogram.lo;
+        for (const float x : values_)
+          if (std::isfinite(x)) {
+            s.histogram.lo = std::min<double>(s.histogram.lo, x);
+            s.histogram.hi = std::max<double>(s.histogram.hi, x);
+          }
+        if (!(s.histogram.lo <= s.histogram.hi))
+          s.histogram.lo = s.histogram.hi = 0.;
+      }
+      for (const float x : values_)
+        add_to_histogram(x);
+    }
+    s.p01 = percentile(0.01);
+    s.p99 = percentile(0.99);
+    // The float copy must not report values outside the exact range.
+    s.p01 = std::clamp(s.p01, s.min, s.max);
+    s.p99 = std::clamp(s.p99, s.min, s.max);
+    values_ = std::vector<float>();
+    return std::move(s);
+  }
+
+private:
+  bool fixed_range() const { return spec_.lo < spec_.hi; }
+
+  void add_to_histogram(const double x) {
+    Histogram& h = summary_.histogram;
+    if (fixed_range() && !(x >= h.lo))
+      ++h.underflow;
+    else if (fixed_range() && !(x <= h.hi))
+      ++h.overflow;
+    else if (!std::isfinite(x))
+      ++(x < 0 ? h.underflow : h.overflow);
+    else if (h.hi > h.lo)
+      ++h.counts[bin_of(x, h.lo, h.hi, h.counts.size())];
+    else
+      ++h.counts[0]; // all values equal
+  }
+
+  // Linear between the order statistics around p (n - 1), like numpy's default. nth_element
+  // keeps this O(n) and deterministic.
+  double percentile(const double p) {
+    const double pos = p * (values_.size() - 1);
+    const std::size_t k = static_cast<std::size_t>(pos);
+    const double frac = pos - k;
+    std::nth_element(values_.begin(), values_.begin() + k, values_.end());
+    const double lo = values_[k];
+    if (frac == 0. || k + 1 >= values_.size())
+      return lo;
+    const double hi = *std::min_element(values_.begin() + k + 1, values_.end());
+    return lo + frac * (hi - lo);
+  }
+
+  FigureSpec spec_;
+  FigureSummary summary_;
+  std::vector<float> values_;
+  double sum_ = 0., compensation_ = 0.;
+};
+
+FigureSpec ratio_spec() {
+  return {{0.1, 0.2, 0.3}, {}, 0., 1., 20};
+}
+FigureSpec edge_ratio_spec() {
+  return {{}, {3., 5., 10.}, 1., 5., 20};
+}
+FigureSpec size_spec() {
+  return {{0.}, {}, 0., 0., 20};
+}
+FigureSpec angle_spec(std::vector<double> below, std::vector<double> above) {
+  return {std::move(below), std::move(above), 0., 180., 18};
+}
+
+// Numbers for JSON and SVG: locale-independent, round-trippable enough, null if not finite.
+std::string number(const double x) {
+  if (!std::isfinite(x))
+    return "null";
+  std::ostringstream out;
+  out.imbue(std::locale::classic());
+  out.precision(10);
+  out << x;
+  return out.str();
+}
+
+std::string svg_number(const double x) {
+  std::ostringstream out;
+  out.imbue(std::locale::classic());
+  out.precision(6);
+  out << x;
+  return out.str();
+}
+
+} // namespace
+
+const FigureSummary& QualitySummary::figure(const std::string& name) const {
+  for (const FigureSummary& f : figures)
+    if (f.name == name)
+      return f;
+  throw Error("quality summary has no figure '" + name + "'");
+}
+
+FigureSummary summarize_values(const std::string& name, const std::vector<double>& values,
+                               const FigureSpec& spec) {
+  FigureAccumulator acc(name, spec, values.size());
+  for (const double x : values)
+    acc.add(x);
+  return acc.finish();
+}
+
+namespace {
+
+QualitySummary summarize_tets(const SimplexMesh<3>& mesh) {
+  const std::size_t n = mesh.n_cells();
+  QualitySummary s;
+  s.dim = 3;
+  s.n_cells = n;
+  FigureAccumulator volume("volume", size_spec(), n), liu_joe("liu_joe", ratio_spec(), n),
+      edge_ratio("edge_ratio", edge_ratio_spec(), n),
+      min_dihedral("min_dihedral", angle_spec({5., 10., 15., 20.}, {}), n),
+      max_dihedral("max_dihedral", angle_spec({}, {150., 160., 170.}), n),
+      scaled_jacobian("scaled_jacobian", ratio_spec(), n);
+  for (const auto& c : mesh.cells) {
+    const TetQuality q = tet_quality(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]],
+                                     mesh.vertices[c[3]]);
+    s.n_inverted += !(q.volume > 0.);
+    volume.add(q.volume);
+    liu_joe.add(q.liu_joe);
+    edge_ratio.add(q.edge_ratio);
+    min_dihedral.add(q.min_dihedral);
+    max_dihedral.add(q.max_dihedral);
+    scaled_jacobian.add(q.scaled_jacobian);
+  }
+  for (FigureAccumulator* acc :
+       {&volume, &liu_joe, &edge_ratio, &min_dihedral, &max_dihedral, &scaled_jacobian})
+    s.figures.push_back(acc->finish());
+  return s;
+}
+
+QualitySummary summarize_triangles(const SimplexMesh<2>& mesh) {
+  const std::size_t n = mesh.n_cells();
+  QualitySummary s;
+  s.dim = 2;
+  s.n_cells = n;
+  FigureAccumulator area("area", size_spec(), n), mean_ratio("mean_ratio", ratio_spec(), n),
+      edge_ratio("edge_ratio", edge_ratio_spec(), n),
+      min_angle("min_angle", angle_spec({10., 20., 30.}, {}), n),
+      max_angle("max_angle", angle_spec({}, {120., 150., 170.}), n);
+  for (const auto& c : mesh.cells) {
+    const TriangleQuality q =
+        triangle_quality(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]]);
+    s.n_inverted += !(q.area > 0.);
+    area.add(q.area);
+    mean_ratio.add(q.mean_ratio);
+    edge_ratio.add(q.edge_ratio);
+    min_angle.add(q.min_angle);
+    max_angle.add(q.max_angle);
+  }
+  for (FigureAccumulator* acc : {&area, &mean_ratio, &edge_ratio, &min_angle, &max_angle})
+    s.figures.push_back(acc->finish());
+  return s;
+}
+
+} // namespace
+
+template <int dim> QualitySummary summarize_quality(const SimplexMesh<dim>& mesh) {
+  if constexpr (dim == 3)
+    return summarize_tets(mesh);
+  else
+    return summarize_triangles(mesh);
+}
+
+template QualitySummary summarize_quality(const SimplexMesh<2>&);
+template QualitySummary summarize_quality(const SimplexMesh<3>&);
+
+std::string to_json(const QualitySummary& summary) {
+  std::ostringstream out;
+  out << "{\n  \"dim\": " << summary.dim << ",\n  \"n_cells\": " << summary.n_cells
+      << ",\n  \"n_inverted\": " << summary.n_inverted << ",\n  \"figures\": {";
+  const auto thresholds = [&](const std::vector<std::pair<double, std::size_t>>& list) {
+    out << '{';
+    for (std::size_t i = 0; i < list.size(); ++i)
+      out << (i ? ", " : "") << '"' << number(list[i].first) << "\": " << list[i].second;
+    out << '}';
+  };
+  for (std::size_t i = 0; i < summary.figures.size(); ++i) {
+    const FigureSummary& f = summary.figures[i];
+    const Histogram& h = f.histogram;
+    out << (i ? "," : "") << "\n    \"" << f.name << "\": {\n      \"count\": " << f.count
+        << ", \"min\": " << number(f.min) << ", \"max\": " << number(f.max)
+        << ", \"mean\": " << number(f.mean) << ", \"p01\": " << number(f.p01)
+        << ", \"p99\": " << number(f.p99) << ",\n      \"below\": ";
+    thresholds(f.below);
+    out << ", \"above\": ";
+    thresholds(f.above);
+    out << ",\n      \"histogram\": {\"lo\": " << number(h.lo) << ", \"hi\": " << number(h.hi)
+        << ", \"bin_width\": " << number(h.bin_width()) << ", \"underflow\": " << h.underflow
+        << ", \"overflow\": " << h.overflow << ", \"counts\": [";
+    for (std::size_t b = 0; b < h.counts.size(); ++b)
+      out << (b ? ", " : "") << h.counts[b];
+    out << "]}\n    }";
+  }
+  out << "\n  }\n}\n";
+  return out.str();
+}
+
+namespace {
+
+// One histogram panel with its top-left corner at (x0, y0).
+void svg_panel(std::ostream& out, const FigureSummary& f, const std::string& title, const double x0,
+               const double y0) {
+  const double w = 460., h = 260., left = 60., top = 40., plot_w = w - left - 20.,
+               plot_h = h - top - 50.;
+  const Histogram& hist = f.histogram;
+  const std::size_t max_count =
+      hist.counts.empty() ? 0 : *std::max_element(hist.counts.begin(), hist.counts.end());
+  const double log_max = std::log10(max_count + 1.);
+  const auto bar_height = [&](const std::size_t n) {
+    return log_max > 0. ? plot_h * std::log10(n + 1.) / log_max : 0.;
+  };
+  const double px = x0 + left, py = y0 + top; // plot origin: top-left of the plot area
+
+  out << "<text x=\"" << svg_number(x0 + w / 2) << "\" y=\"" << svg_number(y0 + 20)
+      << "\" text-anchor=\"middle\" font-size=\"14\">" << title << "</text>\n";
+  // Bars.
+  const std::size_t n_bins = hist.counts.size();
+  for (std::size_t b = 0; b < n_bins; ++b) {
+    const double bw = plot_w / n_bins, bh = bar_height(hist.counts[b]);
+    out << "<rect x=\"" << svg_number(px + b * bw + 1) << "\" y=\"" << svg_number(py + plot_h - bh)
+        << "\" width=\"" << svg_number(std::max(bw - 2, 1.)) << "\" height=\"" << svg_number(bh)
+        << "\" fill=\"#4a7ab5\"><title>[" << svg_number(hist.lo + b * hist.bin_width()) << ", "
+        << svg_number(hist.lo + (b + 1) * hist.bin_width()) << "): " << hist.counts[b]
+        << "</title></rect>\n";
+  }
+  // Axes, decade ticks on the count axis, a few ticks on the value axis.
+  out << "<path d=\"M" << svg_number(px) << ' ' << svg_number(py) << " V" << svg_number(py + plot_h)
+      << " H" << svg_number(px + plot_w) << "\" fill=\"none\" stroke=\"black\"/>\n";
+  for (double decade = 1.; decade <= max_count; decade *= 10.) {
+    const double y = py + plot_h - bar_height(static_cast<std::size_t>(decade));
+    out << "<line x1=\"" << svg_number(px - 4) << "\" y1=\"" << svg_number(y) << "\" x2=\""
+        << svg_number(px) << "\" y2=\"" << svg_number(y) << "\" stroke=\"black\"/>"
+        << "<text x=\"" << svg_number(px - 6) << "\" y=\"" << svg_number(y + 4)
+        << "\" text-anchor=\"end\" font-size=\"10\">" << svg_number(decade) << "</text>\n";
+  }
+  const std::size_t tick_every = n_bins > 10 ? (n_bins % 4 == 0 ? 4 : 3) : 1;
+  for (std::size_t b = 0; b <= n_bins; b += tick_every) {
+    const double x = px + plot_w * b / std::max<std::size_t>(n_bins, 1);
+    out << "<line x1=\"" << svg_number(x) << "\" y1=\"" << svg_number(py + plot_h) << "\" x2=\""
+        << svg_number(x) << "\" y2=\"" << svg_number(py + plot_h + 4) << "\" stroke=\"black\"/>"
+        << "<text x=\"" << svg_number(x) << "\" y=\"" << svg_number(py + plot_h + 16)
+        << "\" text-anchor=\"middle\" font-size=\"10\">"
+        << svg_number(hist.lo + b * hist.bin_width()) << "</text>\n";
+  }
+  out << "<text x=\"" << svg_number(px) << "\" y=\"" << svg_number(py + plot_h + 32)
+      << "\" font-size=\"10\">n = " << f.count << ", min " << svg_number(f.min) << ", p01 "
+      << svg_number(f.p01) << ", mean " << svg_number(f.mean) << ", max " << svg_number(f.max)
+      << "</text>\n<text x=\"" << svg_number(px) << "\" y=\"" << svg_number(py + plot_h + 45)
+      << "\" font-size=\"10\">outside the axis: " << hist.underflow << " below, " << hist.overflow
+      << " above</text>\n";
+}
+
+} // namespace
+
+void write_histogram_svg(const QualitySummary& summary, const std::string& filename) {
+  const bool tets = summary.dim == 3;
+  const FigureSummary& ratio = summary.figure(tets ? "liu_joe" : "mean_ratio");
+  const FigureSummary& angle = summary.figure(tets ? "min_dihedral" : "min_angle");
+
+  std::ostringstream out;
+  out.imbue(std::locale::classic());
+  out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"920\" height=\"290\" "
+         "viewBox=\"0 0 920 290\" font-family=\"sans-serif\">\n"
+      << "<rect width=\"920\" height=\"290\" fill=\"white\"/>\n";
+  svg_panel(out, ratio,
+            tets ? "Liu-Joe mean ratio (cells, log scale)" : "Mean ratio (cells, log scale)", 0.,
+            10.);
+  svg_panel(out, angle,
+            tets ? "Minimum dihedral angle, degrees (cells, log scale)"
+                 : "Minimum angle, degrees (cells, log scale)",
+            460., 10.);
+  out << "</svg>\n";
+
+  std::ofstream file(filename, std::ios::binary);
+  file << out.str();
+  file.close();
+  if (!file)
+    throw Error("cannot write the quality histogram '" + filename + "'");
+}
+
+} // namespace labelmesh
