@@ -1,0 +1,1086 @@
+#include "mesher/volume/read_label_volume.h"
+
+// ITK's headers pull in its bundled Eigen 3.3, which shares Eigen's include guards and namespace.
+// Including all of the system Eigen first makes ITK's copy a no-op, so one Eigen is used here as
+// everywhere else in labelmesh.
+#include <Eigen/Dense>
+
+#include <itkImageIOBase.h>
+#include <itkImageIOFactory.h>
+#include <itkMRCImageIOFactory.h>
+#include <itkMetaImageIOFactory.h>
+#include <itkNiftiImageIOFactory.h>
+#include <itkNrrdImageIOFactory.h>
+#include <itkTIFFImageIOFactory.h>
+#include <itkVTKImageIO.h>
+#include <itkVTKImageIOFactory.h>
+#include <itk_zlib.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <type_traits>
+
+namespace labelmesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+// LabelVolume indexes with std::size_t, but 2^31 voxels already need 8 GiB of labels: anything
+// beyond is a broken header, not an image someone means to mesh.
+constexpr std::size_t max_voxels = std::size_t(1) << 31;
+
+// Our libraries do not use ITK's generated IO factory registration (UseITK.cmake), so the formats
+// we promise are registered here, once, before the first read.
+void register_image_io() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    itk::NiftiImageIOFactory::RegisterOneFactory();
+    itk::NrrdImageIOFactory::RegisterOneFactory();
+    itk::MetaImageIOFactory::RegisterOneFactory();
+    itk::TIFFImageIOFactory::RegisterOneFactory();
+    itk::VTKImageIOFactory::RegisterOneFactory();
+    itk::MRCImageIOFactory::RegisterOneFactory();
+  });
+}
+
+[[noreturn]] void fail(const std::string& filename, const std::string& what) {
+  throw Error("cannot read '" + filename + "': " + what);
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// The format a file name claims, for messages; empty if the extension is not one we know.
+std::string claimed_format(const std::string& filename) {
+  const std::string name = lower(filename);
+  for (const char* e : {".nii", ".nii.gz", ".hdr", ".img", ".img.gz"})
+    if (ends_with(name, e))
+      return "NIfTI";
+  for (const char* e : {".nrrd", ".nhdr"})
+    if (ends_with(name, e))
+      return "NRRD";
+  for (const char* e : {".mha", ".mhd"})
+    if (ends_with(name, e))
+      return "MetaImage";
+  for (const char* e : {".mrc", ".map", ".ccp4", ".rec"})
+    if (ends_with(name, e))
+      return "MRC";
+  for (const char* e : {".tif", ".tiff"})
+    if (ends_with(name, e))
+      return "TIFF";
+  if (ends_with(name, ".vtk"))
+    return "VTK";
+  return "";
+}
+
+template <typename T> std::string to_string_exact(T value) {
+  if constexpr (std::is_floating_point_v<T>) {
+    if (std::isnan(value))
+      return "NaN";
+    if (std::isinf(value))
+      return value > 0 ? "inf" : "-inf";
+    char buffer[64];
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+    return std::string(buffer, result.ptr);
+  } else {
+    return std::to_string(value);
+  }
+}
+
+std::string join(const std::vector<std::size_t>& values, const char* separator) {
+  std::string s;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    s += (i ? separator : "") + std::to_string(values[i]);
+  return s;
+}
+
+template <typename T> struct TypeTag { using type = T; };
+
+// One image file, opened and its header read: axes exactly as the file stores them.
+struct ImageFile {
+  std::string filename;
+  itk::ImageIOBase::Pointer io;
+  std::vector<std::size_t> size;
+  std::vector<double> spacing;
+  std::vector<double> origin;
+  std::vector<std::vector<double>> direction; // direction[j]: world direction of index axis j
+  itk::IOComponentEnum component = itk::IOComponentEnum::UNKNOWNCOMPONENTTYPE;
+  itk::IOPixelEnum pixel = itk::IOPixelEnum::UNKNOWNPIXELTYPE;
+  std::size_t component_size = 0; // bytes
+  unsigned int n_components = 1;
+
+  unsigned int n_dims() const { return static_cast<unsigned int>(size.size()); }
+
+  std::size_t n_voxels() const {
+    std::size_t n = 1;
+    for (std::size_t s : size)
+      n *= s;
+    return n;
+  }
+
+  // Number of leading axes that matter: trailing axes of size one are dropped (never below 2).
+  unsigned int effective_dims() const {
+    unsigned int d = n_dims();
+    while (d > 2 && size[d - 1] == 1)
+      --d;
+    return d;
+  }
+};
+
+// Bytes of one component of the types we read (the C types ITK names them after); 0 for others.
+std::size_t component_size(itk::IOComponentEnum type) {
+  using C = itk::IOComponentEnum;
+  switch (type) {
+  case C::UCHAR:
+  case C::CHAR:
+    return 1;
+  case C::USHORT:
+  case C::SHORT:
+    return 2;
+  case C::UINT:
+  case C::INT:
+    return sizeof(int);
+  case C::ULONG:
+  case C::LONG:
+    return sizeof(long);
+  case C::ULONGLONG:
+  case C::LONGLONG:
+    return sizeof(long long);
+  case C::FLOAT:
+    return sizeof(float);
+  case C::DOUBLE:
+    return sizeof(double);
+  default:
+    return 0;
+  }
+}
+
+// MetaImage and detached NRRD headers name a separate data file; when it is missing, say so
+// instead of calling the data corrupt.
+std::string missing_data_file(const std::string& filename) {
+  const std::string name = lower(filename);
+  const bool meta = ends_with(name, ".mhd") || ends_with(name, ".mha");
+  const bool nrrd = ends_with(name, ".nhdr") || ends_with(name, ".nrrd");
+  if (!meta && !nrrd)
+    return "";
+  std::ifstream in(filename);
+  std::string line;
+  for (int n = 0; n < 200 && std::getline(in, line); ++n) {
+    std::string value;
+    if (meta && line.rfind("ElementDataFile", 0) == 0) {
+      const auto eq = line.find('=');
+      if (eq == std::string::npos)
+        return "";
+      value = line.substr(eq + 1);
+    } else if (nrrd && (line.rfind("data file:", 0) == 0 || line.rfind("datafile:", 0) == 0)) {
+      value = line.substr(line.find(':') + 1);
+    } else {
+      if (nrrd && line.empty())
+        return ""; // end of the NRRD header
+      continue;
+    }
+    value.erase(0, value.find_first_not_of(" \t"));
+    value.erase(value.find_last_not_of(" \t\r") + 1);
+    if (value.empty() || value == "LOCAL" || value.rfind("LIST", 0) == 0 ||
+        value.find_first_of("% ") != std::string::npos)
+      return "";
+    fs::path data(value);
+    if (data.is_relative())
+      data = fs::path(filename).parent_path() / data;
+    std::error_code ec;
+    return fs::exists(data, ec) ? "" : value;
+  }
+  return "";
+}
+
+ImageFile open_image(const std::string& filename) {
+  register_image_io();
+
+  std::error_code ec;
+  const fs::path path(filename);
+  if (filename.empty() || !fs::exists(path, ec))
+    fail(filename, "no such file");
+  if (fs::is_directory(path, ec))
+    fail(filename, "is a directory, not an image file");
+  if (!std::ifstream(filename, std::ios::binary))
+    fail(filename, "cannot open it (permission denied?)");
+  if (fs::file_size(path, ec) == 0)
+    fail(filename, "file is empty");
+  if (ends_with(lower(filename), ".vti"))
+    fail(filename,
+         "VTK XML images (.vti) are not supported by ITK 5.2; convert it to .vtk, .nii.gz, "
+         ".nrrd or .mha");
+
+  ImageFile f;
+  f.filename = filename;
+  try {
+    f.io = itk::ImageIOFactory::CreateImageIO(filename.c_str(), itk::IOFileModeEnum::ReadMode);
+  } catch (const std::exception&) {
+    f.io = nullptr;
+  }
+  const std::string format = claimed_format(filename);
+  if (!f.io) {
+    if (format.empty())
+      fail(filename, "unknown image format (readable: NIfTI .nii/.nii.gz, NRRD .nrrd/.nhdr, "
+                     "MetaImage .mha/.mhd, MRC .mrc/.map, TIFF .tif, VTK .vtk)");
+    fail(filename, "not a valid " + format + " file (corrupt header or not an image)");
+  }
+
+  try {
+    f.io->SetFileName(filename);
+    f.io->ReadImageInformation();
+  } catch (const std::exception&) {
+    const std::string missing = missing_data_file(filename);
+    if (!missing.empty())
+      fail(filename, "its data file '" + missing + "' does not exist");
+    fail(filename,
+         "corrupt or unreadable " + (format.empty() ? std::string("image") : format) + " header");
+  }
+
+  const unsigned int n_dims = f.io->GetNumberOfDimensions();
+  if (n_dims == 0)
+    fail(filename, "image has no axes");
+  for (unsigned int d = 0; d < n_dims; ++d) {
+    f.size.push_back(f.io->GetDimensions(d));
+    f.spacing.push_back(f.io->GetSpacing(d));
+    f.origin.push_back(f.io->GetOrigin(d));
+    f.direction.push_back(f.io->GetDirection(d));
+    f.direction.back().resize(n_dims, 0.0);
+  }
+  f.component = f.io->GetComponentType();
+  f.component_size = component_size(f.component);
+  if (f.component_size == 0)
+    fail(filename, "unsupported pixel component type '" +
+                       itk::ImageIOBase::GetComponentTypeAsString(f.component) + "'");
+  f.pixel = f.io->GetPixelType();
+  f.n_components = std::max(1u, f.io->GetNumberOfComponents());
+
+  // Sizes are checked with overflow in mind: a corrupt header can claim anything.
+  std::size_t n = 1;
+  for (std::size_t s : f.size) {
+    if (s == 0)
+      fail(filename, "image is empty (size " + join(f.size, " x ") + ")");
+    n = (n > max_voxels * 64 / s) ? max_voxels * 64 : n * s;
+  }
+  if (n > max_voxels / f.n_components)
+    fail(filename, "image is too large (size " + join(f.size, " x ") + ", " +
+                       std::to_string(f.n_components) + " component(s); at most 2^31 values)");
+  return f;
+}
+
+bool host_is_big_endian() {
+  const std::uint16_t one = 1;
+  unsigned char first;
+  std::memcpy(&first, &one, 1);
+  return first == 0;
+}
+
+std::uintmax_t file_size_or_zero(const fs::path& path) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  return ec ? 0 : size;
+}
+
+const std::string truncated = "file is truncated or corrupt";
+
+// Inflates a whole zlib (or gzip) stream into out, which it must fill exactly. Returns an empty
+// string on success, else what is wrong with the data.
+std::string inflate_exactly(const std::vector<unsigned char>& in, std::vector<unsigned char>& out) {
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) // 15 + 32: zlib or gzip header
+    return "cannot start zlib";
+  // zlib counts in uInt: feed both sides in pieces below 4 GiB.
+  constexpr std::size_t piece = std::size_t(1) << 30;
+  std::size_t in_next = 0, out_next = 0;
+  int status = Z_OK;
+  while (status == Z_OK) {
+    if (zs.avail_in == 0 && in_next < in.size()) {
+      zs.next_in = const_cast<Bytef*>(in.data() + in_next);
+      zs.avail_in = static_cast<uInt>(std::min(piece, in.size() - in_next));
+      in_next += zs.avail_in;
+    }
+    if (zs.avail_out == 0 && out_next < out.size()) {
+      zs.next_out = out.data() + out_next;
+      zs.avail_out = static_cast<uInt>(std::min(piece, out.size() - out_next));
+      out_next += zs.avail_out;
+    }
+    // Both sides are refilled above, so Z_BUF_ERROR means all input or all output is used up.
+    status = inflate(&zs, Z_NO_FLUSH);
+  }
+  const std::size_t produced = zs.total_out;
+  inflateEnd(&zs);
+  if (status == Z_STREAM_END && produced == out.size())
+    return "";
+  if (status == Z_STREAM_END)
+    return truncated + " (its compressed data holds fewer voxels than the header says)";
+  if (status == Z_BUF_ERROR && produced == out.size())
+    return truncated + " (its compressed data holds more voxels than the header says)";
+  if (status == Z_BUF_ERROR)
+    return truncated + " (its compressed data ends early)";
+  return truncated + " (invalid compressed data)";
+}
+
+// The few MetaImage header fields that say where the voxel data is.
+struct MetaHeader {
+  bool compressed = false;
+  std::string data_file;           // "LOCAL", a file name, or a list or pattern
+  std::streamoff local_offset = 0; // where LOCAL data starts
+  long long header_size = 0;       // bytes to skip in a separate data file (-1: data at its end)
+};
+
+std::optional<MetaHeader> read_meta_header(const std::string& filename) {
+  std::ifstream in(filename, std::ios::binary);
+  MetaHeader h;
+  std::string line;
+  const auto trim = [](std::string s) {
+    s.erase(0, s.find_first_not_of(" \t"));
+    s.erase(s.find_last_not_of(" \t\r") + 1);
+    return s;
+  };
+  for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos)
+      continue;
+    const std::string key = trim(line.substr(0, eq));
+    const std::string value = trim(line.substr(eq + 1));
+    if (key == "CompressedData") {
+      h.compressed = !value.empty() && (value[0] == 'T' || value[0] == 't' || value[0] == '1');
+    } else if (key == "HeaderSize") {
+      h.header_size = std::atoll(value.c_str());
+    } else if (key == "ElementDataFile") { // always the last field
+      h.data_file = value;
+      h.local_offset = in.tellg();
+      return h;
+    }
+  }
+  return std::nullopt;
+}
+
+// A single data file named by a MetaImage header (not a list or a file-name pattern).
+std::optional<fs::path> meta_data_path(const ImageFile& f, const MetaHeader& h) {
+  if (h.data_file.empty() || h.data_file.rfind("LIST", 0) == 0 ||
+      h.data_file.find_first_of("% ") != std::string::npos)
+    return std::nullopt;
+  if (h.data_file == "LOCAL")
+    return fs::path(f.filename);
+  fs::path path = h.data_file;
+  return path.is_relative() ? fs::path(f.filename).parent_path() / path : path;
+}
+
+// MetaIO trusts the header's CompressedDataSize (the bundled frog map's is wrong) and zero-fills
+// whatever a short zlib stream leaves out, so compressed MetaImage data is inflated here instead,
+// checking that the stream yields exactly the voxels the header promises. Returns false when the
+// file is not of that kind (ITK then reads it).
+bool read_compressed_metaimage(const ImageFile& f, std::vector<unsigned char>& buffer) {
+  if (std::string(f.io->GetNameOfClass()) != "MetaImageIO")
+    return false;
+  const std::optional<MetaHeader> h = read_meta_header(f.filename);
+  if (!h || !h->compressed || h->header_size != 0)
+    return false;
+  const std::optional<fs::path> path = meta_data_path(f, *h);
+  if (!path)
+    return false;
+  std::ifstream data(*path, std::ios::binary);
+  if (!data)
+    fail(f.filename, "its data file '" + h->data_file + "' does not exist");
+  const std::streamoff start = h->data_file == "LOCAL" ? h->local_offset : 0;
+  data.seekg(0, std::ios::end);
+  const std::streamoff end = data.tellg();
+  if (start < 0 || end < start)
+    fail(f.filename, truncated);
+  std::vector<unsigned char> compressed(static_cast<std::size_t>(end - start));
+  data.seekg(start);
+  data.read(reinterpret_cast<char*>(compressed.data()),
+            static_cast<std::streamsize>(compressed.size()));
+  if (!data)
+    fail(f.filename, "cannot read its compressed data");
+  const std::string problem = inflate_exactly(compressed, buffer);
+  if (!problem.empty())
+    fail(f.filename, problem);
+
+  const std::size_t width = f.component_size;
+  const bool big = f.io->GetByteOrder() == itk::IOByteOrderEnum::BigEndian;
+  if (width > 1 && big != host_is_big_endian())
+    for (std::size_t i = 0; i + width <= buffer.size(); i += width)
+      std::reverse(buffer.begin() + i, buffer.begin() + i + width);
+  return true;
+}
+
+template <typename T> T load_endian(const unsigned char* p, bool big) {
+  unsigned char bytes[sizeof(T)];
+  std::memcpy(bytes, p, sizeof(T));
+  if (big != host_is_big_endian())
+    std::reverse(bytes, bytes + sizeof(T));
+  T value;
+  std::memcpy(&value, bytes, sizeof(T));
+  return value;
+}
+
+// Bytes a (possibly gzip-compressed) file yields; -1 if the compressed stream is cut short or
+// corrupt (read to its end, so a lost checksum counts too).
+long long stream_length(const fs::path& path) {
+  gzFile gz = gzopen(path.c_str(), "rb");
+  if (!gz)
+    return 0;
+  if (gzdirect(gz)) {
+    gzclose(gz);
+    return static_cast<long long>(file_size_or_zero(path));
+  }
+  std::vector<char> scratch(std::size_t(1) << 20);
+  long long total = 0;
+  for (;;) {
+    const int n = gzread(gz, scratch.data(), static_cast<unsigned>(scratch.size()));
+    if (n < 0) {
+      gzclose(gz);
+      return -1;
+    }
+    if (n == 0)
+      break;
+    total += n;
+  }
+  // A cut stream ends in a plain end of file; zlib keeps the complaint (Z_BUF_ERROR) aside.
+  int code = Z_OK;
+  gzerror(gz, &code);
+  gzclose(gz);
+  return code == Z_OK ? total : -1;
+}
+
+// ITK 5.2's NIfTI reader hands back whatever part of the voxel data it finds; check the header's
+// promise (vox_offset + voxels * bitpix / 8) against what the data file holds.
+std::string check_nifti_complete(const ImageFile& f) {
+  gzFile gz = gzopen(f.filename.c_str(), "rb");
+  if (!gz)
+    return "";
+  unsigned char h[540] = {};
+  const int got = gzread(gz, h, sizeof(h));
+  gzclose(gz);
+  if (got < 348)
+    return truncated;
+  bool big = false;
+  int version = 0;
+  for (bool b : {false, true}) {
+    const auto size = load_endian<std::int32_t>(h, b);
+    if (size == 348 || size == 540) {
+      big = b;
+      version = size == 348 ? 1 : 2;
+    }
+  }
+  if (version == 0 || (version == 2 && got < 540))
+    return version == 0 ? "" : truncated;
+  std::uintmax_t voxels = 1;
+  double bits = 0, offset = 0;
+  const int n_dims = version == 1 ? load_endian<std::int16_t>(h + 40, big)
+                                  : static_cast<int>(load_endian<std::int64_t>(h + 16, big));
+  if (n_dims < 1 || n_dims > 7)
+    return "";
+  for (int d = 1; d <= n_dims; ++d) {
+    const long long extent = version == 1 ? load_endian<std::int16_t>(h + 40 + 2 * d, big)
+                                          : load_endian<std::int64_t>(h + 16 + 8 * d, big);
+    voxels *= static_cast<std::uintmax_t>(std::max(1LL, extent));
+  }
+  if (version == 1) {
+    bits = load_endian<std::int16_t>(h + 72, big);
+    offset = load_endian<float>(h + 108, big);
+  } else {
+    bits = load_endian<std::int16_t>(h + 14, big);
+    offset = static_cast<double>(load_endian<std::int64_t>(h + 168, big));
+  }
+  if (!(bits > 0) || !(offset >= 0) || voxels > max_voxels * 16)
+    return "";
+
+  // Voxels follow the header in .nii files, or sit in the .img beside a .hdr.
+  fs::path data = f.filename;
+  const std::string name = lower(f.filename);
+  for (const char* hdr : {".hdr", ".hdr.gz"})
+    if (ends_with(name, hdr)) {
+      const std::string stem = f.filename.substr(0, f.filename.size() - std::strlen(hdr));
+      data = fs::exists(stem + ".img") ? stem + ".img" : stem + ".img.gz";
+    }
+  const auto needed =
+      static_cast<std::uintmax_t>(offset) + voxels * static_cast<std::uintmax_t>(bits) / 8;
+  const long long length = stream_length(data);
+  if (length < 0)
+    return truncated + " (its compressed data is cut or damaged)";
+  if (static_cast<std::uintmax_t>(length) < needed)
+    return truncated + " (" + std::to_string(length) + " of " + std::to_string(needed) +
+           " bytes present)";
+  return "";
+}
+
+// Walks a TIFF's page directories and strips: a cut file loses pages and strips, which ITK 5.2
+// and libtiff only warn about (a stack would come back with fewer slices).
+std::string check_tiff_complete(const std::string& filename) {
+  std::ifstream in(filename, std::ios::binary);
+  const std::uintmax_t size = file_size_or_zero(filename);
+  // Whether [pos, pos + n) lies inside the file, without overflow on corrupt values.
+  const auto inside = [&](std::uintmax_t pos, std::uintmax_t n) {
+    return pos <= size && n <= size - pos;
+  };
+  const auto bytes_at = [&](std::uintmax_t pos, std::size_t n, unsigned char* out) {
+    if (!inside(pos, n))
+      return false;
+    in.seekg(static_cast<std::streamoff>(pos));
+    return static_cast<bool>(
+        in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
+  };
+  unsigned char head[16];
+  if (!bytes_at(0, 8, head))
+    return truncated;
+  const bool big = head[0] == 'M';
+  const auto magic = load_endian<std::uint16_t>(head + 2, big);
+  const bool big_tiff = magic == 43;
+  if (big_tiff && !bytes_at(0, 16, head))
+    return truncated;
+  const std::size_t count_size = big_tiff ? 8 : 2, entry_size = big_tiff ? 20 : 12,
+                    offset_size = big_tiff ? 8 : 4;
+  const auto read_uint = [&](const unsigned char* p, std::size_t width) -> std::uintmax_t {
+    switch (width) {
+    case 2:
+      return load_endian<std::uint16_t>(p, big);
+    case 4:
+      return load_endian<std::uint32_t>(p, big);
+    default:
+      return load_endian<std::uint64_t>(p, big);
+    }
+  };
+  std::uintmax_t ifd = read_uint(head + (big_tiff ? 8 : 4), offset_size);
+  std::vector<std::uintmax_t> seen;
+  while (ifd != 0) {
+    if (std::find(seen.begin(), seen.end(), ifd) != seen.end() || seen.size() > 100000)
+      return truncated + " (its page directories loop)";
+    seen.push_back(ifd);
+    unsigned char count_bytes[8];
+    if (!bytes_at(ifd, count_size, count_bytes))
+      return truncated + " (page " + std::to_string(seen.size()) + " is missing)";
+    const std::uintmax_t n_entries = read_uint(count_bytes, count_size);
+    if (n_entries > size / entry_size)
+      return truncated + " (page " + std::to_string(seen.size()) + " is cut)";
+    std::vector<unsigned char> entries(n_entries * entry_size + offset_size);
+    if (!bytes_at(ifd + count_size, entries.size(), entries.data()))
+      return truncated + " (page " + std::to_string(seen.size()) + " is cut)";
+    // Offsets and byte counts of the strips (or tiles) of this page.
+    std::vector<std::uintmax_t> arrays[2];
+    for (std::uintmax_t e = 0; e < n_entries; ++e) {
+      const unsigned char* entry = entries.data() + e * entry_size;
+      const auto tag = load_endian<std::uint16_t>(entry, big);
+      const auto type = load_endian<std::uint16_t>(entry + 2, big);
+      const std::uintmax_t count = read_uint(entry + 4, offset_size);
+      // Bytes per value of the TIFF field types 1..18; 0 for unknown types.
+      static constexpr std::size_t type_sizes[19] = {0, 1, 1, 2, 4, 8, 1, 1, 2, 4,
+                                                     8, 4, 8, 4, 0, 0, 8, 8, 8};
+      const std::size_t width = type < 19 ? type_sizes[type] : 0;
+      // Any value stored out of line (resolution, strip tables, ...) must lie inside the file.
+      if (width > 0 && (count > size ||
+                        (count * width > offset_size &&
+                         !inside(read_uint(entry + 4 + offset_size, offset_size), count * width))))
+        return truncated + " (page " + std::to_string(seen.size()) + " is cut)";
+      const int which = (tag == 273 || tag == 324) ? 0 : (tag == 279 || tag == 325) ? 1 : -1;
+      if (which < 0)
+        continue;
+      if ((width != 2 && width != 4 && width != 8) || count > (std::uintmax_t(1) << 24))
+        return "";
+      std::vector<unsigned char> values(count * width);
+      if (values.size() <= offset_size)
+        std::memcpy(values.data(), entry + 4 + offset_size, values.size());
+      else if (!bytes_at(read_uint(entry + 4 + offset_size, offset_size), values.size(),
+                         values.data()))
+        return truncated;
+      for (std::uintmax_t i = 0; i < count; ++i)
+        arrays[which].push_back(read_uint(values.data() + i * width, width));
+    }
+    for (std::size_t i = 0; i < std::min(arrays[0].size(), arrays[1].size()); ++i)
+      if (!inside(arrays[0][i], arrays[1][i]))
+        return truncated + " (page " + std::to_string(seen.size()) + " is cut)";
+    ifd = read_uint(entries.data() + n_entries * entry_size, offset_size);
+  }
+  return "";
+}
+
+// ITK 5.2 returns a short read without complaint for NIfTI, uncompressed MetaImage, MRC, binary
+// VTK and TIFF stacks (the rest of the buffer stays zero); NRRD checks itself. So the data the
+// header promises is checked against the file before reading. Returns what is wrong, or "".
+std::string check_data_complete(const ImageFile& f) {
+  const std::string reader = f.io->GetNameOfClass();
+  const std::uintmax_t bytes =
+      f.n_voxels() * f.n_components * static_cast<std::uintmax_t>(f.component_size);
+  const auto cut = [&](std::uintmax_t have, std::uintmax_t need) {
+    return have >= need ? std::string()
+                        : truncated + " (" + std::to_string(have) + " of " + std::to_string(need) +
+                              " bytes present)";
+  };
+  if (reader == "NiftiImageIO")
+    return check_nifti_complete(f);
+  if (reader == "TIFFImageIO")
+    return check_tiff_complete(f.filename);
+  if (reader == "MetaImageIO") {
+    const std::optional<MetaHeader> h = read_meta_header(f.filename);
+    const std::optional<fs::path> path = h ? meta_data_path(f, *h) : std::nullopt;
+    if (!h || h->compressed || !path || h->header_size < 0)
+      return "";
+    if (!fs::exists(*path))
+      return "its data file '" + h->data_file + "' does not exist";
+    const std::uintmax_t start =
+        h->data_file == "LOCAL"
+            ? static_cast<std::uintmax_t>(std::max<std::streamoff>(0, h->local_offset))
+            : static_cast<std::uintmax_t>(h->header_size);
+    return cut(file_size_or_zero(*path), start + bytes);
+  }
+  if (reader == "MRCImageIO") {
+    // 1024 header bytes, then nsymbt (at byte 92) bytes of extended header, then the voxels.
+    unsigned char h[96];
+    std::ifstream in(f.filename, std::ios::binary);
+    if (!in.read(reinterpret_cast<char*>(h), sizeof(h)))
+      return truncated;
+    const bool big = f.io->GetByteOrder() == itk::IOByteOrderEnum::BigEndian;
+    const auto extended = load_endian<std::int32_t>(h + 92, big);
+    return cut(file_size_or_zero(f.filename),
+               1024 + static_cast<std::uintmax_t>(std::max(0, extended)) + bytes);
+  }
+  if (reader == "VTKImageIO" && f.io->GetFileType() == itk::IOFileEnum::Binary) {
+    const auto* vtk = dynamic_cast<const itk::VTKImageIO*>(f.io.GetPointer());
+    if (vtk && vtk->GetHeaderSize() > 0)
+      return cut(file_size_or_zero(f.filename), vtk->GetHeaderSize() + bytes);
+  }
+  return "";
+}
+
+// The whole pixel buffer as the file stores it (component type and interleaving untouched).
+std::vector<unsigned char> read_pixels(ImageFile& f) {
+  const std::size_t bytes = f.n_voxels() * f.n_components * f.component_size;
+  std::vector<unsigned char> buffer;
+  try {
+    buffer.resize(bytes);
+  } catch (const std::bad_alloc&) {
+    fail(f.filename, "not enough memory for " + std::to_string(bytes >> 20) + " MiB of pixels");
+  }
+  if (read_compressed_metaimage(f, buffer))
+    return buffer;
+  const std::string problem = check_data_complete(f);
+  if (!problem.empty())
+    fail(f.filename, problem);
+
+  itk::ImageIORegion region(f.n_dims());
+  for (unsigned int d = 0; d < f.n_dims(); ++d) {
+    region.SetIndex(d, 0);
+    region.SetSize(d, f.size[d]);
+  }
+  try {
+    f.io->SetIORegion(region);
+    f.io->Read(buffer.data());
+  } catch (const std::exception&) {
+    const std::string missing = missing_data_file(f.filename);
+    if (!missing.empty())
+      fail(f.filename, "its data file '" + missing + "' does not exist");
+    fail(f.filename, truncated);
+  }
+  return buffer;
+}
+
+// Calls fn(TypeTag<T>{}) with the C++ type of the file's pixel components.
+template <typename F> void with_component_type(const ImageFile& f, F&& fn) {
+  using C = itk::IOComponentEnum;
+  switch (f.component) {
+  case C::UCHAR:
+    return fn(TypeTag<unsigned char>{});
+  case C::CHAR:
+    return fn(TypeTag<signed char>{});
+  case C::USHORT:
+    return fn(TypeTag<unsigned short>{});
+  case C::SHORT:
+    return fn(TypeTag<short>{});
+  case C::UINT:
+    return fn(TypeTag<unsigned int>{});
+  case C::INT:
+    return fn(TypeTag<int>{});
+  case C::ULONG:
+    return fn(TypeTag<unsigned long>{});
+  case C::LONG:
+    return fn(TypeTag<long>{});
+  case C::ULONGLONG:
+    return fn(TypeTag<unsigned long long>{});
+  case C::LONGLONG:
+    return fn(TypeTag<long long>{});
+  case C::FLOAT:
+    return fn(TypeTag<float>{});
+  case C::DOUBLE:
+    return fn(TypeTag<double>{});
+  default:
+    fail(f.filename, "unsupported pixel component type '" +
+                         itk::ImageIOBase::GetComponentTypeAsString(f.component) + "'");
+  }
+}
+
+template <typename T> T load(const unsigned char* data, std::size_t i) {
+  T value;
+  std::memcpy(&value, data + i * sizeof(T), sizeof(T));
+  return value;
+}
+
+std::string voxel_string(const ImageFile& f, std::size_t p, unsigned int n_axes) {
+  std::string s = "(";
+  for (unsigned int d = 0; d < n_axes; ++d) {
+    const std::size_t extent = d < f.n_dims() ? f.size[d] : 1;
+    s += (d ? "," : "") + std::to_string(p % extent);
+    p /= extent;
+  }
+  return s + ")";
+}
+
+// Colour, complex and multi-channel pixels are no label map; say what they are instead.
+void require_scalar_pixels(const ImageFile& f) {
+  using P = itk::IOPixelEnum;
+  if (f.pixel == P::RGB || f.pixel == P::RGBA)
+    fail(f.filename, "holds RGB colour pixels, not labels");
+  if (f.pixel == P::COMPLEX)
+    fail(f.filename, "holds complex values, not labels");
+  if (f.n_components > 1)
+    fail(f.filename, "holds " + std::to_string(f.n_components) +
+                         "-component pixels: not a label map; pass it as fractions");
+}
+
+// A label map for dim has dim axes; further axes must be of size one.
+template <int dim> void require_axes(const ImageFile& f, unsigned int extra_axes = 0) {
+  const unsigned int wanted = dim + extra_axes;
+  if (f.n_dims() == 1)
+    fail(f.filename, "is a 1D image; labelmesh needs 2D or 3D");
+  if (f.n_dims() < wanted)
+    fail(f.filename, "is a " + std::to_string(f.n_dims()) + "D image, but a " +
+                         std::to_string(wanted) + "D image is needed here");
+  for (unsigned int d = wanted; d < f.n_dims(); ++d)
+    if (f.size[d] != 1) {
+      if (dim == 2 && extra_axes == 0 && f.n_dims() == 3)
+        fail(f.filename, "is a 3D image with " + std::to_string(f.size[2]) +
+                             " slices, but a 2D image is needed here");
+      fail(f.filename, "is a " + std::to_string(f.effective_dims()) + "D image (size " +
+                           join(f.size, " x ") + "): not a single label map; pass it as fractions");
+    }
+}
+
+template <int dim> void check_spacing_option(const ReadOptions& options, const std::string& what) {
+  if (!options.spacing)
+    return;
+  const std::vector<double>& s = *options.spacing;
+  if (s.size() != static_cast<std::size_t>(dim))
+    throw Error("invalid spacing override for " + what + ": " + std::to_string(s.size()) +
+                " value(s) given, but the image is " + std::to_string(dim) +
+                "D: give one per axis");
+  for (std::size_t d = 0; d < s.size(); ++d)
+    if (!(s[d] > 0) || !std::isfinite(s[d]))
+      throw Error("invalid spacing override for " + what + ": " + to_string_exact(s[d]) +
+                  " on axis " + std::to_string(d) + " is not a positive number");
+}
+
+// Geometry of the first dim axes; axes of size one beyond them are dropped.
+template <int dim>
+void set_geometry(const ImageFile& f, const ReadOptions& options, LabelVolume<dim>& volume) {
+  for (int d = 0; d < dim; ++d) {
+    volume.size[d] = f.size[d];
+    volume.spacing[d] = f.spacing[d];
+    volume.origin[d] = f.origin[d];
+    for (int e = 0; e < dim; ++e)
+      volume.direction(e, d) = f.direction[d][e];
+  }
+  if (options.spacing) {
+    for (int d = 0; d < dim; ++d)
+      volume.spacing[d] = (*options.spacing)[d];
+  } else {
+    for (int d = 0; d < dim; ++d)
+      if (!(f.spacing[d] > 0) || !std::isfinite(f.spacing[d]))
+        fail(f.filename, "invalid voxel spacing " + to_string_exact(f.spacing[d]) + " on axis " +
+                             std::to_string(d) + "; give a spacing override");
+  }
+  for (int d = 0; d < dim; ++d)
+    if (!std::isfinite(volume.origin[d]))
+      fail(f.filename, "invalid origin");
+  // Like ITK's reader, fall back to the identity for degenerate (or, after dropping an axis,
+  // out-of-plane) directions rather than produce a flattened mesh.
+  const double det = volume.direction.determinant();
+  if (!std::isfinite(det) || std::abs(det) < 1e-6)
+    volume.direction.setIdentity();
+}
+
+// Converts scalar pixels to labels: floats must hold integers, and every value must fit a Label.
+// The first offending voxel is named, so a probability map passed by mistake is easy to spot.
+template <typename T>
+void convert_labels(const ImageFile& f, const unsigned char* data, unsigned int n_axes,
+                    std::vector<Label>& labels) {
+  const std::size_t n = f.n_voxels();
+  labels.resize(n);
+  constexpr Label lo = std::numeric_limits<Label>::min();
+  constexpr Label hi = std::numeric_limits<Label>::max();
+  for (std::size_t p = 0; p < n; ++p) {
+    const T value = load<T>(data, p);
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!(value == std::floor(value)))
+        fail(f.filename, "holds non-integer value " + to_string_exact(value) + " at voxel " +
+                             voxel_string(f, p, n_axes) +
+                             ": not a label map; pass it as fractions");
+      if (static_cast<double>(value) < lo || static_cast<double>(value) > hi)
+        fail(f.filename, "holds value " + to_string_exact(value) + " at voxel " +
+                             voxel_string(f, p, n_axes) + ", outside the 32-bit label range");
+    } else if constexpr (std::numeric_limits<T>::digits > 31) {
+      if ((std::is_signed_v<T> && value < static_cast<T>(lo)) || value > static_cast<T>(hi))
+        fail(f.filename, "holds value " + to_string_exact(value) + " at voxel " +
+                             voxel_string(f, p, n_axes) + ", outside the 32-bit label range");
+    }
+    labels[p] = static_cast<Label>(value);
+  }
+}
+
+void apply_merge(std::vector<Label>& labels, const std::map<Label, Label>& merge) {
+  if (merge.empty())
+    return;
+  // Neighbouring voxels mostly share a label: remember the last lookup.
+  Label last_in = 0, last_out = 0;
+  bool have_last = false;
+  for (Label& l : labels) {
+    if (!have_last || l != last_in) {
+      last_in = l;
+      const auto it = merge.find(l);
+      last_out = it == merge.end() ? l : it->second;
+      have_last = true;
+    }
+    l = last_out;
+  }
+}
+
+// One channel of a buffer as floats: element offset + p * stride for voxel p, which selects an
+// interleaved component (offset m, stride n_channels) or a block along a channel axis (m * n, 1).
+std::vector<float> convert_fraction(const ImageFile& f, const std::vector<unsigned char>& buffer,
+                                    std::size_t n, std::size_t offset, std::size_t stride,
+                                    unsigned int n_axes) {
+  std::vector<float> values(n);
+  with_component_type(f, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    for (std::size_t p = 0; p < n; ++p) {
+      const T value = load<T>(buffer.data(), offset + p * stride);
+      if constexpr (std::is_floating_point_v<T>)
+        if (!std::isfinite(value))
+          fail(f.filename, "holds " + to_string_exact(value) + " at voxel " +
+                               voxel_string(f, p, n_axes) + ": fractions must be finite");
+      values[p] = static_cast<float>(value);
+    }
+  });
+  return values;
+}
+
+bool close(double a, double b) {
+  return std::abs(a - b) <= 1e-5 * (1.0 + std::abs(a) + std::abs(b));
+}
+
+// Fraction files must describe the same voxels; a silent mismatch would mix materials.
+template <int dim>
+void require_same_grid(const ImageFile& first, const ImageFile& other, bool check_spacing) {
+  const std::string files = "fraction files '" + first.filename + "' and '" + other.filename + "'";
+  for (int d = 0; d < dim; ++d)
+    if (first.size[d] != other.size[d])
+      throw Error(files + " differ in size (" + join(first.size, " x ") + " vs " +
+                  join(other.size, " x ") + ")");
+  for (int d = 0; d < dim; ++d) {
+    if (check_spacing && !close(first.spacing[d], other.spacing[d]))
+      throw Error(files + " differ in spacing on axis " + std::to_string(d) + " (" +
+                  to_string_exact(first.spacing[d]) + " vs " + to_string_exact(other.spacing[d]) +
+                  ")");
+    if (!close(first.origin[d], other.origin[d]))
+      throw Error(files + " differ in origin on axis " + std::to_string(d) + " (" +
+                  to_string_exact(first.origin[d]) + " vs " + to_string_exact(other.origin[d]) +
+                  ")");
+    for (int e = 0; e < dim; ++e)
+      if (!close(first.direction[d][e], other.direction[d][e]))
+        throw Error(files + " differ in direction");
+  }
+}
+
+int image_dimension_impl(const std::string& filename) {
+  const ImageFile f = open_image(filename);
+  if (f.n_dims() == 1)
+    fail(filename, "is a 1D image; labelmesh needs 2D or 3D");
+  const unsigned int d = f.effective_dims();
+  if (d == 2)
+    return 2;
+  if (d == 3 || d == 4) // 4D: a channel axis of fractions over a 3D grid
+    return 3;
+  fail(filename, "is a " + std::to_string(d) + "D image; labelmesh needs 2D or 3D");
+}
+
+template <int dim>
+LabelVolume<dim> read_labels_impl(const std::string& filename, const ReadOptions& options) {
+  check_spacing_option<dim>(options, "'" + filename + "'");
+  ImageFile f = open_image(filename);
+  require_scalar_pixels(f);
+  require_axes<dim>(f);
+
+  LabelVolume<dim> volume;
+  set_geometry(f, options, volume);
+  const std::vector<unsigned char> buffer = read_pixels(f);
+  with_component_type(f, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    convert_labels<T>(f, buffer.data(), dim, volume.labels);
+  });
+  apply_merge(volume.labels, options.merge);
+  return volume;
+}
+
+template <int dim>
+LabelVolume<dim> read_fractions_impl(const std::vector<std::string>& files,
+                                     const std::vector<Label>& labels, const ReadOptions& options) {
+  if (files.empty())
+    throw Error("fractions: no files given");
+  if (labels.empty())
+    throw Error("fractions: no material labels given");
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (labels[i] == labels[j])
+        throw Error("fractions: label " + std::to_string(labels[i]) + " is given twice");
+  const std::size_t n_channels = labels.size();
+  if (files.size() != 1 && files.size() != n_channels)
+    throw Error("fractions: " + std::to_string(files.size()) + " files for " +
+                std::to_string(n_channels) +
+                " labels; give one file per label, or one multi-channel file");
+  check_spacing_option<dim>(options, "fractions");
+
+  LabelVolume<dim> volume;
+  std::vector<std::vector<float>> channels;
+  if (files.size() == 1 && n_channels > 1) {
+    // Every channel in one file: interleaved components, or a trailing channel axis.
+    ImageFile f = open_image(files[0]);
+    using P = itk::IOPixelEnum;
+    if (f.pixel == P::RGB || f.pixel == P::RGBA || f.pixel == P::COMPLEX)
+      fail(f.filename, std::string("holds ") + (f.pixel == P::COMPLEX ? "complex" : "RGB colour") +
+                           " pixels, not fractions");
+    const bool interleaved = f.n_components > 1;
+    if (interleaved)
+      require_axes<dim>(f);
+    else
+      require_axes<dim>(f, 1);
+    const std::size_t found = interleaved ? f.n_components : f.size[dim];
+    if (found != n_channels)
+      fail(f.filename, "holds " + std::to_string(found) + " channels, but " +
+                           std::to_string(n_channels) + " labels were given");
+    set_geometry(f, options, volume);
+    const std::size_t n = volume.n_points();
+    const std::vector<unsigned char> buffer = read_pixels(f);
+    for (std::size_t m = 0; m < n_channels; ++m)
+      channels.push_back(interleaved ? convert_fraction(f, buffer, n, m, n_channels, dim)
+                                     : convert_fraction(f, buffer, n, m * n, 1, dim));
+  } else {
+    // One scalar file per material, all on the grid of the first.
+    std::optional<ImageFile> first;
+    for (const std::string& filename : files) {
+      ImageFile f = open_image(filename);
+      using P = itk::IOPixelEnum;
+      if (f.pixel == P::RGB || f.pixel == P::RGBA || f.pixel == P::COMPLEX || f.n_components > 1)
+        fail(f.filename, "fraction files must hold one scalar value per voxel");
+      require_axes<dim>(f);
+      if (!first) {
+        set_geometry(f, options, volume);
+      } else {
+        require_same_grid<dim>(*first, f, !options.spacing);
+      }
+      const std::vector<unsigned char> buffer = read_pixels(f);
+      channels.push_back(convert_fraction(f, buffer, volume.n_points(), 0, 1, dim));
+      f.io = nullptr; // release the reader and its buffers before the next file
+      if (!first)
+        first = std::move(f);
+    }
+  }
+
+  // Materials merged into one label pool their fractions, so labels stays their argmax.
+  for (std::size_t m = 0; m < n_channels; ++m) {
+    const auto it = options.merge.find(labels[m]);
+    const Label label = it == options.merge.end() ? labels[m] : it->second;
+    const auto existing =
+        std::find(volume.fraction_labels.begin(), volume.fraction_labels.end(), label);
+    if (existing == volume.fraction_labels.end()) {
+      volume.fraction_labels.push_back(label);
+      volume.fractions.push_back(std::move(channels[m]));
+    } else {
+      std::vector<float>& sum = volume.fractions[existing - volume.fraction_labels.begin()];
+      for (std::size_t p = 0; p < sum.size(); ++p)
+        sum[p] += channels[m][p];
+      std::vector<float>().swap(channels[m]);
+    }
+  }
+
+  const std::size_t n = volume.n_points();
+  volume.labels.resize(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    std::size_t best = 0;
+    for (std::size_t m = 1; m < volume.fractions.size(); ++m)
+      if (volume.fractions[m][p] > volume.fractions[best][p])
+        best = m;
+    volume.labels[p] = volume.fraction_labels[best];
+  }
+  return volume;
+}
+
+// The last line of defence: whatever ITK or the allocator throws past the checks above still
+// becomes a one-line Error.
+// ITK's warnings (odd MRC header fields, oblique NIfTI frames) would go to stderr as multi-line
+// dumps; they are silenced while reading.
+template <typename F> auto guarded(const std::string& what, F&& f) -> decltype(f()) {
+  struct QuietITK {
+    bool was = itk::Object::GetGlobalWarningDisplay();
+    QuietITK() { itk::Object::GlobalWarningDisplayOff(); }
+    ~QuietITK() { itk::Object::SetGlobalWarningDisplay(was); }
+  } quiet;
+  try {
+    return f();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw Error("cannot read " + what + ": not enough memory");
+  } catch (const itk::ExceptionObject& e) {
+    std::string description = e.GetDescription();
+    std::replace(description.begin(), description.end(), '\n', ' ');
+    throw Error("cannot read " + what + ": " + description);
+  } catch (const std::exception& e) {
+    std::string description = e.what();
+    std::replace(description.begin(), description.end(), '\n', ' ');
+    throw Error("cannot read " + what + ": " + description);
+  }
+}
+
+} // namespace
+
+int image_dimension(const std::string& filename) {
+  return guarded("'" + filename + "'", [&] { return image_dimension_impl(filename); });
+}
+
+template <int dim>
+LabelVolume<dim> read_label_volume(const std::string& filename, const ReadOptions& options) {
+  return guarded("'" + filename + "'", [&] { return read_labels_impl<dim>(filename, options); });
+}
+
+template <int dim>
+LabelVolume<dim> read_fraction_volume(const std::vector<std::string>& files,
+                                      const std::vector<Label>& labels,
+                                      const ReadOptions& options) {
+  return guarded("fractions", [&] { return read_fractions_impl<dim>(files, labels, options); });
+}
+
+template LabelVolume<2> read_label_volume<2>(const std::string&, const ReadOptions&);
+template LabelVolume<3> read_label_volume<3>(const std::string&, const ReadOptions&);
+template LabelVolume<2> read_fraction_volume<2>(const std::vector<std::string>&,
+                                                const std::vector<Label>&, const ReadOptions&);
+template LabelVolume<3> read_fraction_volume<3>(const std::vector<std::string>&,
+                                                const std::vector<Label>&, const ReadOptions&);
+
+} // namespace labelmesh
