@@ -22,9 +22,16 @@ struct MeshingParameters {
   bool mesh_background = false;
   Label background_label = 0;
 
-  // Hermite data from per-material indicators smoothed with a binomial kernel of this many
-  // passes (each pass is [1 2 1]/4 per axis, variance 1/2 voxel^2); 0 gives edge midpoints.
+  // Hermite normals (and, with smoothed_interface_positions, points) come from per-material
+  // indicators smoothed with a binomial kernel of this many passes (each pass is [1 2 1]/4 per
+  // axis, variance 1/2 voxel^2). For fractions the given channels are used as they are.
   unsigned int indicator_smoothing_passes = 1;
+  // Where the interface crosses a material change edge of a label map: at the zero of the
+  // smoothed indicator difference, or (default) at the edge midpoint. Smoothing moves interfaces
+  // into thin and convex regions (a one-voxel sheet loses a third of its volume), while midpoints
+  // keep each material's voxel volume; the smoothed normals make the surface smooth either way.
+  // Soft segmentations always use the crossing of their two leading fractions.
+  bool smoothed_interface_positions = false;
 
   // QEF: singular values below this fraction of the largest are truncated (Lindstrom).
   double qef_truncation = 0.1;

@@ -12,7 +12,8 @@ namespace labelmesh {
 // Calls body(begin, end, thread) on `threads` contiguous ranges covering [0, n).
 template <typename Body>
 void parallel_for_chunks(std::size_t n, unsigned int threads, const Body& body) {
-  threads = std::max(1u, std::min<unsigned int>(threads, static_cast<unsigned int>(std::max<std::size_t>(n, 1))));
+  threads = std::max(
+      1u, std::min<unsigned int>(threads, static_cast<unsigned int>(std::max<std::size_t>(n, 1))));
   if (threads == 1) {
     body(std::size_t(0), n, 0u);
     return;

@@ -7,16 +7,14 @@ namespace labelmesh {
 
 namespace {
 
-template <int dim>
-struct FacetRecord {
+template <int dim> struct FacetRecord {
   std::array<std::uint32_t, dim> sorted;
   std::uint32_t cell;
   bool even; // the cell's outward orientation of this facet is an even permutation of sorted
 };
 
 // Parity of the permutation that sorts a (small) array.
-template <std::size_t n>
-bool sort_with_parity(std::array<std::uint32_t, n>& a) {
+template <std::size_t n> bool sort_with_parity(std::array<std::uint32_t, n>& a) {
   bool even = true;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j + 1 < n - i; ++j)
@@ -29,8 +27,7 @@ bool sort_with_parity(std::array<std::uint32_t, n>& a) {
 
 } // namespace
 
-template <int dim>
-double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
+template <int dim> double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
   const auto& v = mesh.cells[c];
   Matrix<dim> m;
   for (int d = 0; d < dim; ++d)
@@ -38,8 +35,7 @@ double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
   return m.determinant() / (dim == 3 ? 6.0 : 2.0);
 }
 
-template <int dim>
-ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
+template <int dim> ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
   ConformityReport report;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
     if (!(cell_measure(mesh, c) > 0))
@@ -100,10 +96,10 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
     else if (j - i == 1) {
       ++report.boundary_facets;
       const auto it = std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(f, false));
-      const auto match = it != boundary.end() && it->first == f
-                             ? it
-                             : std::lower_bound(boundary.begin(), boundary.end(),
-                                                std::make_pair(f, true));
+      const auto match =
+          it != boundary.end() && it->first == f
+              ? it
+              : std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(f, true));
       if (match == boundary.end() || match->first != f)
         ++report.open_facets;
       else {
@@ -113,8 +109,8 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
       }
     } else {
       const Label a = mesh.materials[facets[i].cell], b = mesh.materials[facets[i + 1].cell];
-      const auto it = std::lower_bound(
-          interface_index.begin(), interface_index.end(), std::make_pair(f, std::size_t(0)));
+      const auto it = std::lower_bound(interface_index.begin(), interface_index.end(),
+                                       std::make_pair(f, std::size_t(0)));
       const bool listed = it != interface_index.end() && it->first == f;
       if (a == b) {
         ++report.interior_facets;
@@ -133,7 +129,8 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
           const bool listed_even = sort_with_parity(listed_facet);
           good = good && listed_even == from.even;
           interface_matched[static_cast<std::size_t>(
-              std::lower_bound(interfaces.begin(), interfaces.end(), std::make_pair(f, listed_even)) -
+              std::lower_bound(interfaces.begin(), interfaces.end(),
+                               std::make_pair(f, listed_even)) -
               interfaces.begin())] = 1;
         }
         if (!good)

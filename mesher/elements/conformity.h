@@ -9,15 +9,15 @@
 namespace labelmesh {
 
 struct ConformityReport {
-  std::size_t non_positive_cells = 0;      // measure <= 0
-  std::size_t over_shared_facets = 0;      // facets shared by more than two cells
-  std::size_t open_facets = 0;             // facets of one cell that are not boundary facets
+  std::size_t non_positive_cells = 0;        // measure <= 0
+  std::size_t over_shared_facets = 0;        // facets shared by more than two cells
+  std::size_t open_facets = 0;               // facets of one cell that are not boundary facets
   std::size_t unmatched_boundary_facets = 0; // listed boundary facets that are not open facets
   std::size_t misoriented_boundary_facets = 0;
-  std::size_t interface_mismatches = 0;    // facets between two materials not listed as interface
-                                           // facets exactly once with the right orientation, or
-                                           // listed ones that are not such facets
-  std::size_t duplicate_vertices = 0;      // distinct vertices at the same position
+  std::size_t interface_mismatches = 0; // facets between two materials not listed as interface
+                                        // facets exactly once with the right orientation, or
+                                        // listed ones that are not such facets
+  std::size_t duplicate_vertices = 0;   // distinct vertices at the same position
   std::size_t unused_vertices = 0;
   std::size_t interior_facets = 0, boundary_facets = 0, interface_facets = 0;
 
@@ -29,11 +29,9 @@ struct ConformityReport {
   std::string summary() const;
 };
 
-template <int dim>
-ConformityReport check_conformity(const SimplexMesh<dim>& mesh);
+template <int dim> ConformityReport check_conformity(const SimplexMesh<dim>& mesh);
 
 // Signed measure (volume or area) of cell c.
-template <int dim>
-double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c);
+template <int dim> double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c);
 
 } // namespace labelmesh

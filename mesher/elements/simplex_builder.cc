@@ -20,8 +20,7 @@ using Index = std::ptrdiff_t;
 // it sits at the centre.
 constexpr std::uint8_t centred_level = 7;
 
-template <int dim>
-double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
+template <int dim> double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
   Matrix<dim> m;
   for (int d = 0; d < dim; ++d)
     m.col(d) = x[d + 1] - x[0];
@@ -29,8 +28,7 @@ double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
 }
 
 // The lattice of leaf grid points and of leaf cells (ghosts included, stored with offset 1).
-template <int dim>
-struct Lattice {
+template <int dim> struct Lattice {
   std::array<std::size_t, dim> n_points, n_cells;
   std::array<std::size_t, dim> point_stride, cell_stride;
   std::size_t total_points = 1, total_cells = 1;
@@ -75,16 +73,14 @@ struct Lattice {
 // An edge unit: the edge from grid point p along +axis (slot axis) or, at the lower box face, the
 // half edge from p to that face (slot dim + axis). A forward slot at the upper box face is the half
 // edge from p to the upper face.
-template <int dim>
-struct Unit {
+template <int dim> struct Unit {
   int axis;
   bool backward;
-  std::int64_t low_apex = -1, high_apex = -1; // grid points, -1 where the box face is
+  std::int64_t low_apex = -1, high_apex = -1;   // grid points, -1 where the box face is
   std::array<std::size_t, 2 * (dim - 1)> cells; // around the edge, counter-clockwise from +axis
 };
 
-template <int dim>
-Unit<dim> make_unit(const Lattice<dim>& lattice, std::size_t p, int slot) {
+template <int dim> Unit<dim> make_unit(const Lattice<dim>& lattice, std::size_t p, int slot) {
   Unit<dim> unit;
   unit.axis = slot % dim;
   unit.backward = slot >= dim;
@@ -136,8 +132,7 @@ std::vector<std::array<std::size_t, dim>> base_facets(const Unit<dim>& unit, int
   }
 }
 
-template <int dim>
-class SimplexBuilder {
+template <int dim> class SimplexBuilder {
 public:
   SimplexBuilder(const LabelVolume<dim>& volume, const MeshingParameters& parameters, PhaseLog& log,
                  SimplexBuildStatistics& statistics)
@@ -163,7 +158,7 @@ public:
 
     log_.begin("hermite data");
     HermiteData<dim> hermite(volume_, octree_, parameters_.indicator_smoothing_passes,
-                             parameters_.threads);
+                             !parameters_.smoothed_interface_positions, parameters_.threads);
     statistics_.n_material_change_edges = hermite.edges().size();
     labels_ = &hermite.point_labels();
     meshed_.assign(labels_->size(), 0);
@@ -202,7 +197,8 @@ private:
         box.pinned_value[d] = (double(volume_.size[d]) - 0.5) * h;
       }
       box.lower[d] = box.pinned[d] ? box.pinned_value[d] : double(octree_.voxel_of(d, real)) * h;
-      box.upper[d] = box.pinned[d] ? box.pinned_value[d] : double(octree_.voxel_of(d, real + 1)) * h;
+      box.upper[d] =
+          box.pinned[d] ? box.pinned_value[d] : double(octree_.voxel_of(d, real + 1)) * h;
     }
     return box;
   }
@@ -213,39 +209,39 @@ private:
     centre_.assign(n, Point<dim>::Zero());
     level_.assign(n, 0);
     std::vector<std::size_t> boundary_cells(std::max(1u, parameters_.threads), 0);
-    parallel_for_chunks(n, parameters_.threads,
-                        [&](std::size_t begin, std::size_t end, unsigned int thread) {
-      CellMinimizer<dim> minimizer(parameters_.qef_truncation, parameters_.cell_margin);
-      for (std::size_t s = begin; s < end; ++s) {
-        const auto box = cell_box(s);
-        const auto c = lattice_.cell_index(s);
-        minimizer.clear();
-        // The cell's edges: for each axis, the 2^(dim-1) edges between corners that are real
-        // grid points.
-        for (int d = 0; d < dim; ++d)
-          for (int corner = 0; corner < (1 << dim); ++corner) {
-            if (corner & (1 << d))
-              continue;
-            std::array<Index, dim> k;
-            bool real = true;
-            for (int e = 0; e < dim; ++e) {
-              k[e] = c[e] - 1 + ((corner >> e) & 1);
-              const Index limit = static_cast<Index>(lattice_.n_points[e]) - (e == d ? 1 : 0);
-              real = real && k[e] >= 0 && k[e] < limit;
-            }
-            if (!real)
-              continue;
-            if (const auto* edge = hermite.find(lattice_.point(k), d))
-              minimizer.add(edge->position, edge->normal);
+    parallel_for_chunks(
+        n, parameters_.threads, [&](std::size_t begin, std::size_t end, unsigned int thread) {
+          CellMinimizer<dim> minimizer(parameters_.qef_truncation, parameters_.cell_margin);
+          for (std::size_t s = begin; s < end; ++s) {
+            const auto box = cell_box(s);
+            const auto c = lattice_.cell_index(s);
+            minimizer.clear();
+            // The cell's edges: for each axis, the 2^(dim-1) edges between corners that are real
+            // grid points.
+            for (int d = 0; d < dim; ++d)
+              for (int corner = 0; corner < (1 << dim); ++corner) {
+                if (corner & (1 << d))
+                  continue;
+                std::array<Index, dim> k;
+                bool real = true;
+                for (int e = 0; e < dim; ++e) {
+                  k[e] = c[e] - 1 + ((corner >> e) & 1);
+                  const Index limit = static_cast<Index>(lattice_.n_points[e]) - (e == d ? 1 : 0);
+                  real = real && k[e] >= 0 && k[e] < limit;
+                }
+                if (!real)
+                  continue;
+                if (const auto* edge = hermite.find(lattice_.point(k), d))
+                  minimizer.add(edge->position, edge->normal);
+              }
+            centre_[s] = box.centre();
+            target_[s] = minimizer.solve(box);
+            if (!minimizer.empty())
+              ++boundary_cells[thread];
+            else
+              level_[s] = centred_level;
           }
-        centre_[s] = box.centre();
-        target_[s] = minimizer.solve(box);
-        if (!minimizer.empty())
-          ++boundary_cells[thread];
-        else
-          level_[s] = centred_level;
-      }
-    });
+        });
     for (auto b : boundary_cells)
       statistics_.n_boundary_cells += b;
   }
@@ -297,21 +293,21 @@ private:
   // those below the threshold.
   double evaluate(const Unit<dim>& unit, int diagonal, std::vector<std::size_t>* bad) const {
     double worst = std::numeric_limits<double>::infinity();
-    for_each_simplex(unit, diagonal, [&](const std::array<std::size_t, dim>& facet,
-                                         std::int64_t apex, bool) {
-      std::array<Point<dim>, dim + 1> x, reference;
-      for (int k = 0; k < dim; ++k) {
-        x[k] = position(facet[k]);
-        reference[k] = centre_[facet[k]];
-      }
-      x[dim] = reference[dim] = point_position(apex);
-      const double ratio = simplex_measure<dim>(x) / simplex_measure<dim>(reference);
-      worst = std::min(worst, ratio);
-      if (bad && ratio < parameters_.min_relative_volume)
-        for (int k = 0; k < dim; ++k)
-          if (level_[facet[k]] < centred_level)
-            bad->push_back(facet[k]);
-    });
+    for_each_simplex(
+        unit, diagonal, [&](const std::array<std::size_t, dim>& facet, std::int64_t apex, bool) {
+          std::array<Point<dim>, dim + 1> x, reference;
+          for (int k = 0; k < dim; ++k) {
+            x[k] = position(facet[k]);
+            reference[k] = centre_[facet[k]];
+          }
+          x[dim] = reference[dim] = point_position(apex);
+          const double ratio = simplex_measure<dim>(x) / simplex_measure<dim>(reference);
+          worst = std::min(worst, ratio);
+          if (bad && ratio < parameters_.min_relative_volume)
+            for (int k = 0; k < dim; ++k)
+              if (level_[facet[k]] < centred_level)
+                bad->push_back(facet[k]);
+        });
     return worst;
   }
 
@@ -337,11 +333,11 @@ private:
     std::vector<std::vector<std::size_t>> bad_per_thread(threads);
     parallel_for_chunks(lattice_.total_points, threads,
                         [&](std::size_t begin, std::size_t end, unsigned int thread) {
-      for (std::size_t p = begin; p < end; ++p)
-        for (int slot = 0; slot < 2 * dim; ++slot)
-          if (unit_exists(p, slot) && touches_meshed(p, slot))
-            settle(p, slot, bad_per_thread[thread]);
-    });
+                          for (std::size_t p = begin; p < end; ++p)
+                            for (int slot = 0; slot < 2 * dim; ++slot)
+                              if (unit_exists(p, slot) && touches_meshed(p, slot))
+                                settle(p, slot, bad_per_thread[thread]);
+                        });
     std::vector<std::size_t> bad;
     for (auto& b : bad_per_thread)
       bad.insert(bad.end(), b.begin(), b.end());
@@ -424,15 +420,15 @@ private:
           continue;
         const Unit<dim> unit = make_unit(lattice_, p, slot);
         const int diagonal = diagonal_[p * 2 * dim + slot];
-        for_each_simplex(unit, diagonal, [&](const std::array<std::size_t, dim>& facet,
-                                             std::int64_t apex, bool) {
-          std::array<std::uint32_t, dim + 1> cell;
-          for (int k = 0; k < dim; ++k)
-            cell[k] = cell_vertex(facet[k]);
-          cell[dim] = static_cast<std::uint32_t>(apex);
-          cells.push_back(cell);
-          materials.push_back((*labels_)[static_cast<std::size_t>(apex)]);
-        });
+        for_each_simplex(unit, diagonal,
+                         [&](const std::array<std::size_t, dim>& facet, std::int64_t apex, bool) {
+                           std::array<std::uint32_t, dim + 1> cell;
+                           for (int k = 0; k < dim; ++k)
+                             cell[k] = cell_vertex(facet[k]);
+                           cell[dim] = static_cast<std::uint32_t>(apex);
+                           cells.push_back(cell);
+                           materials.push_back((*labels_)[static_cast<std::size_t>(apex)]);
+                         });
         const bool low = is_meshed(unit.low_apex), high = is_meshed(unit.high_apex);
         for (const auto& facet : base_facets(unit, diagonal)) {
           // Facets are oriented by their right-hand normal ((b-a) x (c-a) in 3D, (b-a) turned
@@ -447,7 +443,8 @@ private:
           if (unit.low_apex < 0 || unit.high_apex < 0) {
             // Half edge: the base lies on a box face; outward is away from the apex.
             boundary.push_back(unit.backward ? down : up);
-            boundary_ids.push_back(static_cast<BoundaryId>(2 * unit.axis + (unit.backward ? 0 : 1)));
+            boundary_ids.push_back(
+                static_cast<BoundaryId>(2 * unit.axis + (unit.backward ? 0 : 1)));
           } else if (low != high) {
             boundary.push_back(low ? up : down);
             boundary_ids.push_back(label_surface_boundary_id);
@@ -517,8 +514,7 @@ private:
 
 } // namespace
 
-template <int dim>
-unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size) {
+template <int dim> unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size) {
   if (!(size >= 0) || !std::isfinite(size))
     throw Error("--size must be a positive number of world units");
   if (size == 0)

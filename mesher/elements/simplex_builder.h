@@ -21,7 +21,7 @@ namespace labelmesh {
 
 struct SimplexBuildStatistics {
   unsigned int leaf_level = 0;
-  double leaf_size = 0;                 // leaf cell width in world units (geometric mean)
+  double leaf_size = 0; // leaf cell width in world units (geometric mean)
   std::size_t n_leaf_points = 0;
   std::size_t n_material_change_edges = 0;
   std::size_t n_boundary_cells = 0;     // cells with at least one material change edge
@@ -55,7 +55,6 @@ std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
                                         const MeshingParameters& parameters);
 
 // Leaf level for a target size: the power of two of voxels closest to it.
-template <int dim>
-unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size);
+template <int dim> unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size);
 
 } // namespace labelmesh

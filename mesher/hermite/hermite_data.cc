@@ -22,8 +22,8 @@ std::array<std::ptrdiff_t, dim> unravel(std::size_t linear, const std::array<std
 // sign change of f_AB along the voxels of the edge, linearly interpolated, and the normal there.
 template <int dim>
 void locate_interface(const MaterialField<dim>& field, std::array<std::ptrdiff_t, dim> from,
-                      int axis, std::ptrdiff_t steps, Label a, Label b, Point<dim>& position,
-                      Point<dim>& normal) {
+                      int axis, std::ptrdiff_t steps, Label a, Label b, bool midpoint,
+                      Point<dim>& position, Point<dim>& normal) {
   const auto& volume = field.volume();
   double f0, f1;
   Point<dim> g0, g1;
@@ -50,6 +50,8 @@ void locate_interface(const MaterialField<dim>& field, std::array<std::ptrdiff_t
     t = 0.5;
     normal = Point<dim>::Zero();
   }
+  if (midpoint)
+    t = 0.5;
   // Keep crossings off the end points: a crossing at a grid point would give flat elements.
   t = std::clamp(t, 0.02, 0.98);
   for (int d = 0; d < dim; ++d)
@@ -68,7 +70,7 @@ void locate_interface(const MaterialField<dim>& field, std::array<std::ptrdiff_t
 
 template <int dim>
 HermiteData<dim>::HermiteData(const LabelVolume<dim>& volume, const Octree<dim>& octree,
-                              unsigned int smoothing_passes, unsigned int threads)
+                              unsigned int smoothing_passes, bool midpoints, unsigned int threads)
     : volume_(volume), octree_(octree) {
   const auto& n = octree.n_points();
   std::size_t n_points = 1;
@@ -111,8 +113,8 @@ HermiteData<dim>::HermiteData(const LabelVolume<dim>& volume, const Octree<dim>&
           edge.axis = axis;
           edge.lower = a;
           edge.upper = b;
-          locate_interface<dim>(field, voxel_index(index), axis, octree.stride(), a, b, edge.position,
-                           edge.normal);
+          locate_interface<dim>(field, voxel_index(index), axis, octree.stride(), a, b,
+                                midpoints && !volume.has_fractions(), edge.position, edge.normal);
           found[c].push_back(edge);
         }
       }
@@ -129,10 +131,9 @@ HermiteData<dim>::HermiteData(const LabelVolume<dim>& volume, const Octree<dim>&
 template <int dim>
 const MaterialChangeEdge<dim>* HermiteData<dim>::find(std::size_t point, int axis) const {
   const std::size_t key = point * dim + static_cast<std::size_t>(axis);
-  const auto it = std::lower_bound(edges_.begin(), edges_.end(), key,
-                                   [](const MaterialChangeEdge<dim>& e, std::size_t k) {
-                                     return e.key() < k;
-                                   });
+  const auto it =
+      std::lower_bound(edges_.begin(), edges_.end(), key,
+                       [](const MaterialChangeEdge<dim>& e, std::size_t k) { return e.key() < k; });
   return it != edges_.end() && it->key() == key ? &*it : nullptr;
 }
 

@@ -9,12 +9,11 @@
 
 namespace labelmesh {
 
-template <int dim>
-class HermiteData {
+template <int dim> class HermiteData {
 public:
   // Labels of the leaf grid points, x fastest; they are the voxel labels there.
   HermiteData(const LabelVolume<dim>& volume, const Octree<dim>& octree,
-              unsigned int smoothing_passes, unsigned int threads);
+              unsigned int smoothing_passes, bool midpoints, unsigned int threads);
 
   const std::vector<Label>& point_labels() const { return point_labels_; }
   const std::vector<MaterialChangeEdge<dim>>& edges() const { return edges_; }

@@ -18,8 +18,7 @@
 
 namespace labelmesh {
 
-template <int dim>
-class Octree {
+template <int dim> class Octree {
 public:
   using GridIndex = std::array<std::ptrdiff_t, dim>;
 
@@ -32,7 +31,8 @@ public:
 
   // A uniform octree whose leaves all have the given level, over a voxel grid of the given size.
   // Grid points of the leaf level are voxel centres offset[d] + i * 2^level. The offset centres
-  // the leaf lattice in the image, so that the ghost cells at both ends are about half a leaf thick.
+  // the leaf lattice in the image, so that the ghost cells at both ends are about half a leaf
+  // thick.
   Octree(const std::array<std::size_t, dim>& voxels, unsigned int leaf_level) : level_(leaf_level) {
     const std::ptrdiff_t stride = std::ptrdiff_t(1) << leaf_level;
     for (int d = 0; d < dim; ++d) {

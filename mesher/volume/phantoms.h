@@ -1,8 +1,8 @@
 // Synthetic label maps with known geometry: the test set of the pipeline, and the analytic
 // reference for volumes and convergence studies.
 //
-// Every phantom lives in the unit box [-0.5, 0.5]^dim sampled by n voxels per axis (voxel centres at
-// -0.5 + (i + 1/2)/n), so its analytic volumes are in the same units as the mesh.
+// Every phantom lives in the unit box [-0.5, 0.5]^dim sampled by n voxels per axis (voxel centres
+// at -0.5 + (i + 1/2)/n), so its analytic volumes are in the same units as the mesh.
 #pragma once
 
 #include "mesher/volume/label_volume.h"
@@ -19,8 +19,7 @@ LabelVolume<dim> nested_spheres(std::size_t n, double r_core = 0.25, double r_sh
                                 bool fractions = false);
 
 // Analytic measure of a ball (disc in 2D) of radius r.
-template <int dim>
-double ball_measure(double r);
+template <int dim> double ball_measure(double r);
 
 // Four materials (1..4) meeting along a line through the box, tilted against the grid.
 LabelVolume<3> four_materials_along_line(std::size_t n);

@@ -11,8 +11,7 @@
 namespace labelmesh {
 namespace {
 
-template <int dim>
-std::map<Label, double> voxel_volumes(const LabelVolume<dim>& v) {
+template <int dim> std::map<Label, double> voxel_volumes(const LabelVolume<dim>& v) {
   double voxel = 1;
   for (int d = 0; d < dim; ++d)
     voxel *= v.spacing[d];
@@ -22,8 +21,7 @@ std::map<Label, double> voxel_volumes(const LabelVolume<dim>& v) {
   return volumes;
 }
 
-template <int dim>
-std::map<Label, std::size_t> voxel_counts(const LabelVolume<dim>& v) {
+template <int dim> std::map<Label, std::size_t> voxel_counts(const LabelVolume<dim>& v) {
   std::map<Label, std::size_t> counts;
   for (const Label l : v.labels)
     ++counts[l];
@@ -32,7 +30,9 @@ std::map<Label, std::size_t> voxel_counts(const LabelVolume<dim>& v) {
 
 // Valid, conforming, and every meshed region over 1000 voxels within 2% of its voxel volume.
 template <int dim>
-SimplexMesh<dim> expect_valid_mesh(const LabelVolume<dim>& volume, MeshingParameters parameters = {}) {
+SimplexMesh<dim> expect_valid_mesh(const LabelVolume<dim>& volume,
+                                   MeshingParameters parameters = {},
+                                   double volume_tolerance = 0.02) {
   SimplexBuildStatistics statistics;
   const auto mesh = mesh_simplices<dim>(volume, parameters, nullptr, &statistics);
   EXPECT_GT(mesh.n_cells(), 0u);
@@ -44,7 +44,7 @@ SimplexMesh<dim> expect_valid_mesh(const LabelVolume<dim>& volume, MeshingParame
   for (const auto& [label, material] : stats.materials) {
     EXPECT_GT(material.volume, 0);
     if (counts.at(label) > 1000)
-      EXPECT_NEAR(material.volume / volumes.at(label), 1.0, 0.02) << "label " << label;
+      EXPECT_NEAR(material.volume / volumes.at(label), 1.0, volume_tolerance) << "label " << label;
   }
   return mesh;
 }
@@ -57,8 +57,28 @@ TEST(SimplexMesher, NestedSpheresMatchAnalyticVolumes) {
   const double shell = phantoms::ball_measure<3>(0.40) - core;
   EXPECT_NEAR(stats.materials.at(1).volume / core, 1.0, 0.01);
   EXPECT_NEAR(stats.materials.at(2).volume / shell, 1.0, 0.01);
-  // The core's surface is the sphere of radius 0.25.
-  EXPECT_NEAR(stats.interface_areas.at({1, 2}) / (4 * M_PI * 0.25 * 0.25), 1.0, 0.02);
+  // The core's surface is the sphere of radius 0.25: edge midpoints leave it a little bumpy.
+  const double sphere = 4 * M_PI * 0.25 * 0.25;
+  EXPECT_NEAR(stats.interface_areas.at({1, 2}) / sphere, 1.0, 0.05);
+
+  // Interface points at the smoothed indicators' crossing give a smoother surface.
+  MeshingParameters smoothed;
+  smoothed.smoothed_interface_positions = true;
+  const auto smooth = compute_statistics(expect_valid_mesh(volume, smoothed));
+  EXPECT_NEAR(smooth.materials.at(1).volume / core, 1.0, 0.01);
+  EXPECT_NEAR(smooth.materials.at(2).volume / shell, 1.0, 0.01);
+  EXPECT_NEAR(smooth.interface_areas.at({1, 2}) / sphere, 1.0, 0.025);
+  EXPECT_LT(smooth.interface_areas.at({1, 2}), stats.interface_areas.at({1, 2}));
+}
+
+TEST(SimplexMesher, ThinSheetsKeepTheirVolumeAtMidpoints) {
+  // One- and two-voxel sheets: midpoints keep the voxel volume to 2% (smoothing would not).
+  const auto volume = phantoms::thin_sheets(48);
+  const auto mesh = expect_valid_mesh(volume);
+  const auto stats = compute_statistics(mesh);
+  const auto volumes = voxel_volumes(volume);
+  for (const Label l : {1, 2, 3})
+    EXPECT_NEAR(stats.materials.at(l).volume / volumes.at(l), 1.0, 0.02) << "label " << l;
 }
 
 TEST(SimplexMesher, WholeBoxIsMeshedExactly) {
@@ -100,10 +120,11 @@ TEST(SimplexMesher, RandomNoise) {
 
 TEST(SimplexMesher, CoarserLeavesStayValid) {
   MeshingParameters parameters;
+  // Volumes are only promised at the voxel size; coarser leaves stay close.
   parameters.size = 2.0 / 48; // two voxels
-  expect_valid_mesh(phantoms::nested_spheres<3>(48), parameters);
+  expect_valid_mesh(phantoms::nested_spheres<3>(48), parameters, 0.05);
   parameters.size = 4.0 / 48;
-  expect_valid_mesh(phantoms::voronoi_polycrystal(48, 8, 5), parameters);
+  expect_valid_mesh(phantoms::voronoi_polycrystal(48, 8, 5), parameters, 0.10);
 }
 
 TEST(SimplexMesher, MirroredDirectionKeepsOrientation) {

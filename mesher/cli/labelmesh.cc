@@ -1,0 +1,498 @@
+// labelmesh: the command-line tool. `labelmesh mesh IMAGE -o MESH` reads a label map (or a soft
+// segmentation), meshes all its materials at once and writes the mesh, a report and, on request,
+// the interface surfaces. Run `labelmesh --help` for the options; a deal.II ParameterHandler file
+// (--parameters, see parameters/*.prm) sets the same options, and flags override it.
+#include "mesher/elements/conformity.h"
+#include "mesher/elements/mesh_statistics.h"
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/output/atomic_file.h"
+#include "mesher/output/surface_writer.h"
+#include "mesher/output/write_mesh.h"
+#include "mesher/quality/quality_summary.h"
+#include "mesher/report/mesh_report.h"
+#include "mesher/volume/read_label_volume.h"
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace labelmesh {
+namespace {
+
+const char* usage = R"(usage: labelmesh mesh IMAGE -o MESH [options]
+       labelmesh mesh --fractions F1,F2,... --fraction-labels L1,L2,... -o MESH [options]
+
+Meshes every material of a segmented image at once (octree dual contouring for multiple
+materials) into one conforming mesh whose cell material ids are the image's label values.
+
+  IMAGE                 label map: NIfTI, NRRD, MetaImage, MRC, TIFF, VTK (read with ITK)
+  -o, --output MESH     .vtu (VTK), .msh (Gmsh 4.1), .mesh (Medit), .inp (Abaqus)
+  --elements TYPE       tet (3D) or tri (2D); default: by the image's dimension
+  --size S              target edge length in world units (default: the voxel size)
+  --labels L1,L2,...    mesh only these labels (others still bound the mesh)
+  --merge A:B,...       relabel A as B before meshing
+  --mesh-background     also mesh the background label
+  --background L        the background label (default 0)
+  --spacing SX,SY[,SZ]  override the image's voxel size
+  --fractions F1,...    soft segmentation: one fraction image per material (or one 4D image)
+  --fraction-labels L,..  the label of each fraction channel
+  --smoothing N         indicator smoothing passes for Hermite data (default 1; 0 for fractions)
+  --smoothed-positions  place label-map interfaces at the smoothed indicators' crossing
+                        instead of edge midpoints (smoother, but thin regions shrink)
+  --threads N           worker threads (default: all cores; the mesh does not depend on it)
+  --report R.json       statistics and quality report; also writes R.svg (quality histograms)
+  --interfaces P.EXT    one surface per material pair: P_A_B.EXT (.stl, .ply, .obj; 2D: .vtu, .obj)
+  --no-check            skip the conformity check of the finished mesh
+  --parameters F.prm    read options from a deal.II parameter file (flags override it)
+  --quiet               no progress output
+  --help, --version
+)";
+
+struct Options {
+  std::string input;
+  std::vector<std::string> fraction_files;
+  std::vector<Label> fraction_labels;
+  std::string output;
+  std::string elements = "auto";
+  std::string report;
+  std::string interfaces;
+  bool check = true;
+  bool quiet = false;
+  ReadOptions read;
+  MeshingParameters mesh;
+  bool smoothing_given = false;
+};
+
+[[noreturn]] void bad_option(const std::string& message) {
+  throw Error(message);
+}
+
+double parse_number(const std::string& option, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double x = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(x))
+      return x;
+  } catch (const std::exception&) {
+  }
+  bad_option(option + " expects a number, got '" + text + "'");
+}
+
+long parse_integer(const std::string& option, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const long x = std::stol(text, &used);
+    if (used == text.size())
+      return x;
+  } catch (const std::exception&) {
+  }
+  bad_option(option + " expects an integer, got '" + text + "'");
+}
+
+Label parse_label(const std::string& option, const std::string& text) {
+  const long x = parse_integer(option, text);
+  if (x < std::numeric_limits<Label>::min() || x > std::numeric_limits<Label>::max())
+    bad_option(option + ": label " + text + " is out of range");
+  return static_cast<Label>(x);
+}
+
+std::vector<std::string> split(const std::string& text, char separator = ',') {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(text);
+  while (std::getline(in, part, separator)) {
+    part.erase(0, part.find_first_not_of(" \t"));
+    part.erase(part.find_last_not_of(" \t") + 1);
+    if (!part.empty())
+      parts.push_back(part);
+  }
+  return parts;
+}
+
+// Applies one option (from the command line or the parameter file) to the options.
+void apply(Options& o, const std::string& key, const std::string& value) {
+  if (key == "--output")
+    o.output = value;
+  else if (key == "--elements") {
+    if (value != "auto" && value != "tet" && value != "tri" && value != "hex" && value != "quad")
+      bad_option("--elements must be tet, tri, hex or quad, got '" + value + "'");
+    o.elements = value;
+  } else if (key == "--size") {
+    o.mesh.size = parse_number(key, value);
+    if (!(o.mesh.size >= 0))
+      bad_option("--size must be positive, got '" + value + "'");
+  } else if (key == "--labels") {
+    o.mesh.meshed_labels.clear();
+    for (const auto& l : split(value))
+      o.mesh.meshed_labels.insert(parse_label(key, l));
+  } else if (key == "--merge") {
+    o.read.merge.clear();
+    for (const auto& pair : split(value)) {
+      const auto ab = split(pair, ':');
+      if (ab.size() != 2)
+        bad_option("--merge expects A:B pairs, got '" + pair + "'");
+      o.read.merge[parse_label(key, ab[0])] = parse_label(key, ab[1]);
+    }
+  } else if (key == "--background")
+    o.mesh.background_label = parse_label(key, value);
+  else if (key == "--mesh-background")
+    o.mesh.mesh_background = value == "true";
+  else if (key == "--spacing") {
+    std::vector<double> spacing;
+    for (const auto& s : split(value)) {
+      spacing.push_back(parse_number(key, s));
+      if (!(spacing.back() > 0))
+        bad_option("--spacing values must be positive, got '" + s + "'");
+    }
+    if (spacing.empty())
+      bad_option("--spacing expects SX,SY[,SZ]");
+    o.read.spacing = spacing;
+  } else if (key == "--fractions")
+    o.fraction_files = split(value);
+  else if (key == "--fraction-labels") {
+    o.fraction_labels.clear();
+    for (const auto& l : split(value))
+      o.fraction_labels.push_back(parse_label(key, l));
+  } else if (key == "--smoothing") {
+    const long n = parse_integer(key, value);
+    if (n < 0 || n > 4)
+      bad_option("--smoothing must be between 0 and 4, got '" + value + "'");
+    o.mesh.indicator_smoothing_passes = static_cast<unsigned int>(n);
+    o.smoothing_given = true;
+  } else if (key == "--smoothed-positions")
+    o.mesh.smoothed_interface_positions = value == "true";
+  else if (key == "--threads") {
+    const long n = parse_integer(key, value);
+    if (n < 1 || n > 1024)
+      bad_option("--threads must be between 1 and 1024, got '" + value + "'");
+    o.mesh.threads = static_cast<unsigned int>(n);
+  } else if (key == "--report")
+    o.report = value;
+  else if (key == "--interfaces")
+    o.interfaces = value;
+  else if (key == "--qef-truncation") {
+    o.mesh.qef_truncation = parse_number(key, value);
+    if (!(o.mesh.qef_truncation > 0 && o.mesh.qef_truncation < 1))
+      bad_option("QEF truncation must lie in (0, 1)");
+  } else if (key == "--cell-margin") {
+    o.mesh.cell_margin = parse_number(key, value);
+    if (!(o.mesh.cell_margin >= 0 && o.mesh.cell_margin < 0.25))
+      bad_option("cell margin must lie in [0, 0.25)");
+  } else if (key == "--min-relative-volume") {
+    o.mesh.min_relative_volume = parse_number(key, value);
+    if (!(o.mesh.min_relative_volume > 0 && o.mesh.min_relative_volume <= 0.5))
+      bad_option("minimum relative volume must lie in (0, 0.5]");
+  } else if (key == "--check")
+    o.check = value == "true";
+  else
+    bad_option("unknown option '" + key + "' (see labelmesh --help)");
+}
+
+// The parameter file mirrors the flags; see parameters/default.prm.
+void declare(dealii::ParameterHandler& prm) {
+  using dealii::Patterns::Anything;
+  using dealii::Patterns::Bool;
+  prm.enter_subsection("Input");
+  prm.declare_entry("Spacing", "", Anything(), "Override of the voxel size: SX,SY[,SZ]");
+  prm.declare_entry("Labels", "", Anything(), "Labels to mesh (empty: all but the background)");
+  prm.declare_entry("Merge", "", Anything(), "Relabelling before meshing: A:B,C:D");
+  prm.declare_entry("Mesh background", "false", Bool(), "Also mesh the background label");
+  prm.declare_entry("Background label", "0", Anything(), "The background label");
+  prm.declare_entry("Fraction files", "", Anything(), "Soft segmentation: one file per material");
+  prm.declare_entry("Fraction labels", "", Anything(), "The label of each fraction channel");
+  prm.leave_subsection();
+  prm.enter_subsection("Mesh");
+  prm.declare_entry("Elements", "auto", Anything(), "tet, tri (or auto: by image dimension)");
+  prm.declare_entry("Size", "0", Anything(), "Target edge length in world units (0: voxel size)");
+  prm.declare_entry("Indicator smoothing passes", "1", Anything(),
+                    "Binomial smoothing passes of the material indicators for Hermite data");
+  prm.declare_entry("Smoothed interface positions", "false", Bool(),
+                    "Interface points at the smoothed indicators' crossing, not edge midpoints");
+  prm.declare_entry("QEF truncation", "0.1", Anything(),
+                    "Relative eigenvalue threshold of the QEF pseudo-inverse");
+  prm.declare_entry("Cell margin", "0.02", Anything(),
+                    "Fraction of a cell kept free between a minimizer and the cell faces");
+  prm.declare_entry("Minimum relative volume", "0.02", Anything(),
+                    "Smallest element volume, relative to its volume at cell centres");
+  prm.declare_entry("Threads", "0", Anything(), "Worker threads (0: all cores)");
+  prm.leave_subsection();
+  prm.enter_subsection("Output");
+  prm.declare_entry("Report", "", Anything(), "JSON report file (and its .svg histograms)");
+  prm.declare_entry("Interfaces", "", Anything(), "Interface surfaces: PREFIX.EXT");
+  prm.declare_entry("Check conformity", "true", Bool(), "Check conformity of the final mesh");
+  prm.leave_subsection();
+}
+
+void read_parameter_file(Options& o, const std::string& filename) {
+  dealii::ParameterHandler prm;
+  declare(prm);
+  std::ifstream in(filename);
+  if (!in)
+    bad_option("cannot read parameter file '" + filename + "'");
+  try {
+    prm.parse_input(in, filename);
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    // deal.II's messages span lines: keep the informative one.
+    std::string line;
+    std::istringstream lines(what);
+    std::string best;
+    while (std::getline(lines, line))
+      if (line.find("Line") != std::string::npos || line.find("line") != std::string::npos)
+        best += (best.empty() ? "" : " ") + split(line, '\n').front();
+    bad_option("parameter file '" + filename + "': " + (best.empty() ? "cannot be parsed" : best));
+  }
+  const auto set = [&](const std::string& key, const std::string& value, bool always = false) {
+    if (always || !value.empty())
+      apply(o, key, value);
+  };
+  prm.enter_subsection("Input");
+  set("--spacing", prm.get("Spacing"));
+  set("--labels", prm.get("Labels"));
+  set("--merge", prm.get("Merge"));
+  set("--mesh-background", prm.get("Mesh background"), true);
+  set("--background", prm.get("Background label"));
+  set("--fractions", prm.get("Fraction files"));
+  set("--fraction-labels", prm.get("Fraction labels"));
+  prm.leave_subsection();
+  prm.enter_subsection("Mesh");
+  set("--elements", prm.get("Elements"));
+  set("--size", prm.get("Size"));
+  if (prm.get("Indicator smoothing passes") != "1")
+    set("--smoothing", prm.get("Indicator smoothing passes"));
+  set("--smoothed-positions", prm.get("Smoothed interface positions"), true);
+  set("--qef-truncation", prm.get("QEF truncation"));
+  set("--cell-margin", prm.get("Cell margin"));
+  set("--min-relative-volume", prm.get("Minimum relative volume"));
+  if (prm.get("Threads") != "0")
+    set("--threads", prm.get("Threads"));
+  prm.leave_subsection();
+  prm.enter_subsection("Output");
+  set("--report", prm.get("Report"));
+  set("--interfaces", prm.get("Interfaces"));
+  set("--check", prm.get("Check conformity"), true);
+  prm.leave_subsection();
+}
+
+Options parse_command_line(int argc, char** argv) {
+  Options o;
+  o.mesh.threads = std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::pair<std::string, std::string>> flags;
+  std::string parameter_file;
+  static const std::set<std::string> switches = {"--mesh-background", "--no-check", "--quiet",
+                                                 "--smoothed-positions"};
+  for (int i = 2; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "-o")
+      arg = "--output";
+    if (arg.rfind("--", 0) != 0) {
+      if (!o.input.empty())
+        bad_option("more than one input image given ('" + o.input + "', '" + arg + "')");
+      o.input = arg;
+      continue;
+    }
+    std::string value;
+    const auto eq = arg.find('=');
+    if (eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+    } else if (switches.count(arg))
+      value = "true";
+    else {
+      if (i + 1 >= argc)
+        bad_option("option " + arg + " needs a value");
+      value = argv[++i];
+    }
+    if (arg == "--parameters")
+      parameter_file = value;
+    else if (arg == "--quiet")
+      o.quiet = true;
+    else if (arg == "--no-check")
+      flags.emplace_back("--check", "false");
+    else
+      flags.emplace_back(arg, value);
+  }
+  if (!parameter_file.empty())
+    read_parameter_file(o, parameter_file);
+  for (const auto& [key, value] : flags)
+    apply(o, key, value);
+
+  if (o.output.empty())
+    bad_option("no output file given (-o MESH)");
+  if (o.input.empty() && o.fraction_files.empty())
+    bad_option("no input image given");
+  if (!o.input.empty() && !o.fraction_files.empty())
+    bad_option("give either an input image or --fractions, not both");
+  if (!o.fraction_files.empty() || !o.fraction_labels.empty()) {
+    const std::size_t files = o.fraction_files.empty() ? 1 : o.fraction_files.size();
+    if (o.fraction_labels.empty())
+      bad_option("--fractions needs --fraction-labels");
+    if (files > 1 && files != o.fraction_labels.size())
+      bad_option("--fractions gives " + std::to_string(files) + " files but --fraction-labels " +
+                 std::to_string(o.fraction_labels.size()) + " labels");
+    if (!o.smoothing_given)
+      o.mesh.indicator_smoothing_passes = 0; // fractions are already smooth
+  }
+  if (!is_supported_mesh_extension(o.output))
+    bad_option("unknown output format '" + file_extension(o.output) +
+               "' (use .vtu, .msh, .mesh or .inp)");
+  if (o.elements == "hex" || o.elements == "quad")
+    bad_option("--elements " + o.elements + " is not available yet: labelmesh makes tet and tri");
+  return o;
+}
+
+// Fails before any work is done if a file cannot be created where the user asked for it.
+void check_writable(const std::string& filename) {
+  if (!filename.empty())
+    AtomicFile probe(filename); // removed again when it goes out of scope
+}
+
+template <int dim> void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern) {
+  const std::string extension = file_extension(pattern);
+  const std::string stem = pattern.substr(0, pattern.size() - extension.size());
+  std::map<std::pair<Label, Label>, std::vector<std::size_t>> by_pair;
+  for (std::size_t f = 0; f < mesh.interface_facets.size(); ++f)
+    by_pair[{mesh.interface_materials[f][0], mesh.interface_materials[f][1]}].push_back(f);
+  for (const auto& [pair, facets] : by_pair) {
+    std::map<std::uint32_t, std::uint32_t> local;
+    std::vector<Point<dim>> vertices;
+    std::vector<std::array<std::uint32_t, dim>> elements;
+    for (const auto f : facets) {
+      std::array<std::uint32_t, dim> e;
+      for (int k = 0; k < dim; ++k) {
+        const auto v = mesh.interface_facets[f][k];
+        const auto it = local.emplace(v, static_cast<std::uint32_t>(vertices.size()));
+        if (it.second)
+          vertices.push_back(mesh.vertices[v]);
+        e[k] = it.first->second;
+      }
+      elements.push_back(e);
+    }
+    const std::string name =
+        stem + "_" + std::to_string(pair.first) + "_" + std::to_string(pair.second) + extension;
+    if constexpr (dim == 3)
+      write_surface(vertices, elements, name);
+    else {
+      std::vector<std::vector<std::uint32_t>> lines;
+      for (const auto& e : elements)
+        lines.push_back({e[0], e[1]});
+      write_polylines(vertices, lines, name);
+    }
+  }
+}
+
+std::string svg_name(const std::string& report) {
+  const std::string extension = file_extension(report);
+  return report.substr(0, report.size() - extension.size()) + ".svg";
+}
+
+template <int dim> int run(const Options& o) {
+  PhaseLog log(!o.quiet);
+  log.begin("read");
+  const LabelVolume<dim> volume =
+      o.fraction_files.empty() && o.fraction_labels.empty()
+          ? read_label_volume<dim>(o.input, o.read)
+          : read_fraction_volume<dim>(o.fraction_files.empty() ? std::vector<std::string>{o.input}
+                                                               : o.fraction_files,
+                                      o.fraction_labels, o.read);
+  std::ostringstream size;
+  for (int d = 0; d < dim; ++d)
+    size << (d ? " x " : "") << volume.size[d];
+  log.note("image " + size.str() + " voxels");
+
+  MeshReport<dim> report;
+  report.input = o.input.empty() ? o.fraction_files.front() : o.input;
+  report.output = o.output;
+  report.volume = &volume;
+  report.parameters = &o.mesh;
+  const SimplexMesh<dim> mesh = mesh_simplices<dim>(volume, o.mesh, &log, &report.build);
+  report.mesh = &mesh;
+  log.note(std::to_string(mesh.n_cells()) + " cells, " + std::to_string(mesh.n_vertices()) +
+           " vertices");
+
+  log.begin("statistics and quality");
+  report.statistics = compute_statistics(mesh);
+  report.quality = summarize_quality(mesh);
+  if (o.check) {
+    log.begin("conformity check");
+    report.conformity = check_conformity(mesh);
+    if (!report.conformity->ok())
+      throw Error("internal error: the mesh is not conforming (" + report.conformity->summary() +
+                  "); please report this input");
+  }
+  log.begin("write");
+  write_mesh(mesh, o.output);
+  if (!o.interfaces.empty())
+    write_interfaces(mesh, o.interfaces);
+  log.end();
+  report.phases = &log;
+  if (!o.report.empty()) {
+    write_histogram_svg(report.quality, svg_name(o.report));
+    AtomicFile file(o.report);
+    file.stream() << to_json(report);
+    file.commit();
+  }
+  if (!o.quiet)
+    std::cout << to_text(report);
+  return 0;
+}
+
+int main_mesh(int argc, char** argv) {
+  const Options o = parse_command_line(argc, argv);
+  check_writable(o.output);
+  check_writable(o.report);
+  const int dim = o.fraction_files.empty() ? image_dimension(o.input)
+                                           : image_dimension(o.fraction_files.front());
+  const int mesh_dim = dim;
+  std::string elements = o.elements;
+  if (elements == "auto")
+    elements = mesh_dim == 2 ? "tri" : "tet";
+  if (elements == "tri" && mesh_dim != 2)
+    bad_option("--elements tri needs a 2D image (or a 3D image with one slice)");
+  if (elements == "tet" && mesh_dim != 3)
+    bad_option("--elements tet needs a 3D image; this one is 2D (use --elements tri)");
+  return elements == "tri" ? run<2>(o) : run<3>(o);
+}
+
+} // namespace
+} // namespace labelmesh
+
+int main(int argc, char** argv) {
+  using namespace labelmesh;
+  const std::string command = argc > 1 ? argv[1] : "";
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::cout << usage;
+    return 0;
+  }
+  if (command == "--version") {
+    std::cout << "labelmesh 0.1.0\n";
+    return 0;
+  }
+  if (command != "mesh") {
+    std::cerr << usage;
+    std::cerr << "labelmesh: error: "
+              << (command.empty() ? "no command given" : "unknown command '" + command + "'")
+              << "\n";
+    return 2;
+  }
+  try {
+    return main_mesh(argc, argv);
+  } catch (const Error& e) {
+    std::cerr << "labelmesh: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "labelmesh: error: out of memory (try a larger --size)\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    std::replace(what.begin(), what.end(), '\n', ' ');
+    std::cerr << "labelmesh: error: " << what << "\n";
+    return 1;
+  }
+}

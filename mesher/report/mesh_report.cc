@@ -1,0 +1,193 @@
+#include "mesher/report/mesh_report.h"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+namespace labelmesh {
+
+namespace {
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\')
+      out += '\\';
+    if (static_cast<unsigned char>(c) < 0x20)
+      continue;
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string number(double x) {
+  if (!std::isfinite(x))
+    return "null";
+  std::ostringstream s;
+  s.imbue(std::locale::classic());
+  s << std::setprecision(10) << x;
+  return s.str();
+}
+
+template <int dim> double voxel_measure(const LabelVolume<dim>& v) {
+  double m = 1;
+  for (int d = 0; d < dim; ++d)
+    m *= v.spacing[d];
+  return m;
+}
+
+} // namespace
+
+template <int dim> std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume) {
+  std::map<Label, std::size_t> counts;
+  Label last = 0;
+  std::size_t* slot = nullptr;
+  for (const Label l : volume.labels) {
+    if (!slot || l != last) {
+      slot = &counts[l];
+      last = l;
+    }
+    ++*slot;
+  }
+  return counts;
+}
+
+template <int dim> std::string to_json(const MeshReport<dim>& r) {
+  std::ostringstream o;
+  o.imbue(std::locale::classic());
+  const auto& v = *r.volume;
+  o << "{\n  \"labelmesh_report\": 1,\n  \"input\": " << quoted(r.input)
+    << ",\n  \"output\": " << quoted(r.output) << ",\n  \"dimension\": " << dim
+    << ",\n  \"image\": {\"size\": [";
+  for (int d = 0; d < dim; ++d)
+    o << (d ? ", " : "") << v.size[d];
+  o << "], \"spacing\": [";
+  for (int d = 0; d < dim; ++d)
+    o << (d ? ", " : "") << number(v.spacing[d]);
+  o << "], \"origin\": [";
+  for (int d = 0; d < dim; ++d)
+    o << (d ? ", " : "") << number(v.origin[d]);
+  o << "], \"soft_segmentation\": " << (v.has_fractions() ? "true" : "false") << "},\n";
+
+  const auto& p = *r.parameters;
+  o << "  \"parameters\": {\"size\": " << number(p.size)
+    << ", \"mesh_background\": " << (p.mesh_background ? "true" : "false")
+    << ", \"indicator_smoothing_passes\": " << p.indicator_smoothing_passes
+    << ", \"smoothed_interface_positions\": " << (p.smoothed_interface_positions ? "true" : "false")
+    << ", \"qef_truncation\": " << number(p.qef_truncation)
+    << ", \"cell_margin\": " << number(p.cell_margin)
+    << ", \"min_relative_volume\": " << number(p.min_relative_volume)
+    << ", \"threads\": " << p.threads << "},\n";
+
+  const auto& b = r.build;
+  o << "  \"octree\": {\"leaf_level\": " << b.leaf_level
+    << ", \"leaf_size\": " << number(b.leaf_size) << ", \"leaf_grid_points\": " << b.n_leaf_points
+    << ", \"material_change_edges\": " << b.n_material_change_edges
+    << ", \"boundary_cells\": " << b.n_boundary_cells
+    << ", \"minimizers_pulled_for_validity\": " << b.n_pulled_minimizers
+    << ", \"minimizers_pulled_to_centre\": " << b.n_centred_minimizers
+    << ", \"repair_rounds\": " << b.repair_rounds << "},\n";
+
+  const auto& m = *r.mesh;
+  o << "  \"mesh\": {\"vertices\": " << m.n_vertices() << ", \"cells\": " << m.n_cells()
+    << ", \"cell_type\": " << (dim == 3 ? "\"tetrahedron\"" : "\"triangle\"")
+    << ", \"boundary_facets\": " << m.boundary_facets.size()
+    << ", \"interface_facets\": " << m.interface_facets.size()
+    << ", \"total_volume\": " << number(r.statistics.total_volume)
+    << ", \"boundary_area\": " << number(r.statistics.boundary_area) << "},\n";
+
+  const auto counts = count_voxels(v);
+  const double voxel = voxel_measure(v);
+  o << "  \"materials\": [";
+  bool first = true;
+  for (const auto& [label, s] : r.statistics.materials) {
+    const auto it = counts.find(label);
+    const std::size_t n = it == counts.end() ? 0 : it->second;
+    o << (first ? "\n" : ",\n") << "    {\"label\": " << label << ", \"voxels\": " << n
+      << ", \"voxel_volume\": " << number(double(n) * voxel) << ", \"cells\": " << s.cells
+      << ", \"volume\": " << number(s.volume) << ", \"relative_volume_difference\": "
+      << number(n ? s.volume / (double(n) * voxel) - 1 : NAN)
+      << ", \"surface_area\": " << number(s.surface_area) << "}";
+    first = false;
+  }
+  o << "\n  ],\n  \"interfaces\": [";
+  first = true;
+  for (const auto& [pair, area] : r.statistics.interface_areas) {
+    o << (first ? "\n" : ",\n") << "    {\"materials\": [" << pair.first << ", " << pair.second
+      << "], \"area\": " << number(area) << "}";
+    first = false;
+  }
+  o << "\n  ],\n  \"quality\": " << labelmesh::to_json(r.quality);
+  if (r.conformity) {
+    const auto& c = *r.conformity;
+    o << ",\n  \"conformity\": {\"ok\": " << (c.ok() ? "true" : "false")
+      << ", \"non_positive_cells\": " << c.non_positive_cells
+      << ", \"facets_shared_by_more_than_two_cells\": " << c.over_shared_facets
+      << ", \"open_facets\": " << c.open_facets
+      << ", \"interface_mismatches\": " << c.interface_mismatches
+      << ", \"duplicate_vertices\": " << c.duplicate_vertices
+      << ", \"interior_facets\": " << c.interior_facets
+      << ", \"interface_facets\": " << c.interface_facets
+      << ", \"boundary_facets\": " << c.boundary_facets << "}";
+  }
+  o << ",\n  \"phases\": [";
+  first = true;
+  double total = 0;
+  if (r.phases)
+    for (const auto& phase : r.phases->phases()) {
+      o << (first ? "\n" : ",\n") << "    {\"name\": " << quoted(phase.name)
+        << ", \"seconds\": " << number(phase.seconds)
+        << ", \"peak_memory_mib\": " << number(phase.peak_memory_mib) << "}";
+      total += phase.seconds;
+      first = false;
+    }
+  o << "\n  ],\n  \"total_seconds\": " << number(total)
+    << ",\n  \"peak_memory_mib\": " << number(peak_memory_mib()) << "\n}\n";
+  return o.str();
+}
+
+template <int dim> std::string to_text(const MeshReport<dim>& r) {
+  std::ostringstream o;
+  o.imbue(std::locale::classic());
+  o << std::setprecision(4);
+  const auto& m = *r.mesh;
+  o << m.n_cells() << (dim == 3 ? " tetrahedra, " : " triangles, ") << m.n_vertices()
+    << " vertices, " << r.statistics.materials.size() << " materials, leaf size "
+    << r.build.leaf_size << "\n";
+  for (const auto& f : r.quality.figures)
+    if (f.name == "min_dihedral" || f.name == "min_angle" || f.name == "liu_joe" ||
+        f.name == "mean_ratio" || f.name == "edge_ratio")
+      o << "  " << f.name << ": min " << f.min << ", 1st percentile " << f.p01 << ", max " << f.max
+        << "\n";
+  const auto counts = count_voxels(*r.volume);
+  const double voxel = voxel_measure(*r.volume);
+  double worst = 0;
+  Label worst_label = 0;
+  for (const auto& [label, s] : r.statistics.materials) {
+    const auto it = counts.find(label);
+    if (it == counts.end() || it->second <= 1000)
+      continue;
+    const double e = std::abs(s.volume / (double(it->second) * voxel) - 1);
+    if (e >= worst) {
+      worst = e;
+      worst_label = label;
+    }
+  }
+  o << "  largest volume difference to the voxels (regions over 1000 voxels): " << 100 * worst
+    << "% (label " << worst_label << ")\n";
+  if (r.conformity)
+    o << "  conformity: " << (r.conformity->ok() ? "ok" : "FAILED: " + r.conformity->summary())
+      << "\n";
+  return o.str();
+}
+
+template struct MeshReport<2>;
+template struct MeshReport<3>;
+template std::string to_json<2>(const MeshReport<2>&);
+template std::string to_json<3>(const MeshReport<3>&);
+template std::string to_text<2>(const MeshReport<2>&);
+template std::string to_text<3>(const MeshReport<3>&);
+template std::map<Label, std::size_t> count_voxels<2>(const LabelVolume<2>&);
+template std::map<Label, std::size_t> count_voxels<3>(const LabelVolume<3>&);
+
+} // namespace labelmesh
