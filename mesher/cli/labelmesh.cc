@@ -353,7 +353,8 @@ void check_writable(const std::string& filename) {
     AtomicFile probe(filename); // removed again when it goes out of scope
 }
 
-template <int dim> void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern) {
+template <int dim>
+void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern) {
   const std::string extension = file_extension(pattern);
   const std::string stem = pattern.substr(0, pattern.size() - extension.size());
   std::map<std::pair<Label, Label>, std::vector<std::size_t>> by_pair;
@@ -392,7 +393,8 @@ std::string svg_name(const std::string& report) {
   return report.substr(0, report.size() - extension.size()) + ".svg";
 }
 
-template <int dim> int run(const Options& o) {
+template <int dim>
+int run(const Options& o) {
   PhaseLog log(!o.quiet);
   log.begin("read");
   const LabelVolume<dim> volume =

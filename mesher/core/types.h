@@ -14,9 +14,11 @@ namespace labelmesh {
 using Label = std::int32_t;
 
 // Geometry is done in Eigen fixed-size vectors; dim is 2 or 3 everywhere.
-template <int dim> using Point = Eigen::Matrix<double, dim, 1>;
+template <int dim>
+using Point = Eigen::Matrix<double, dim, 1>;
 
-template <int dim> using Matrix = Eigen::Matrix<double, dim, dim>;
+template <int dim>
+using Matrix = Eigen::Matrix<double, dim, dim>;
 
 // Every error a user can cause (bad file, bad option, nothing to mesh) is one of these: the CLI
 // prints what() as one line and exits non-zero.

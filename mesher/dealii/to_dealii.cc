@@ -15,9 +15,11 @@ namespace labelmesh {
 
 namespace {
 
-template <int n> using Key = std::array<std::uint32_t, n>;
+template <int n>
+using Key = std::array<std::uint32_t, n>;
 
-template <int n> struct KeyHash {
+template <int n>
+struct KeyHash {
   std::size_t operator()(const Key<n>& k) const {
     std::uint64_t h = 0x9e3779b97f4a7c15ull;
     for (const std::uint32_t v : k)
@@ -26,7 +28,8 @@ template <int n> struct KeyHash {
   }
 };
 
-template <int n> std::string list(const Key<n>& k) {
+template <int n>
+std::string list(const Key<n>& k) {
   std::string s = "(";
   for (int i = 0; i < n; ++i)
     s += (i ? ", " : "") + std::to_string(k[i]);
@@ -34,7 +37,8 @@ template <int n> std::string list(const Key<n>& k) {
 }
 
 // det(p1 - p0, ..., p_dim - p0) / dim!: the signed measure labelmesh's orientation is defined by.
-template <int dim> double signed_measure(const std::array<const Point<dim>*, dim + 1>& p) {
+template <int dim>
+double signed_measure(const std::array<const Point<dim>*, dim + 1>& p) {
   Matrix<dim> m;
   for (int i = 0; i < dim; ++i)
     m.col(i) = *p[i + 1] - *p[0];
@@ -64,7 +68,8 @@ std::string one_line(const std::string& what) {
 
 } // namespace
 
-template <int dim> void to_dealii(const SimplexMesh<dim>& mesh, dealii::Triangulation<dim>& tria) {
+template <int dim>
+void to_dealii(const SimplexMesh<dim>& mesh, dealii::Triangulation<dim>& tria) {
   const std::size_t n_vertices = mesh.n_vertices(), n_cells = mesh.n_cells();
   if (n_cells == 0)
     throw Error("cannot hand an empty mesh to deal.II");
@@ -181,7 +186,8 @@ template <int dim> void to_dealii(const SimplexMesh<dim>& mesh, dealii::Triangul
   }
 }
 
-template <int dim> SimplexMesh<dim> from_dealii(const dealii::Triangulation<dim>& tria) {
+template <int dim>
+SimplexMesh<dim> from_dealii(const dealii::Triangulation<dim>& tria) {
   SimplexMesh<dim> mesh;
   const auto& vertices = tria.get_vertices();
 

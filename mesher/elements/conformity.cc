@@ -7,14 +7,16 @@ namespace labelmesh {
 
 namespace {
 
-template <int dim> struct FacetRecord {
+template <int dim>
+struct FacetRecord {
   std::array<std::uint32_t, dim> sorted;
   std::uint32_t cell;
   bool even; // the cell's outward orientation of this facet is an even permutation of sorted
 };
 
 // Parity of the permutation that sorts a (small) array.
-template <std::size_t n> bool sort_with_parity(std::array<std::uint32_t, n>& a) {
+template <std::size_t n>
+bool sort_with_parity(std::array<std::uint32_t, n>& a) {
   bool even = true;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j + 1 < n - i; ++j)
@@ -27,7 +29,8 @@ template <std::size_t n> bool sort_with_parity(std::array<std::uint32_t, n>& a) 
 
 } // namespace
 
-template <int dim> double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
+template <int dim>
+double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
   const auto& v = mesh.cells[c];
   Matrix<dim> m;
   for (int d = 0; d < dim; ++d)
@@ -35,7 +38,8 @@ template <int dim> double cell_measure(const SimplexMesh<dim>& mesh, std::size_t
   return m.determinant() / (dim == 3 ? 6.0 : 2.0);
 }
 
-template <int dim> ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
+template <int dim>
+ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
   ConformityReport report;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
     if (!(cell_measure(mesh, c) > 0))

@@ -29,9 +29,11 @@ struct ConformityReport {
   std::string summary() const;
 };
 
-template <int dim> ConformityReport check_conformity(const SimplexMesh<dim>& mesh);
+template <int dim>
+ConformityReport check_conformity(const SimplexMesh<dim>& mesh);
 
 // Signed measure (volume or area) of cell c.
-template <int dim> double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c);
+template <int dim>
+double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c);
 
 } // namespace labelmesh

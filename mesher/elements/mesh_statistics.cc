@@ -17,7 +17,8 @@ double facet_measure(const SimplexMesh<dim>& mesh, const std::array<std::uint32_
                      .norm();
 }
 
-template <int dim> MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh) {
+template <int dim>
+MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh) {
   MeshStatistics s;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
     auto& m = s.materials[mesh.materials[c]];

@@ -20,7 +20,8 @@ struct MeshStatistics {
   double boundary_area = 0;
 };
 
-template <int dim> MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh);
+template <int dim>
+MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh);
 
 // Area (length in 2D) of a facet.
 template <int dim>

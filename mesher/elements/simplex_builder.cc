@@ -20,7 +20,8 @@ using Index = std::ptrdiff_t;
 // it sits at the centre.
 constexpr std::uint8_t centred_level = 7;
 
-template <int dim> double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
+template <int dim>
+double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
   Matrix<dim> m;
   for (int d = 0; d < dim; ++d)
     m.col(d) = x[d + 1] - x[0];
@@ -28,7 +29,8 @@ template <int dim> double simplex_measure(const std::array<Point<dim>, dim + 1>&
 }
 
 // The lattice of leaf grid points and of leaf cells (ghosts included, stored with offset 1).
-template <int dim> struct Lattice {
+template <int dim>
+struct Lattice {
   std::array<std::size_t, dim> n_points, n_cells;
   std::array<std::size_t, dim> point_stride, cell_stride;
   std::size_t total_points = 1, total_cells = 1;
@@ -73,14 +75,16 @@ template <int dim> struct Lattice {
 // An edge unit: the edge from grid point p along +axis (slot axis) or, at the lower box face, the
 // half edge from p to that face (slot dim + axis). A forward slot at the upper box face is the half
 // edge from p to the upper face.
-template <int dim> struct Unit {
+template <int dim>
+struct Unit {
   int axis;
   bool backward;
   std::int64_t low_apex = -1, high_apex = -1;   // grid points, -1 where the box face is
   std::array<std::size_t, 2 * (dim - 1)> cells; // around the edge, counter-clockwise from +axis
 };
 
-template <int dim> Unit<dim> make_unit(const Lattice<dim>& lattice, std::size_t p, int slot) {
+template <int dim>
+Unit<dim> make_unit(const Lattice<dim>& lattice, std::size_t p, int slot) {
   Unit<dim> unit;
   unit.axis = slot % dim;
   unit.backward = slot >= dim;
@@ -132,7 +136,8 @@ std::vector<std::array<std::size_t, dim>> base_facets(const Unit<dim>& unit, int
   }
 }
 
-template <int dim> class SimplexBuilder {
+template <int dim>
+class SimplexBuilder {
 public:
   SimplexBuilder(const LabelVolume<dim>& volume, const MeshingParameters& parameters, PhaseLog& log,
                  SimplexBuildStatistics& statistics)
@@ -514,7 +519,8 @@ private:
 
 } // namespace
 
-template <int dim> unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size) {
+template <int dim>
+unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size) {
   if (!(size >= 0) || !std::isfinite(size))
     throw Error("--size must be a positive number of world units");
   if (size == 0)

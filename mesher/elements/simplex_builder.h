@@ -55,6 +55,7 @@ std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
                                         const MeshingParameters& parameters);
 
 // Leaf level for a target size: the power of two of voxels closest to it.
-template <int dim> unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size);
+template <int dim>
+unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size);
 
 } // namespace labelmesh

@@ -14,7 +14,8 @@ namespace labelmesh {
 using BoundaryId = std::uint32_t;
 inline constexpr BoundaryId label_surface_boundary_id = 6;
 
-template <int dim> struct SimplexMesh {
+template <int dim>
+struct SimplexMesh {
   static constexpr int vertices_per_cell = dim + 1;
 
   std::vector<Point<dim>> vertices;                      // world coordinates

@@ -9,7 +9,8 @@
 
 namespace labelmesh {
 
-template <int dim> class HermiteData {
+template <int dim>
+class HermiteData {
 public:
   // Labels of the leaf grid points, x fastest; they are the voxel labels there.
   HermiteData(const LabelVolume<dim>& volume, const Octree<dim>& octree,

@@ -6,7 +6,8 @@
 
 namespace labelmesh {
 
-template <int dim> struct MaterialChangeEdge {
+template <int dim>
+struct MaterialChangeEdge {
   std::size_t point;   // linear index of the lower end point in the leaf lattice
   int axis;            // the edge runs from `point` one leaf step along `axis`
   Label lower, upper;  // labels at the lower and the upper end point

@@ -14,7 +14,8 @@
 
 namespace labelmesh {
 
-template <int dim> class MaterialField {
+template <int dim>
+class MaterialField {
 public:
   using GridIndex = std::array<std::ptrdiff_t, dim>;
 

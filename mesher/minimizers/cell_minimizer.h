@@ -13,7 +13,8 @@
 
 namespace labelmesh {
 
-template <int dim> struct CellBox {
+template <int dim>
+struct CellBox {
   Point<dim> lower, upper;        // the cell in aligned world coordinates
   std::array<bool, dim> pinned{}; // ghost axes: the minimizer lies on the box face
   Point<dim> pinned_value = Point<dim>::Zero();
@@ -27,7 +28,8 @@ template <int dim> struct CellBox {
   }
 };
 
-template <int dim> class CellMinimizer {
+template <int dim>
+class CellMinimizer {
 public:
   // truncation: relative threshold below which eigenvalues of the QEF matrix are dropped, which
   // keeps the minimizer at the mass point along directions the data do not fix (flat or

@@ -18,7 +18,8 @@
 
 namespace labelmesh {
 
-template <int dim> class Octree {
+template <int dim>
+class Octree {
 public:
   using GridIndex = std::array<std::ptrdiff_t, dim>;
 

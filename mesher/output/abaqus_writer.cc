@@ -16,12 +16,14 @@ std::string set_name(const char* prefix, std::int64_t id) {
   return prefix + (id < 0 ? "M" + std::to_string(-id) : std::to_string(id));
 }
 
-template <int n> std::array<std::uint32_t, n> sorted(std::array<std::uint32_t, n> a) {
+template <int n>
+std::array<std::uint32_t, n> sorted(std::array<std::uint32_t, n> a) {
   std::sort(a.begin(), a.end());
   return a;
 }
 
-template <int n> struct FacetHash {
+template <int n>
+struct FacetHash {
   std::size_t operator()(const std::array<std::uint32_t, n>& a) const {
     std::uint64_t h = 0x9e3779b97f4a7c15ull;
     for (const std::uint32_t v : a)
@@ -31,11 +33,14 @@ template <int n> struct FacetHash {
 };
 
 // Abaqus face k (S1, S2, ...) of a C3D4 / CPS3 element, by 0-based local node numbers.
-template <int dim> constexpr std::array<std::array<int, dim>, dim + 1> abaqus_faces();
-template <> constexpr std::array<std::array<int, 2>, 3> abaqus_faces<2>() {
+template <int dim>
+constexpr std::array<std::array<int, dim>, dim + 1> abaqus_faces();
+template <>
+constexpr std::array<std::array<int, 2>, 3> abaqus_faces<2>() {
   return {{{0, 1}, {1, 2}, {2, 0}}};
 }
-template <> constexpr std::array<std::array<int, 3>, 4> abaqus_faces<3>() {
+template <>
+constexpr std::array<std::array<int, 3>, 4> abaqus_faces<3>() {
   return {{{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}}};
 }
 
@@ -80,7 +85,8 @@ std::vector<std::pair<std::uint32_t, int>> boundary_faces(const SimplexMesh<dim>
 
 } // namespace
 
-template <int dim> void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim>
+void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
   internal::check_mesh_for_output(mesh, filename);
   const auto owners = boundary_faces(mesh, filename);
 

@@ -12,6 +12,7 @@ namespace labelmesh {
 // '-'), an *ELSET ALL_CELLS of all of them, and per boundary id an element-based
 // *SURFACE BOUNDARY_<id> listing (element, face) pairs. Node and element numbers are 1-based:
 // vertex v is node v + 1 and cell c is element c + 1.
-template <int dim> void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename);
+template <int dim>
+void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

@@ -23,7 +23,8 @@ void write_section(internal::TextBuffer& out, const char* keyword, const Simplic
 
 } // namespace
 
-template <int dim> void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim>
+void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename) {
   internal::check_mesh_for_output(mesh, filename);
   AtomicFile file(filename);
   {

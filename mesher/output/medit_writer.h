@@ -9,6 +9,7 @@ namespace labelmesh {
 
 // Vertices carry ref 0; cells (Triangles in 2D, Tetrahedra in 3D) carry ref = label value; boundary
 // facets (Edges in 2D, Triangles in 3D) carry ref = boundary id. Indices are 1-based.
-template <int dim> void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename);
+template <int dim>
+void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

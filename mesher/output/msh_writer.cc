@@ -13,7 +13,8 @@ namespace labelmesh {
 namespace {
 
 // The elements of one gmsh entity: a group of cells or facets that share one id.
-template <int dim> struct Entity {
+template <int dim>
+struct Entity {
   std::int64_t id = 0;                // label value or boundary id
   std::vector<std::uint32_t> members; // cell or facet indices
   Point<dim> lower, upper;            // bounding box of the members' vertices
@@ -68,7 +69,8 @@ void write_physical_tag(internal::TextBuffer& out, std::int64_t id) {
 
 } // namespace
 
-template <int dim> void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim>
+void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename) {
   internal::check_mesh_for_output(mesh, filename);
   for (const Label label : mesh.materials)
     if (label < 0)

@@ -13,6 +13,7 @@ namespace labelmesh {
 // entities without a physical tag: deal.II gives such cells and faces id 0, which is exactly right,
 // and gmsh keeps them when saving only with -save_all (Mesh.SaveAll). Throws Error for a negative
 // label, which no physical tag can carry.
-template <int dim> void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename);
+template <int dim>
+void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

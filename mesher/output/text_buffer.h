@@ -67,7 +67,8 @@ public:
     size_ += n;
   }
 
-  template <typename T> void write_binary(const T& value) {
+  template <typename T>
+  void write_binary(const T& value) {
     static_assert(std::is_trivially_copyable_v<T>);
     write(&value, sizeof(T));
   }

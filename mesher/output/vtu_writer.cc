@@ -17,7 +17,8 @@ bool host_is_little_endian() {
 
 } // namespace
 
-template <int dim> void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim>
+void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename) {
   internal::check_mesh_for_output(mesh, filename);
   constexpr int nv = dim + 1;
   constexpr int vtk_type = dim == 2 ? 5 : 10; // VTK_TRIANGLE, VTK_TETRA

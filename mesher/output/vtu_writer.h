@@ -11,6 +11,7 @@ namespace labelmesh {
 // MaterialID (Int32, the label values). The data is appended raw binary, about a third of the size
 // of ASCII and much faster to read. Boundary facets are not written: VTU has no notion of them,
 // and lower-dimensional cells would overlay the cell faces in every view.
-template <int dim> void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename);
+template <int dim>
+void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

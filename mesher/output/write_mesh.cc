@@ -27,7 +27,8 @@ bool is_supported_mesh_extension(const std::string& filename_or_extension) {
   return extension == ".vtu" || extension == ".msh" || extension == ".mesh" || extension == ".inp";
 }
 
-template <int dim> void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim>
+void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename) {
   const std::string extension = file_extension(filename);
   if (extension == ".vtu")
     write_vtu(mesh, filename);

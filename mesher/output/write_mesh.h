@@ -18,6 +18,7 @@ bool is_supported_mesh_extension(const std::string& filename_or_extension);
 // Writes .vtu (write_vtu), .msh (write_msh), .mesh (write_medit) or .inp (write_abaqus),
 // atomically. Any other extension throws Error("unknown output format '<ext>' (use .vtu, .msh,
 // .mesh or .inp)").
-template <int dim> void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename);
+template <int dim>
+void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

@@ -237,7 +237,8 @@ QualitySummary summarize_triangles(const SimplexMesh<2>& mesh) {
 
 } // namespace
 
-template <int dim> QualitySummary summarize_quality(const SimplexMesh<dim>& mesh) {
+template <int dim>
+QualitySummary summarize_quality(const SimplexMesh<dim>& mesh) {
   if constexpr (dim == 3)
     return summarize_tets(mesh);
   else

@@ -43,7 +43,8 @@ struct QualitySummary {
   const FigureSummary& figure(const std::string& name) const;
 };
 
-template <int dim> QualitySummary summarize_quality(const SimplexMesh<dim>& mesh);
+template <int dim>
+QualitySummary summarize_quality(const SimplexMesh<dim>& mesh);
 
 // How one figure is summarized: thresholds and histogram bins. A histogram with lo == hi takes
 // its range from the data (min, max).

@@ -29,7 +29,8 @@ std::string number(double x) {
   return s.str();
 }
 
-template <int dim> double voxel_measure(const LabelVolume<dim>& v) {
+template <int dim>
+double voxel_measure(const LabelVolume<dim>& v) {
   double m = 1;
   for (int d = 0; d < dim; ++d)
     m *= v.spacing[d];
@@ -38,7 +39,8 @@ template <int dim> double voxel_measure(const LabelVolume<dim>& v) {
 
 } // namespace
 
-template <int dim> std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume) {
+template <int dim>
+std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume) {
   std::map<Label, std::size_t> counts;
   Label last = 0;
   std::size_t* slot = nullptr;
@@ -52,7 +54,8 @@ template <int dim> std::map<Label, std::size_t> count_voxels(const LabelVolume<d
   return counts;
 }
 
-template <int dim> std::string to_json(const MeshReport<dim>& r) {
+template <int dim>
+std::string to_json(const MeshReport<dim>& r) {
   std::ostringstream o;
   o.imbue(std::locale::classic());
   const auto& v = *r.volume;
@@ -146,7 +149,8 @@ template <int dim> std::string to_json(const MeshReport<dim>& r) {
   return o.str();
 }
 
-template <int dim> std::string to_text(const MeshReport<dim>& r) {
+template <int dim>
+std::string to_text(const MeshReport<dim>& r) {
   std::ostringstream o;
   o.imbue(std::locale::classic());
   o << std::setprecision(4);

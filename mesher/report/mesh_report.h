@@ -15,7 +15,8 @@
 
 namespace labelmesh {
 
-template <int dim> struct MeshReport {
+template <int dim>
+struct MeshReport {
   std::string input;
   std::string output;
   const LabelVolume<dim>* volume = nullptr;
@@ -28,12 +29,15 @@ template <int dim> struct MeshReport {
   const PhaseLog* phases = nullptr;
 };
 
-template <int dim> std::string to_json(const MeshReport<dim>& report);
+template <int dim>
+std::string to_json(const MeshReport<dim>& report);
 
 // A short human-readable summary for the terminal.
-template <int dim> std::string to_text(const MeshReport<dim>& report);
+template <int dim>
+std::string to_text(const MeshReport<dim>& report);
 
 // Voxel count of every label in the volume.
-template <int dim> std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume);
+template <int dim>
+std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume);
 
 } // namespace labelmesh

@@ -15,9 +15,9 @@ namespace labelmesh {
 
 template <int dim>
 struct LabelVolume {
-  std::array<std::size_t, dim> size{};  // grid points per axis
-  std::array<double, dim> spacing{};     // voxel size per axis (world units)
-  Point<dim> origin = Point<dim>::Zero(); // world position of grid point 0
+  std::array<std::size_t, dim> size{};             // grid points per axis
+  std::array<double, dim> spacing{};               // voxel size per axis (world units)
+  Point<dim> origin = Point<dim>::Zero();          // world position of grid point 0
   Matrix<dim> direction = Matrix<dim>::Identity(); // columns: world direction of each index axis
 
   std::vector<Label> labels; // x fastest, then y, then z
@@ -41,7 +41,9 @@ struct LabelVolume {
     return index;
   }
 
-  Label operator()(const std::array<std::ptrdiff_t, dim>& i) const { return labels[linear_index(i)]; }
+  Label operator()(const std::array<std::ptrdiff_t, dim>& i) const {
+    return labels[linear_index(i)];
+  }
 
   bool has_fractions() const { return !fractions.empty(); }
 

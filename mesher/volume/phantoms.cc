@@ -8,7 +8,8 @@ namespace labelmesh::phantoms {
 
 namespace {
 
-template <int dim> LabelVolume<dim> unit_box(std::size_t n) {
+template <int dim>
+LabelVolume<dim> unit_box(std::size_t n) {
   LabelVolume<dim> v;
   for (int d = 0; d < dim; ++d) {
     v.size[d] = n;
@@ -19,7 +20,8 @@ template <int dim> LabelVolume<dim> unit_box(std::size_t n) {
   return v;
 }
 
-template <int dim> Point<dim> centre_of(const LabelVolume<dim>& v, std::size_t p) {
+template <int dim>
+Point<dim> centre_of(const LabelVolume<dim>& v, std::size_t p) {
   Point<dim> x;
   for (int d = 0; d < dim; ++d) {
     x[d] = v.origin[d] + double(p % v.size[d]) * v.spacing[d];
@@ -37,7 +39,8 @@ struct Uniform {
 };
 
 // Fraction of the voxel [lo, lo+h]^dim inside the ball of radius r at the origin.
-template <int dim> double ball_fraction(const Point<dim>& lo, double h, double r) {
+template <int dim>
+double ball_fraction(const Point<dim>& lo, double h, double r) {
   // Quick exits by the distance of the voxel's nearest and farthest points.
   double near = 0, far = 0;
   for (int d = 0; d < dim; ++d) {
@@ -81,7 +84,8 @@ template <int dim> double ball_fraction(const Point<dim>& lo, double h, double r
 
 } // namespace
 
-template <int dim> double ball_measure(double r) {
+template <int dim>
+double ball_measure(double r) {
   return dim == 3 ? 4.0 / 3.0 * M_PI * r * r * r : M_PI * r * r;
 }
 

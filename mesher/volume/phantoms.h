@@ -19,7 +19,8 @@ LabelVolume<dim> nested_spheres(std::size_t n, double r_core = 0.25, double r_sh
                                 bool fractions = false);
 
 // Analytic measure of a ball (disc in 2D) of radius r.
-template <int dim> double ball_measure(double r);
+template <int dim>
+double ball_measure(double r);
 
 // Four materials (1..4) meeting along a line through the box, tilted against the grid.
 LabelVolume<3> four_materials_along_line(std::size_t n);

@@ -90,7 +90,8 @@ std::string claimed_format(const std::string& filename) {
   return "";
 }
 
-template <typename T> std::string to_string_exact(T value) {
+template <typename T>
+std::string to_string_exact(T value) {
   if constexpr (std::is_floating_point_v<T>) {
     if (std::isnan(value))
       return "NaN";
@@ -111,7 +112,10 @@ std::string join(const std::vector<std::size_t>& values, const char* separator) 
   return s;
 }
 
-template <typename T> struct TypeTag { using type = T; };
+template <typename T>
+struct TypeTag {
+  using type = T;
+};
 
 // One image file, opened and its header read: axes exactly as the file stores them.
 struct ImageFile {
@@ -423,7 +427,8 @@ bool read_compressed_metaimage(const ImageFile& f, std::vector<unsigned char>& b
   return true;
 }
 
-template <typename T> T load_endian(const unsigned char* p, bool big) {
+template <typename T>
+T load_endian(const unsigned char* p, bool big) {
   unsigned char bytes[sizeof(T)];
   std::memcpy(bytes, p, sizeof(T));
   if (big != host_is_big_endian())
@@ -694,7 +699,8 @@ std::vector<unsigned char> read_pixels(ImageFile& f) {
 }
 
 // Calls fn(TypeTag<T>{}) with the C++ type of the file's pixel components.
-template <typename F> void with_component_type(const ImageFile& f, F&& fn) {
+template <typename F>
+void with_component_type(const ImageFile& f, F&& fn) {
   using C = itk::IOComponentEnum;
   switch (f.component) {
   case C::UCHAR:
@@ -727,7 +733,8 @@ template <typename F> void with_component_type(const ImageFile& f, F&& fn) {
   }
 }
 
-template <typename T> T load(const unsigned char* data, std::size_t i) {
+template <typename T>
+T load(const unsigned char* data, std::size_t i) {
   T value;
   std::memcpy(&value, data + i * sizeof(T), sizeof(T));
   return value;
@@ -756,7 +763,8 @@ void require_scalar_pixels(const ImageFile& f) {
 }
 
 // A label map for dim has dim axes; further axes must be of size one.
-template <int dim> void require_axes(const ImageFile& f, unsigned int extra_axes = 0) {
+template <int dim>
+void require_axes(const ImageFile& f, unsigned int extra_axes = 0) {
   const unsigned int wanted = dim + extra_axes;
   if (f.n_dims() == 1)
     fail(f.filename, "is a 1D image; labelmesh needs 2D or 3D");
@@ -773,7 +781,8 @@ template <int dim> void require_axes(const ImageFile& f, unsigned int extra_axes
     }
 }
 
-template <int dim> void check_spacing_option(const ReadOptions& options, const std::string& what) {
+template <int dim>
+void check_spacing_option(const ReadOptions& options, const std::string& what) {
   if (!options.spacing)
     return;
   const std::vector<double>& s = *options.spacing;
@@ -1035,7 +1044,8 @@ LabelVolume<dim> read_fractions_impl(const std::vector<std::string>& files,
 // becomes a one-line Error.
 // ITK's warnings (odd MRC header fields, oblique NIfTI frames) would go to stderr as multi-line
 // dumps; they are silenced while reading.
-template <typename F> auto guarded(const std::string& what, F&& f) -> decltype(f()) {
+template <typename F>
+auto guarded(const std::string& what, F&& f) -> decltype(f()) {
   struct QuietITK {
     bool was = itk::Object::GetGlobalWarningDisplay();
     QuietITK() { itk::Object::GlobalWarningDisplayOff(); }

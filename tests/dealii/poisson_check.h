@@ -93,7 +93,8 @@ poisson_exactness_error(const dealii::Triangulation<dim>& tria, const dealii::Fu
 
 // The constant-coefficient check for any mesh: u = x + 2y (+ 3z), k = 1. The error is absolute;
 // |u| is up to 6 times the largest coordinate, so scale the tolerance with the mesh.
-template <int dim> double poisson_linear_exactness_error(const dealii::Triangulation<dim>& tria) {
+template <int dim>
+double poisson_linear_exactness_error(const dealii::Triangulation<dim>& tria) {
   const dealii::ScalarFunctionFromFunctionObject<dim> exact([](const dealii::Point<dim>& p) {
     double u = 0;
     for (int d = 0; d < dim; ++d)

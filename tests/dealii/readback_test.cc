@@ -54,7 +54,8 @@ Key key_of(const SimplexMesh<dim>& mesh, const Simplex& simplex) {
   return key;
 }
 
-template <typename Accessor> Key key_of(const Accessor& object) {
+template <typename Accessor>
+Key key_of(const Accessor& object) {
   Key key;
   for (unsigned int v = 0; v < object->n_vertices(); ++v) {
     std::array<double, 3> x{};
@@ -66,7 +67,8 @@ template <typename Accessor> Key key_of(const Accessor& object) {
   return key;
 }
 
-template <int dim> double signed_measure(const std::array<Point<dim>, dim + 1>& x) {
+template <int dim>
+double signed_measure(const std::array<Point<dim>, dim + 1>& x) {
   Matrix<dim> edges;
   for (int i = 0; i < dim; ++i)
     edges.col(i) = x[i + 1] - x[0];
@@ -75,7 +77,8 @@ template <int dim> double signed_measure(const std::array<Point<dim>, dim + 1>& 
 
 // An n^dim lattice of boxes, each cut into dim! positive simplices (Kuhn), with three labels
 // (0 included) in slabs and box-face boundary ids 0 .. 2*dim-1 on the outer facets.
-template <int dim> SimplexMesh<dim> make_lattice_mesh(int n) {
+template <int dim>
+SimplexMesh<dim> make_lattice_mesh(int n) {
   SimplexMesh<dim> mesh;
   const int stride = n + 1;
   const int n_points = dim == 2 ? stride * stride : stride * stride * stride;
@@ -139,7 +142,8 @@ template <int dim> SimplexMesh<dim> make_lattice_mesh(int n) {
   return mesh;
 }
 
-template <int dim> void check_dealii_readback(int n) {
+template <int dim>
+void check_dealii_readback(int n) {
   const SimplexMesh<dim> mesh = make_lattice_mesh<dim>(n);
   TempDir dir;
   const std::string filename = dir.file("mesh.msh");
@@ -221,7 +225,8 @@ std::map<int, std::vector<int>> read_msh22_elements(const std::string& filename)
   return elements;
 }
 
-template <int dim> void check_gmsh_readback(int n) {
+template <int dim>
+void check_gmsh_readback(int n) {
   if (std::system("command -v gmsh > /dev/null 2>&1") != 0)
     GTEST_SKIP() << "gmsh is not on PATH";
   const SimplexMesh<dim> mesh = make_lattice_mesh<dim>(n);

@@ -34,7 +34,8 @@ std::array<std::uint32_t, dim> outward_facet(const std::array<std::uint32_t, dim
 }
 
 // Adds the facets that belong to one cell only, with the box face id from their centre.
-template <int dim> void close_box(SimplexMesh<dim>& m, const Point<dim>& size) {
+template <int dim>
+void close_box(SimplexMesh<dim>& m, const Point<dim>& size) {
   std::map<std::array<std::uint32_t, dim>, std::pair<int, std::array<std::uint32_t, dim>>> faces;
   for (const auto& c : m.cells)
     for (int k = 0; k <= dim; ++k) {
@@ -134,7 +135,8 @@ TetMesh unit_cube() {
 }
 
 // Box face id of a boundary face, from its centre (the box is [0, 1]^dim).
-template <int dim> int box_face(const dealii::Point<dim>& centre) {
+template <int dim>
+int box_face(const dealii::Point<dim>& centre) {
   int id = -1;
   for (int d = 0; d < dim; ++d) {
     if (std::abs(centre[d]) < 1e-12)
@@ -186,7 +188,8 @@ oriented_facets(const SimplexMesh<dim>& m) {
   return list;
 }
 
-template <int dim> void expect_round_trip(const SimplexMesh<dim>& mesh) {
+template <int dim>
+void expect_round_trip(const SimplexMesh<dim>& mesh) {
   dealii::Triangulation<dim> tria;
   to_dealii(mesh, tria);
   const SimplexMesh<dim> back = from_dealii(tria);

@@ -90,7 +90,8 @@ void write(const TImage* image, const std::string& filename, bool compress = fal
   writer->Update();
 }
 
-template <int dim> struct Grid {
+template <int dim>
+struct Grid {
   std::array<std::size_t, dim> size;
   std::array<double, dim> spacing;
   std::array<double, dim> origin;
@@ -140,7 +141,8 @@ void write_labels(const std::string& filename, const Grid<dim>& grid,
 }
 
 // A pattern with every label at several places, distinct along each axis.
-template <int dim> Label pattern(const std::array<std::ptrdiff_t, dim>& i) {
+template <int dim>
+Label pattern(const std::array<std::ptrdiff_t, dim>& i) {
   Label l = static_cast<Label>(7 * i[0] + 3 * i[1]);
   if constexpr (dim == 3)
     l += static_cast<Label>(5 * i[2]);
@@ -370,7 +372,8 @@ TEST(ReadFormats, VtiIsRejectedClearly) {
 }
 
 // Every component type, with values at the edges of what a Label holds.
-template <typename T> void check_component_type(const std::string& name) {
+template <typename T>
+void check_component_type(const std::string& name) {
   SCOPED_TRACE(name);
   const std::string f = temp("type_" + name + ".mha");
   const T low =

@@ -152,7 +152,8 @@ TriMesh make_square() {
 }
 
 // What a reader got back from a file, in the writer's vertex numbering (0-based).
-template <int dim> struct ReadBack {
+template <int dim>
+struct ReadBack {
   std::vector<Point<dim>> vertices;
   std::vector<std::array<std::uint32_t, dim + 1>> cells;
   std::vector<Label> materials;
@@ -185,7 +186,8 @@ void expect_same_volume(const SimplexMesh<dim>& mesh, const ReadBack<dim>& back)
 
 // --- readers -----------------------------------------------------------------------------------
 
-template <int dim> ReadBack<dim> read_vtu(const std::string& filename) {
+template <int dim>
+ReadBack<dim> read_vtu(const std::string& filename) {
   const std::string text = read_file(filename);
   ReadBack<dim> back;
   const std::size_t marker = text.find("<AppendedData encoding=\"raw\">");
@@ -248,7 +250,8 @@ template <int dim> ReadBack<dim> read_vtu(const std::string& filename) {
   return back;
 }
 
-template <int dim> ReadBack<dim> read_medit(const std::string& filename) {
+template <int dim>
+ReadBack<dim> read_medit(const std::string& filename) {
   std::ifstream in(filename);
   ReadBack<dim> back;
   std::string keyword;
@@ -303,7 +306,8 @@ template <int dim> ReadBack<dim> read_medit(const std::string& filename) {
   return back;
 }
 
-template <int dim> ReadBack<dim> read_abaqus(const std::string& filename) {
+template <int dim>
+ReadBack<dim> read_abaqus(const std::string& filename) {
   // C3D4 / CPS3 faces S1, S2, ... by 0-based local node.
   const std::vector<std::vector<int>> faces =
       dim == 3 ? std::vector<std::vector<int>>{{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}}
@@ -386,7 +390,8 @@ template <int dim> ReadBack<dim> read_abaqus(const std::string& filename) {
 }
 
 // MSH 4.1 as gmsh defines it: entities with physical tags, node and element blocks.
-template <int dim> ReadBack<dim> read_msh(const std::string& filename) {
+template <int dim>
+ReadBack<dim> read_msh(const std::string& filename) {
   std::ifstream in(filename);
   ReadBack<dim> back;
   std::string section;
@@ -527,7 +532,8 @@ TEST(OutputTest, TestMeshesAreValid) {
     EXPECT_GT(signed_measure(square, cell), 0);
 }
 
-template <int dim> void check_all_formats(const SimplexMesh<dim>& mesh) {
+template <int dim>
+void check_all_formats(const SimplexMesh<dim>& mesh) {
   TempDir dir;
   for (const std::string name : {"mesh.vtu", "mesh.msh", "mesh.mesh", "mesh.inp"})
     write_mesh(mesh, dir.file(name));

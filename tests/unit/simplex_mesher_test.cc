@@ -11,7 +11,8 @@
 namespace labelmesh {
 namespace {
 
-template <int dim> std::map<Label, double> voxel_volumes(const LabelVolume<dim>& v) {
+template <int dim>
+std::map<Label, double> voxel_volumes(const LabelVolume<dim>& v) {
   double voxel = 1;
   for (int d = 0; d < dim; ++d)
     voxel *= v.spacing[d];
@@ -21,7 +22,8 @@ template <int dim> std::map<Label, double> voxel_volumes(const LabelVolume<dim>&
   return volumes;
 }
 
-template <int dim> std::map<Label, std::size_t> voxel_counts(const LabelVolume<dim>& v) {
+template <int dim>
+std::map<Label, std::size_t> voxel_counts(const LabelVolume<dim>& v) {
   std::map<Label, std::size_t> counts;
   for (const Label l : v.labels)
     ++counts[l];
