@@ -1,0 +1,279 @@
+#!/usr/bin/env bash
+# Bad input end to end: every failure must exit non-zero with exactly one line
+# "labelmesh: error: ..." on stderr (with --quiet; without it, progress lines may precede the
+# error, which must be the last and only error line), never crash, and leave no output file and no
+# temporary file behind. A successful run must leave no temporary file either.
+# Usage: bash bad_input.sh PATH/TO/labelmesh PATH/TO/examples/data
+set -euo pipefail
+source "$(dirname "$0")/lib.bash"
+
+IN=$TMP/in
+mkdir -p "$IN"
+
+# --- generated inputs ------------------------------------------------------------------------
+lmpy - "$IN" <<'EOF'
+import random, struct, sys
+from lmtest import *
+d = sys.argv[1]
+rng = random.Random(1234)
+open(d + '/garbage.nii', 'wb').write(bytes(rng.randrange(256) for _ in range(4096)))
+# Non-integer floats: not a label map.
+write_float32(d + '/float.nii', (8, 8, 8), [0.5 + (i % 3) for i in range(512)])
+# Integer-valued floats but one NaN voxel: still not a label map.
+write_float32(d + '/float_nan.nii', (8, 8, 8), [1.0] * 100 + [float('nan')] + [1.0] * 411)
+# RGB24 pixels.
+write_nifti(d + '/rgb.nii', (8, 8, 8), 128, 24, bytes((i * 37) % 256 for i in range(3 * 512)))
+# Only background.
+write_uint8(d + '/zeros.nii', (16, 16, 16), [0] * 16 ** 3)
+# One voxel, and an 8x8x1 slab (a 2D image for labelmesh).
+write_uint8(d + '/one_voxel.nii', (1, 1, 1), [1])
+write_uint8(d + '/slab.nii', (8, 8, 1), [1] * 64)
+# A header with a zero extent: corrupt.
+write_nifti(d + '/zero_extent.nii', (0, 8, 8), 2, 8, b'')
+# Two touching materials in a small box: quick to mesh.
+write_uint8(d + '/blobs.nii', (24, 24, 24),
+            [1 if (x - 8) ** 2 + (y - 12) ** 2 + (z - 12) ** 2 < 36 else 2 if 12 <= x < 20 and 6 <= y < 18 else 0
+             for z in range(24) for y in range(24) for x in range(24)])
+# Negative labels: fine for .vtu, but gmsh physical tags must be positive.
+write_nifti(d + '/negative.nii', (8, 8, 8), 4, 16,
+            struct.pack('<512h', *[(-5 if i % 8 < 4 else 3) for i in range(512)]))
+EOF
+half=$(($(stat -c %s "$BRODMANN") / 2))
+head -c "$half" "$BRODMANN" >"$IN/truncated.nii.gz"
+printf 'subsection Mesh\n  set Sise = 4\nend\n' >"$IN/unknown_entry.prm"
+printf 'subsection Mesh\n  set Size = 4\n' >"$IN/missing_end.prm"
+printf 'this is not a parameter file\n' >"$IN/garbage.prm"
+
+# --- the checks ------------------------------------------------------------------------------
+CASE=0
+# new_case: a fresh, empty output directory $O (also the working directory of the runs).
+new_case() {
+  CASE=$((CASE + 1))
+  O=$TMP/case$CASE
+  mkdir -p "$O"
+}
+
+listing() { (cd "$1" && find . -mindepth 1 | LC_ALL=C sort); }
+
+# Problems of the last run as a failed run; appends to $problems.
+check_failed_run() {
+  local quiet=$1 before=$2
+  problems=""
+  if [[ $RC -eq 0 ]]; then
+    problems+=" exit code 0;"
+  elif [[ $RC -ge 128 ]]; then
+    problems+=" killed by signal $((RC - 128));"
+  fi
+  if grep -qiE 'terminate called|core dumped|segmentation fault|aborted|what\(\):' "$ERR"; then
+    problems+=" crash message on stderr;"
+  fi
+  local n_lines n_errors
+  n_lines=$(wc -l <"$ERR")
+  n_errors=$(grep -c '^labelmesh: error: ' "$ERR" || true)
+  if [[ $quiet == yes ]]; then
+    if [[ $n_lines -ne 1 || $n_errors -ne 1 ]]; then
+      problems+=" stderr has $n_lines lines (want exactly one 'labelmesh: error:' line);"
+    fi
+  else
+    if [[ $n_errors -ne 1 ]] || ! tail -n 1 "$ERR" | grep -q '^labelmesh: error: '; then
+      problems+=" stderr does not end in exactly one 'labelmesh: error:' line;"
+    fi
+    if grep -qv '^labelmesh: ' "$ERR"; then
+      problems+=" stderr has lines that are neither progress nor the error;"
+    fi
+  fi
+  if [[ -s $OUT ]] && [[ $quiet == yes ]]; then
+    problems+=" stdout is not empty;"
+  fi
+  local after
+  after=$(listing "$O")
+  if [[ $after != "$before" ]]; then
+    problems+=" files left in the output directory: $(comm -13 <(echo "$before") <(echo "$after") | tr '\n' ' ');"
+  fi
+  if find "$O" "$IN" -name '*.tmp*' | grep -q .; then
+    problems+=" temporary files left: $(find "$O" "$IN" -name '*.tmp*' | tr '\n' ' ');"
+  fi
+  if find "$O" "$IN" -name 'core*' | grep -q .; then
+    problems+=" core file;"
+  fi
+}
+
+# expect_error [-v] NAME [MESSAGE_REGEX] -- ARGS...: the run must fail cleanly with --quiet, and
+# with -v also without it (for failures after progress output has started); the error line must
+# match MESSAGE_REGEX (extended regex) if given.
+expect_error() {
+  local verbose=no
+  if [[ $1 == -v ]]; then
+    verbose=yes
+    shift
+  fi
+  local name=$1 regex=""
+  shift
+  if [[ $1 != -- ]]; then
+    regex=$1
+    shift
+  fi
+  shift # --
+  local before all=""
+  before=$(listing "$O")
+  local cmd=$1
+  shift
+  run_lm "$O" "$cmd" --quiet "$@"
+  check_failed_run yes "$before"
+  all+=$problems
+  if [[ -n $regex ]] && ! grep -m1 '^labelmesh: error: ' "$ERR" | grep -qE -- "$regex"; then
+    all+=" error message does not match /$regex/;"
+  fi
+  local quiet_err verbose_err=""
+  quiet_err=$(last_stderr)
+  if [[ $verbose == yes ]]; then
+    run_lm "$O" "$cmd" "$@"
+    check_failed_run no "$before"
+    [[ -z $problems ]] || all+=" (without --quiet)$problems"
+    verbose_err="; without --quiet: [$(last_stderr)]"
+  fi
+  if [[ -z $all ]]; then
+    pass "$name"
+  else
+    fail "$name" "${all# } stderr with --quiet: [$quiet_err]$verbose_err"
+  fi
+}
+
+# expect_error_or_mesh NAME OUTPUT -- ARGS...: a clean error (as above), or success with a
+# non-empty OUTPUT whose report (ARGS must include --report $O/r.json) says conforming.
+expect_error_or_mesh() {
+  local name=$1 output=$2
+  shift 3
+  local before
+  before=$(listing "$O")
+  run_lm "$O" "$@" --quiet
+  if [[ $RC -eq 0 ]]; then
+    if [[ -s $output ]] && lmpy -c "
+import sys; from lmtest import report
+r = report('$O/r.json'); sys.exit(0 if r['mesh']['cells'] > 0 and r['conformity']['ok'] else 1)" &&
+      ! find "$O" -name '*.tmp*' | grep -q .; then
+      pass "$name (meshed)"
+    else
+      fail "$name" "exit 0 but no valid mesh or report, or temporary files left"
+    fi
+    return
+  fi
+  check_failed_run yes "$before"
+  if [[ -z $problems ]]; then
+    pass "$name (clean error)"
+  else
+    fail "$name" "${problems# } stderr: [$(last_stderr)]"
+  fi
+}
+
+# Input files.
+new_case
+expect_error "missing input" "missing\.nii" -- mesh "$IN/missing.nii" -o "$O/x.vtu"
+new_case
+expect_error -v "truncated .nii.gz" "truncated" -- mesh "$IN/truncated.nii.gz" -o "$O/x.vtu"
+new_case
+expect_error -v "garbage bytes named .nii" "garbage\.nii" -- mesh "$IN/garbage.nii" -o "$O/x.vtu"
+new_case
+expect_error -v "NIfTI header with a zero extent" "zero_extent\.nii" -- \
+  mesh "$IN/zero_extent.nii" -o "$O/x.vtu"
+new_case
+expect_error -v "float NIfTI with non-integer values" "non-integer" -- \
+  mesh "$IN/float.nii" -o "$O/x.vtu"
+new_case
+expect_error -v "float NIfTI with a NaN voxel" "float_nan\.nii" -- \
+  mesh "$IN/float_nan.nii" -o "$O/x.vtu"
+new_case
+expect_error -v "RGB NIfTI" "RGB" -- mesh "$IN/rgb.nii" -o "$O/x.vtu"
+new_case
+expect_error -v "background only" "background" -- mesh "$IN/zeros.nii" -o "$O/x.vtu"
+new_case
+expect_error "a directory as input" -- mesh "$DATA" -o "$O/x.vtu"
+new_case
+expect_error_or_mesh "1x1x1 voxel" "$O/x.vtu" -- \
+  mesh "$IN/one_voxel.nii" -o "$O/x.vtu" --report "$O/r.json"
+new_case
+expect_error_or_mesh "8x8x1 slab" "$O/x.vtu" -- mesh "$IN/slab.nii" -o "$O/x.vtu" --report "$O/r.json"
+new_case
+expect_error "8x8x1 slab with --elements tet" "tet" -- \
+  mesh "$IN/slab.nii" -o "$O/x.vtu" --elements tet
+
+# Options.
+new_case
+expect_error -v "--size 1e9" "size" -- mesh "$BRODMANN" -o "$O/x.vtu" --size 1e9
+new_case
+expect_error "--size -3" "size" -- mesh "$BRODMANN" -o "$O/x.vtu" --size -3
+new_case
+expect_error "--size abc" "size" -- mesh "$BRODMANN" -o "$O/x.vtu" --size abc
+new_case
+expect_error "--size nan" "size" -- mesh "$BRODMANN" -o "$O/x.vtu" --size nan
+new_case
+expect_error "--threads 0" "threads" -- mesh "$BRODMANN" -o "$O/x.vtu" --threads 0
+new_case
+expect_error "unknown option" "frobnicate" -- mesh "$BRODMANN" -o "$O/x.vtu" --frobnicate
+new_case
+expect_error "option without its value" "output" -- mesh "$BRODMANN" -o
+new_case
+expect_error "no output given" "output" -- mesh "$BRODMANN"
+new_case
+expect_error "unknown output extension .xyz" "xyz" -- mesh "$BRODMANN" -o "$O/x.xyz"
+new_case
+expect_error "unwritable output /proc/x.vtu" "/proc/x\.vtu" -- mesh "$BRODMANN" -o /proc/x.vtu
+new_case
+expect_error "output in a missing directory" "nodir" -- mesh "$BRODMANN" -o "$O/nodir/x.vtu"
+new_case
+mkdir "$O/dir.vtu"
+expect_error -v "output is a directory" "dir\.vtu" -- mesh "$IN/blobs.nii" -o "$O/dir.vtu"
+new_case
+expect_error "report in a missing directory" "nodir" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --report "$O/nodir/r.json"
+new_case
+mkdir "$O/r.json"
+expect_error -v "report path is a directory (no mesh left behind)" "r\.json" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --report "$O/r.json"
+new_case
+expect_error -v "interfaces in a missing directory (no mesh left behind)" "nodir" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --interfaces "$O/nodir/p.stl"
+new_case
+expect_error -v "interfaces with an unknown extension (no mesh left behind)" "xyz" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --interfaces "$O/p.xyz"
+new_case
+expect_error -v "--labels with a label not in the image" "99" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --size 4 --labels 1,99
+new_case
+expect_error "--elements tri on a 3D image" "tri" -- mesh "$BRODMANN" -o "$O/x.vtu" --elements tri
+new_case
+expect_error -v "negative labels into .msh" "negative" -- mesh "$IN/negative.nii" -o "$O/x.msh"
+new_case
+expect_error "--parameters: missing file" "nofile\.prm" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --parameters "$IN/nofile.prm"
+# A malformed parameter file: name the file, and no deal.II internals (source file names, stack
+# frames) in the message.
+for prm in unknown_entry missing_end garbage; do
+  new_case
+  expect_error "--parameters: malformed ($prm.prm)" "$prm\\.prm" -- \
+    mesh "$BRODMANN" -o "$O/x.vtu" --parameters "$IN/$prm.prm"
+  run_lm "$O" mesh "$BRODMANN" -o "$O/x.vtu" --quiet --parameters "$IN/$prm.prm"
+  if grep -qE 'parameter_handler\.cc|dealii::|#[0-9]+ |in function' "$ERR"; then
+    fail "--parameters: readable message for $prm.prm" "deal.II internals in: $(last_stderr)"
+  else
+    pass "--parameters: readable message for $prm.prm"
+  fi
+done
+new_case
+expect_error -v "unknown command" "frobnicate" -- frobnicate "$BRODMANN"
+
+# A successful run leaves its outputs and nothing else.
+new_case
+run_lm "$O" mesh "$BRODMANN" -o "$O/ok.vtu" --size 4 --quiet --report "$O/ok.json" \
+  --interfaces "$O/if.stl"
+if [[ $RC -ne 0 ]]; then
+  fail "successful run" "exit $RC: $(last_stderr)"
+elif find "$O" -name '*.tmp*' | grep -q .; then
+  fail "successful run leaves no temporary files" "$(find "$O" -name '*.tmp*' | tr '\n' ' ')"
+elif [[ ! -s $O/ok.vtu || ! -s $O/ok.json || ! -s $O/ok.svg ]] || ! ls "$O"/if_*.stl >/dev/null; then
+  fail "successful run writes mesh, report, svg and interfaces" "$(find "$O" -maxdepth 1 | head | tr "\n" " ")"
+else
+  pass "successful run leaves no temporary files"
+fi
+
+finish

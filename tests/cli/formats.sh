@@ -1,0 +1,215 @@
+#!/usr/bin/env bash
+# Every output format end to end on the Brodmann atlas at --size 4: .vtu .msh .mesh .inp agree
+# with the report (cell and vertex counts, material labels), gmsh reads the .msh and .mesh back
+# (when installed), --interfaces writes valid binary STL files, --report writes its .svg.
+# Usage: bash formats.sh PATH/TO/labelmesh PATH/TO/examples/data
+set -euo pipefail
+source "$(dirname "$0")/lib.bash"
+
+W=$TMP/work
+mkdir -p "$W/if"
+
+for ext in vtu msh mesh inp; do
+  extra=()
+  [[ $ext == vtu ]] && extra=(--interfaces "$W/if/P.stl")
+  run_lm "$W" mesh "$BRODMANN" -o "$W/b.$ext" --size 4 --quiet --report "$W/r_$ext.json" "${extra[@]}"
+  if [[ $RC -ne 0 ]]; then
+    fail "mesh brodmann into .$ext" "exit $RC: $(last_stderr)"
+  elif [[ ! -s $W/b.$ext || ! -s $W/r_$ext.json ]]; then
+    fail "mesh brodmann into .$ext" "b.$ext or its report is missing or empty"
+  else
+    pass "mesh brodmann into .$ext (file and report non-empty)"
+  fi
+done
+
+# check_format NAME EXT PYTHON: runs PYTHON with r (the report of that run), labels (its material
+# labels), path (the mesh file); PYTHON calls fail(...) on a mismatch.
+check_format() {
+  local name=$1 ext=$2 code=$3
+  if [[ ! -s $W/b.$ext ]]; then
+    fail "$name" "b.$ext was not written"
+    return
+  fi
+  local out
+  if out=$(lmpy - "$W/b.$ext" "$W/r_$ext.json" "$BRODMANN" 2>&1 <<EOF
+import sys
+from lmtest import *
+path, r = sys.argv[1], report(sys.argv[2])
+labels = set(report_labels(r))
+cells, vertices = r['mesh']['cells'], r['mesh']['vertices']
+$code
+EOF
+  ); then
+    pass "$name"
+  else
+    fail "$name" "$out"
+  fi
+}
+
+check_format "report: materials are the image's labels but 0" vtu '
+image = nifti_labels(sys.argv[3]) - {0}
+if labels != image:
+    fail("report labels %s, image labels %s" % (sorted(labels), sorted(image)))
+if r["mesh"]["cell_type"] != "tetrahedron" or cells <= 0:
+    fail("cell_type %s, %d cells" % (r["mesh"]["cell_type"], cells))
+if sum(m["cells"] for m in r["materials"]) != cells:
+    fail("material cells do not add up to mesh.cells")
+'
+
+check_format ".msh: tets, nodes and physical tags match the report" msh '
+m = parse_msh41(path)
+if m["elements"].get(4, 0) != cells:
+    fail("%d tetrahedra in the .msh, report mesh.cells %d" % (m["elements"].get(4, 0), cells))
+if m["nodes"] != vertices:
+    fail("%d nodes, report says %d vertices" % (m["nodes"], vertices))
+if m["elements"].get(2, 0) != r["mesh"]["boundary_facets"]:
+    fail("%d triangles, report says %d boundary facets" % (m["elements"].get(2, 0), r["mesh"]["boundary_facets"]))
+tags = set()
+for (dim, tag), phys in m["entity_tags"].items():
+    if dim == 3:
+        if (dim, tag) in m["element_entities"] and len(phys) != 1:
+            fail("volume entity %d has physical tags %s (want exactly one)" % (tag, phys))
+        tags.update(phys)
+if tags != labels:
+    fail("volume physical tags %s, report labels %s" % (sorted(tags), sorted(labels)))
+'
+
+check_format ".mesh (Medit): tetrahedra, vertices and refs match the report" mesh '
+m = parse_medit(path)
+n, refs = m.get("Tetrahedra", (0, set()))
+if n != cells:
+    fail("%d tetrahedra, report mesh.cells %d" % (n, cells))
+if m["Vertices"][0] != vertices:
+    fail("%d vertices, report says %d" % (m["Vertices"][0], vertices))
+if refs != labels:
+    fail("tetrahedron refs %s, report labels %s" % (sorted(refs), sorted(labels)))
+if m.get("Triangles", (0,))[0] != r["mesh"]["boundary_facets"]:
+    fail("%d boundary triangles, report says %d" % (m.get("Triangles", (0,))[0], r["mesh"]["boundary_facets"]))
+'
+
+check_format ".inp (Abaqus): elements, nodes and element sets match the report" inp '
+nodes, elsets, types = parse_inp(path)
+if sum(elsets.values()) != cells:
+    fail("%d elements, report mesh.cells %d" % (sum(elsets.values()), cells))
+if nodes != vertices:
+    fail("%d nodes, report says %d vertices" % (nodes, vertices))
+if types != {"C3D4"}:
+    fail("element types %s" % types)
+want = {"MAT_%d" % l for l in labels}
+if set(elsets) != want:
+    fail("element sets %s, want %s" % (sorted(elsets), sorted(want)))
+'
+
+check_format ".vtu: points, tetrahedra and MaterialID match the report" vtu '
+n_points, n_cells, a = parse_vtu(path)
+if n_cells != cells or n_points != vertices:
+    fail("%d points / %d cells, report %d / %d" % (n_points, n_cells, vertices, cells))
+if set(a["types"]) != {10} or len(a["types"]) != cells:
+    fail("cell types %s" % set(a["types"]))
+if len(a["connectivity"]) != 4 * cells or a["offsets"][-1] != 4 * cells:
+    fail("connectivity is not 4 per cell")
+if max(a["connectivity"]) >= n_points or min(a["connectivity"]) < 0:
+    fail("connectivity index out of range")
+if set(a["MaterialID"]) != labels:
+    fail("MaterialID values %s, report labels %s" % (sorted(set(a["MaterialID"])), sorted(labels)))
+'
+
+# The four runs made the same mesh.
+if lmpy - "$W" <<'EOF'; then
+import sys
+from lmtest import report
+d = sys.argv[1]
+counts = {ext: (report('%s/r_%s.json' % (d, ext))['mesh']['cells'],
+                report('%s/r_%s.json' % (d, ext))['mesh']['vertices']) for ext in ('vtu', 'msh', 'mesh', 'inp')}
+if len(set(counts.values())) != 1:
+    print(counts)
+    sys.exit(1)
+EOF
+  pass "all formats hold the same mesh"
+else
+  fail "all formats hold the same mesh" "cell/vertex counts differ between the runs"
+fi
+
+# gmsh reads the files back.
+if command -v gmsh >/dev/null; then
+  for ext in msh mesh; do
+    name="gmsh reads b.$ext and finds as many tetrahedra as the report"
+    if [[ ! -s $W/b.$ext ]]; then
+      fail "$name" "b.$ext missing"
+      continue
+    fi
+    rc=0
+    (cd "$W" && gmsh "b.$ext" -0 -o "g_$ext.msh" -format msh22) >"$W/gmsh_$ext.log" 2>&1 || rc=$?
+    if [[ $rc -ne 0 ]] || grep -q '^Error' "$W/gmsh_$ext.log"; then
+      fail "$name" "gmsh exit $rc: $(grep -m3 '^Error' "$W/gmsh_$ext.log" || tail -n 3 "$W/gmsh_$ext.log")"
+      continue
+    fi
+    if out=$(lmpy - "$W/g_$ext.msh" "$W/r_$ext.json" 2>&1 <<'EOF'
+import sys
+from lmtest import parse_msh22_counts, report
+n = parse_msh22_counts(sys.argv[1]).get(4, 0)
+want = report(sys.argv[2])['mesh']['cells']
+if n != want:
+    print('gmsh wrote %d tetrahedra, report mesh.cells %d' % (n, want))
+    sys.exit(1)
+EOF
+    ); then
+      pass "$name"
+    else
+      fail "$name" "$out"
+    fi
+  done
+else
+  echo "SKIP: gmsh is not on PATH"
+fi
+
+# --interfaces P.stl: one valid binary STL per material pair of the report.
+if out=$(lmpy - "$W/if" "$W/r_vtu.json" 2>&1 <<'EOF'
+import os, re, sys
+from lmtest import *
+d, r = sys.argv[1], report(sys.argv[2])
+labels = set(report_labels(r))
+files = sorted(os.listdir(d))
+pairs = set()
+total = 0
+for f in files:
+    m = re.fullmatch(r'P_(-?\d+)_(-?\d+)\.stl', f)
+    if not m:
+        fail('unexpected file %s' % f)
+    a, b = int(m.group(1)), int(m.group(2))
+    if not a < b or a not in labels or b not in labels:
+        fail('%s: pair (%d, %d) is not two materials of the report in order' % (f, a, b))
+    total += check_binary_stl(os.path.join(d, f))
+    pairs.add((a, b))
+want = {tuple(i['materials']) for i in r['interfaces']}
+if not pairs:
+    fail('no interface files written')
+if pairs != want:
+    fail('interface files for %s, report interfaces %s' % (sorted(pairs - want), sorted(want - pairs)))
+if total != r['mesh']['interface_facets']:
+    fail('%d triangles in the STL files, report interface_facets %d' % (total, r['mesh']['interface_facets']))
+print('%d interface files' % len(files))
+EOF
+); then
+  pass "--interfaces: $out, valid binary STL, pairs and triangles match the report"
+else
+  fail "--interfaces writes P_A_B.stl files" "$out"
+fi
+
+# --report R.json also writes R.svg.
+for ext in vtu msh mesh inp; do
+  svg=$W/r_$ext.svg
+  if [[ -s $svg ]] && grep -q '<svg' "$svg" && grep -q '</svg>' "$svg"; then
+    pass "report r_$ext.json has its r_$ext.svg"
+  else
+    fail "report r_$ext.json has its r_$ext.svg" "missing, empty or not SVG"
+  fi
+done
+
+if find "$W" -name '*.tmp*' | grep -q .; then
+  fail "no temporary files left" "$(find "$W" -name '*.tmp*' | head -3 | tr '\n' ' ')"
+else
+  pass "no temporary files left"
+fi
+
+finish
