@@ -15,6 +15,9 @@
 #include <deal.II/base/parameter_handler.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -229,6 +232,32 @@ void declare(dealii::ParameterHandler& prm) {
   prm.leave_subsection();
 }
 
+// deal.II exceptions carry a page of context (source line, stack trace); the user needs the
+// "Additional information" part, on one line.
+std::string dealii_message(const std::string& what) {
+  std::string text = what;
+  const auto info = text.find("Additional information:");
+  if (info != std::string::npos)
+    text = text.substr(info + std::string("Additional information:").size());
+  else if (const auto line = text.find("Line <"); line != std::string::npos)
+    text = text.substr(line);
+  else
+    return "cannot be parsed (is every subsection closed with 'end'?)";
+  for (const char* stop : {"Stacktrace:", "#0 "})
+    if (const auto end = text.find(stop); end != std::string::npos)
+      text = text.substr(0, end);
+  std::string out;
+  for (const char c : text)
+    if (std::isspace(static_cast<unsigned char>(c))) {
+      if (!out.empty() && out.back() != ' ')
+        out += ' ';
+    } else
+      out += c;
+  while (!out.empty() && out.back() == ' ')
+    out.pop_back();
+  return out.empty() ? "cannot be parsed" : out;
+}
+
 void read_parameter_file(Options& o, const std::string& filename) {
   dealii::ParameterHandler prm;
   declare(prm);
@@ -238,15 +267,7 @@ void read_parameter_file(Options& o, const std::string& filename) {
   try {
     prm.parse_input(in, filename);
   } catch (const std::exception& e) {
-    std::string what = e.what();
-    // deal.II's messages span lines: keep the informative one.
-    std::string line;
-    std::istringstream lines(what);
-    std::string best;
-    while (std::getline(lines, line))
-      if (line.find("Line") != std::string::npos || line.find("line") != std::string::npos)
-        best += (best.empty() ? "" : " ") + split(line, '\n').front();
-    bad_option("parameter file '" + filename + "': " + (best.empty() ? "cannot be parsed" : best));
+    bad_option("parameter file '" + filename + "': " + dealii_message(e.what()));
   }
   const auto set = [&](const std::string& key, const std::string& value, bool always = false) {
     if (always || !value.empty())
@@ -349,12 +370,31 @@ Options parse_command_line(int argc, char** argv) {
 
 // Fails before any work is done if a file cannot be created where the user asked for it.
 void check_writable(const std::string& filename) {
-  if (!filename.empty())
-    AtomicFile probe(filename); // removed again when it goes out of scope
+  if (filename.empty())
+    return;
+  std::error_code ec;
+  if (std::filesystem::is_directory(filename, ec))
+    throw Error("cannot write " + filename + ": it is a directory");
+  AtomicFile probe(filename); // removed again when it goes out of scope
 }
 
+// The files of one run: either all of them are written, or none is left behind.
+class OutputFiles {
+public:
+  void written(const std::string& filename) { files_.push_back(filename); }
+  void keep() { files_.clear(); }
+  ~OutputFiles() {
+    for (const auto& f : files_)
+      std::remove(f.c_str());
+  }
+
+private:
+  std::vector<std::string> files_;
+};
+
 template <int dim>
-void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern) {
+void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern,
+                      OutputFiles& outputs) {
   const std::string extension = file_extension(pattern);
   const std::string stem = pattern.substr(0, pattern.size() - extension.size());
   std::map<std::pair<Label, Label>, std::vector<std::size_t>> by_pair;
@@ -385,6 +425,7 @@ void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern) 
         lines.push_back({e[0], e[1]});
       write_polylines(vertices, lines, name);
     }
+    outputs.written(name);
   }
 }
 
@@ -429,26 +470,46 @@ int run(const Options& o) {
                   "); please report this input");
   }
   log.begin("write");
+  OutputFiles outputs;
   write_mesh(mesh, o.output);
+  outputs.written(o.output);
   if (!o.interfaces.empty())
-    write_interfaces(mesh, o.interfaces);
+    write_interfaces(mesh, o.interfaces, outputs);
   log.end();
   report.phases = &log;
   if (!o.report.empty()) {
     write_histogram_svg(report.quality, svg_name(o.report));
+    outputs.written(svg_name(o.report));
     AtomicFile file(o.report);
     file.stream() << to_json(report);
     file.commit();
   }
+  outputs.keep();
   if (!o.quiet)
     std::cout << to_text(report);
   return 0;
+}
+
+bool image_dimension_hint_2d(const Options& o) {
+  return (o.fraction_files.empty() ? image_dimension(o.input)
+                                   : image_dimension(o.fraction_files.front())) == 2;
 }
 
 int main_mesh(int argc, char** argv) {
   const Options o = parse_command_line(argc, argv);
   check_writable(o.output);
   check_writable(o.report);
+  if (!o.report.empty())
+    check_writable(svg_name(o.report));
+  if (!o.interfaces.empty()) {
+    const std::string extension = file_extension(o.interfaces);
+    const bool known = image_dimension_hint_2d(o) ? extension == ".vtu" || extension == ".obj"
+                                                  : is_supported_surface_extension(o.interfaces);
+    if (!known)
+      bad_option("unknown interface format '" + extension +
+                 "' (use .stl, .ply or .obj; in 2D .vtu or .obj)");
+    check_writable(o.interfaces);
+  }
   const int dim = o.fraction_files.empty() ? image_dimension(o.input)
                                            : image_dimension(o.fraction_files.front());
   const int mesh_dim = dim;
@@ -477,10 +538,9 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (command != "mesh") {
-    std::cerr << usage;
     std::cerr << "labelmesh: error: "
               << (command.empty() ? "no command given" : "unknown command '" + command + "'")
-              << "\n";
+              << " (usage: labelmesh mesh IMAGE -o MESH [options]; see labelmesh --help)\n";
     return 2;
   }
   try {

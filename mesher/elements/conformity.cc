@@ -1,33 +1,11 @@
 #include "mesher/elements/conformity.h"
 
+#include "mesher/elements/facet_buckets.h"
+
 #include <algorithm>
 #include <sstream>
 
 namespace labelmesh {
-
-namespace {
-
-template <int dim>
-struct FacetRecord {
-  std::array<std::uint32_t, dim> sorted;
-  std::uint32_t cell;
-  bool even; // the cell's outward orientation of this facet is an even permutation of sorted
-};
-
-// Parity of the permutation that sorts a (small) array.
-template <std::size_t n>
-bool sort_with_parity(std::array<std::uint32_t, n>& a) {
-  bool even = true;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j + 1 < n - i; ++j)
-      if (a[j] > a[j + 1]) {
-        std::swap(a[j], a[j + 1]);
-        even = !even;
-      }
-  return even;
-}
-
-} // namespace
 
 template <int dim>
 double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
@@ -40,109 +18,87 @@ double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
 
 template <int dim>
 ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
+  using Facet = std::array<std::uint32_t, dim>;
   ConformityReport report;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
     if (!(cell_measure(mesh, c) > 0))
       ++report.non_positive_cells;
 
-  // Outward facets of each cell: the facet opposite vertex k, ordered so that its right-hand
-  // normal points away from vertex k.
-  std::vector<FacetRecord<dim>> facets;
-  facets.reserve(mesh.n_cells() * (dim + 1));
-  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
-    const auto& v = mesh.cells[c];
-    for (int k = 0; k <= dim; ++k) {
-      std::array<std::uint32_t, dim> f;
-      int j = 0;
-      for (int i = 0; i <= dim; ++i)
-        if (i != k)
-          f[j++] = v[i];
-      // The facet opposite vertex k of a positive simplex, vertices in cell order, is outward
-      // for even k and inward for odd k (in 2D and 3D alike).
-      const bool even = sort_with_parity(f);
-      const bool flip = k % 2 == 1;
-      facets.push_back({f, static_cast<std::uint32_t>(c), flip ? !even : even});
-    }
-  }
-  std::sort(facets.begin(), facets.end(), [](const auto& a, const auto& b) {
-    return a.sorted < b.sorted || (a.sorted == b.sorted && a.cell < b.cell);
-  });
+  // Every cell's facets, outward oriented: the facet opposite vertex k, in cell order, is outward
+  // for even k; odd k swap two vertices.
+  const FacetBuckets<dim> cells(mesh.n_vertices(), mesh.n_cells() * (dim + 1),
+                                [&](std::size_t i, Facet& f, std::uint32_t& item) {
+                                  const std::size_t c = i / (dim + 1);
+                                  const int k = static_cast<int>(i % (dim + 1));
+                                  int j = 0;
+                                  for (int v = 0; v <= dim; ++v)
+                                    if (v != k)
+                                      f[j++] = mesh.cells[c][v];
+                                  if (k % 2 == 1)
+                                    std::swap(f[0], f[1]);
+                                  item = static_cast<std::uint32_t>(c);
+                                });
+  const FacetBuckets<dim> boundary(mesh.n_vertices(), mesh.boundary_facets.size(),
+                                   [&](std::size_t i, Facet& f, std::uint32_t& item) {
+                                     f = mesh.boundary_facets[i];
+                                     item = static_cast<std::uint32_t>(i);
+                                   });
+  const FacetBuckets<dim> interfaces(mesh.n_vertices(), mesh.interface_facets.size(),
+                                     [&](std::size_t i, Facet& f, std::uint32_t& item) {
+                                       f = mesh.interface_facets[i];
+                                       item = static_cast<std::uint32_t>(i);
+                                     });
+  std::vector<char> boundary_matched(mesh.boundary_facets.size(), 0);
+  std::vector<char> interface_matched(mesh.interface_facets.size(), 0);
 
-  // Listed boundary and interface facets, sorted, with their orientation parity.
-  const auto list = [](const auto& input) {
-    std::vector<std::pair<std::array<std::uint32_t, dim>, bool>> out;
-    for (auto f : input) {
-      const bool even = sort_with_parity(f);
-      out.emplace_back(f, even);
-    }
-    std::sort(out.begin(), out.end());
-    return out;
-  };
-  const auto boundary = list(mesh.boundary_facets);
-  auto interfaces = list(mesh.interface_facets);
-  std::vector<char> boundary_matched(boundary.size(), 0), interface_matched(interfaces.size(), 0);
-  // Orientation of listed interface facets is from the smaller label to the larger.
-  std::vector<std::pair<std::array<std::uint32_t, dim>, std::size_t>> interface_index;
-  for (std::size_t i = 0; i < mesh.interface_facets.size(); ++i) {
-    auto f = mesh.interface_facets[i];
-    sort_with_parity(f);
-    interface_index.emplace_back(f, i);
-  }
-  std::sort(interface_index.begin(), interface_index.end());
-
-  for (std::size_t i = 0; i < facets.size();) {
-    std::size_t j = i + 1;
-    while (j < facets.size() && facets[j].sorted == facets[i].sorted)
-      ++j;
-    const auto& f = facets[i].sorted;
-    if (j - i > 2)
-      ++report.over_shared_facets;
-    else if (j - i == 1) {
-      ++report.boundary_facets;
-      const auto it = std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(f, false));
-      const auto match =
-          it != boundary.end() && it->first == f
-              ? it
-              : std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(f, true));
-      if (match == boundary.end() || match->first != f)
-        ++report.open_facets;
-      else {
-        boundary_matched[static_cast<std::size_t>(match - boundary.begin())] = 1;
-        if (match->second != facets[i].even)
-          ++report.misoriented_boundary_facets;
-      }
-    } else {
-      const Label a = mesh.materials[facets[i].cell], b = mesh.materials[facets[i + 1].cell];
-      const auto it = std::lower_bound(interface_index.begin(), interface_index.end(),
-                                       std::make_pair(f, std::size_t(0)));
-      const bool listed = it != interface_index.end() && it->first == f;
-      if (a == b) {
-        ++report.interior_facets;
-        if (listed)
-          ++report.interface_mismatches;
-      } else {
-        ++report.interface_facets;
-        bool good = listed && (it + 1 == interface_index.end() || (it + 1)->first != f);
-        if (good) {
-          const std::size_t k = it->second;
-          const auto& pair = mesh.interface_materials[k];
-          good = pair[0] == std::min(a, b) && pair[1] == std::max(a, b);
-          // Listed orientation must be outward from the smaller label's cell.
-          const auto& from = mesh.materials[facets[i].cell] == pair[0] ? facets[i] : facets[i + 1];
-          auto listed_facet = mesh.interface_facets[k];
-          const bool listed_even = sort_with_parity(listed_facet);
-          good = good && listed_even == from.even;
-          interface_matched[static_cast<std::size_t>(
-              std::lower_bound(interfaces.begin(), interfaces.end(),
-                               std::make_pair(f, listed_even)) -
-              interfaces.begin())] = 1;
+  for (std::size_t v = 0; v < cells.n_vertices(); ++v)
+    for (auto e = cells.begin(v); e != cells.end(v);) {
+      auto group_end = e + 1;
+      while (group_end != cells.end(v) && group_end->rest == e->rest)
+        ++group_end;
+      Facet f;
+      f[0] = static_cast<std::uint32_t>(v);
+      std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
+      const auto n = group_end - e;
+      if (n > 2)
+        ++report.over_shared_facets;
+      else if (n == 1) {
+        ++report.boundary_facets;
+        const auto [lo, hi] = boundary.find(f);
+        if (lo == hi)
+          ++report.open_facets;
+        else {
+          for (auto b = lo; b != hi; ++b)
+            boundary_matched[b->item] = 1;
+          if (hi - lo > 1)
+            ++report.unmatched_boundary_facets;
+          if (lo->even != e->even)
+            ++report.misoriented_boundary_facets;
         }
-        if (!good)
-          ++report.interface_mismatches;
+      } else {
+        const Label a = mesh.materials[e->item], b = mesh.materials[(e + 1)->item];
+        const auto [lo, hi] = interfaces.find(f);
+        if (a == b) {
+          ++report.interior_facets;
+          if (lo != hi)
+            ++report.interface_mismatches;
+        } else {
+          ++report.interface_facets;
+          bool good = hi - lo == 1;
+          if (good) {
+            interface_matched[lo->item] = 1;
+            const auto& pair = mesh.interface_materials[lo->item];
+            // Listed facets point from the smaller label into the larger one: outward of the
+            // smaller label's cell.
+            const auto& from = mesh.materials[e->item] == pair[0] ? *e : *(e + 1);
+            good = pair[0] == std::min(a, b) && pair[1] == std::max(a, b) && lo->even == from.even;
+          }
+          if (!good)
+            ++report.interface_mismatches;
+        }
       }
+      e = group_end;
     }
-    i = j;
-  }
   for (const char m : boundary_matched)
     if (!m)
       ++report.unmatched_boundary_facets;

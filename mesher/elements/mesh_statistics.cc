@@ -1,9 +1,9 @@
 #include "mesher/elements/mesh_statistics.h"
 
 #include "mesher/elements/conformity.h"
+#include "mesher/elements/facet_buckets.h"
 
 #include <algorithm>
-#include <unordered_map>
 
 namespace labelmesh {
 
@@ -35,33 +35,27 @@ MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh) {
     s.materials[pair[1]].surface_area += a;
   }
   // The material of each boundary facet is that of the one cell it bounds.
-  const auto key = [](std::array<std::uint32_t, dim> f) {
-    std::sort(f.begin(), f.end());
-    std::uint64_t h = 1469598103934665603ull;
-    for (const auto v : f)
-      h = (h ^ v) * 1099511628211ull;
-    return h;
-  };
-  std::unordered_map<std::uint64_t, std::size_t> boundary;
-  boundary.reserve(mesh.boundary_facets.size());
-  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
-    boundary.emplace(key(mesh.boundary_facets[f]), f);
-  for (std::size_t c = 0; c < mesh.n_cells() && !boundary.empty(); ++c)
+  using Facet = std::array<std::uint32_t, dim>;
+  const FacetBuckets<dim> boundary(mesh.n_vertices(), mesh.boundary_facets.size(),
+                                   [&](std::size_t i, Facet& f, std::uint32_t& item) {
+                                     f = mesh.boundary_facets[i];
+                                     item = static_cast<std::uint32_t>(i);
+                                   });
+  for (std::size_t c = 0; c < mesh.n_cells() && !mesh.boundary_facets.empty(); ++c)
     for (int k = 0; k <= dim; ++k) {
-      std::array<std::uint32_t, dim> f;
+      Facet f;
       int j = 0;
       for (int i = 0; i <= dim; ++i)
         if (i != k)
           f[j++] = mesh.cells[c][i];
-      const auto it = boundary.find(key(f));
-      if (it == boundary.end())
+      const std::uint32_t smallest = *std::min_element(f.begin(), f.end());
+      if (boundary.begin(smallest) == boundary.end(smallest))
         continue;
-      auto sorted_listed = mesh.boundary_facets[it->second];
-      std::sort(sorted_listed.begin(), sorted_listed.end());
-      std::sort(f.begin(), f.end());
-      if (sorted_listed != f)
+      sort_with_parity(f);
+      const auto [lo, hi] = boundary.find(f);
+      if (lo == hi)
         continue;
-      const double a = facet_measure<dim>(mesh, mesh.boundary_facets[it->second]);
+      const double a = facet_measure<dim>(mesh, mesh.boundary_facets[lo->item]);
       s.materials[mesh.materials[c]].surface_area += a;
       s.boundary_area += a;
     }

@@ -533,8 +533,11 @@ unsigned int leaf_level_for_size(const LabelVolume<dim>& volume, double size) {
   std::size_t largest = 0;
   for (int d = 0; d < dim; ++d)
     largest = std::max(largest, volume.size[d]);
-  if (ratio > double(largest))
-    throw Error("--size " + std::to_string(size) + " is larger than the image");
+  if (ratio > double(largest)) {
+    std::ostringstream message;
+    message << "--size " << size << " is larger than the image";
+    throw Error(message.str());
+  }
   return static_cast<unsigned int>(std::max(0.0, std::round(std::log2(ratio))));
 }
 

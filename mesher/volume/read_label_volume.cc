@@ -29,6 +29,9 @@
 #include <optional>
 #include <type_traits>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 namespace labelmesh {
 namespace {
 
@@ -89,6 +92,30 @@ std::string claimed_format(const std::string& filename) {
     return "VTK";
   return "";
 }
+
+// ITK's bundled NIfTI and TIFF libraries print their own complaints to stderr; the user gets our
+// one-line error instead, so stderr is muted while ITK looks at a file.
+class QuietStderr {
+public:
+  QuietStderr() : saved_(dup(STDERR_FILENO)) {
+    const int null = open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null >= 0)
+      dup2(null, STDERR_FILENO);
+    if (null >= 0)
+      close(null);
+  }
+  ~QuietStderr() {
+    if (saved_ >= 0) {
+      dup2(saved_, STDERR_FILENO);
+      close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+private:
+  int saved_;
+};
 
 template <typename T>
 std::string to_string_exact(T value) {
@@ -235,6 +262,7 @@ ImageFile open_image(const std::string& filename) {
   ImageFile f;
   f.filename = filename;
   try {
+    QuietStderr quiet;
     f.io = itk::ImageIOFactory::CreateImageIO(filename.c_str(), itk::IOFileModeEnum::ReadMode);
   } catch (const std::exception&) {
     f.io = nullptr;
@@ -248,6 +276,7 @@ ImageFile open_image(const std::string& filename) {
   }
 
   try {
+    QuietStderr quiet;
     f.io->SetFileName(filename);
     f.io->ReadImageInformation();
   } catch (const std::exception&) {
@@ -526,6 +555,39 @@ std::string check_nifti_complete(const ImageFile& f) {
   if (static_cast<std::uintmax_t>(length) < needed)
     return truncated + " (" + std::to_string(length) + " of " + std::to_string(needed) +
            " bytes present)";
+
+  // The NIfTI library silently turns NaN and infinite floats into 0, which would make them
+  // background: look at the raw values first.
+  const int datatype = load_endian<std::int16_t>(h + (version == 1 ? 70 : 12), big);
+  if (datatype == 16 || datatype == 64) {
+    gzFile raw = gzopen(data.string().c_str(), "rb");
+    if (!raw)
+      return "";
+    gzbuffer(raw, 1 << 20);
+    if (gzseek(raw, static_cast<z_off_t>(offset), SEEK_SET) < 0) {
+      gzclose(raw);
+      return "";
+    }
+    const std::size_t width = datatype == 16 ? 4 : 8;
+    std::vector<unsigned char> chunk(width * 65536);
+    for (std::uintmax_t done = 0; done < voxels;) {
+      const std::size_t n =
+          static_cast<std::size_t>(std::min<std::uintmax_t>(65536, voxels - done));
+      if (gzread(raw, chunk.data(), static_cast<unsigned>(n * width)) != int(n * width))
+        break;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double value = width == 4 ? double(load_endian<float>(chunk.data() + 4 * i, big))
+                                        : load_endian<double>(chunk.data() + 8 * i, big);
+        if (!std::isfinite(value)) {
+          gzclose(raw);
+          return "holds a non-finite value (" + to_string_exact(value) + ") at voxel number " +
+                 std::to_string(done + i) + ": not a label map or fraction image";
+        }
+      }
+      done += n;
+    }
+    gzclose(raw);
+  }
   return "";
 }
 
@@ -687,6 +749,7 @@ std::vector<unsigned char> read_pixels(ImageFile& f) {
     region.SetSize(d, f.size[d]);
   }
   try {
+    QuietStderr quiet;
     f.io->SetIORegion(region);
     f.io->Read(buffer.data());
   } catch (const std::exception&) {

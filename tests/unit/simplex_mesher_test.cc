@@ -202,3 +202,44 @@ TEST(SimplexMesher, RejectsTooSmallAndAbsurdSizes) {
 
 } // namespace
 } // namespace labelmesh
+
+namespace labelmesh {
+namespace {
+
+// The conformity check itself must catch each kind of defect.
+TEST(ConformityCheck, DetectsDefects) {
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  const auto good = mesh_tetrahedra(phantoms::four_materials_along_line(8), parameters);
+  ASSERT_TRUE(check_conformity(good).ok());
+
+  auto inverted = good;
+  std::swap(inverted.cells[5][0], inverted.cells[5][1]);
+  EXPECT_EQ(check_conformity(inverted).non_positive_cells, 1u);
+
+  auto missing = good;
+  missing.cells.erase(missing.cells.begin() + 100);
+  missing.materials.erase(missing.materials.begin() + 100);
+  EXPECT_GT(check_conformity(missing).open_facets, 0u);
+
+  auto doubled = good;
+  doubled.cells.push_back(doubled.cells[7]);
+  doubled.materials.push_back(doubled.materials[7]);
+  EXPECT_GT(check_conformity(doubled).over_shared_facets, 0u);
+
+  auto relabelled = good;
+  relabelled.materials[3] = 99; // its facets become unlisted interfaces
+  EXPECT_GT(check_conformity(relabelled).interface_mismatches, 0u);
+
+  auto flipped = good;
+  std::swap(flipped.boundary_facets[0][0], flipped.boundary_facets[0][1]);
+  EXPECT_EQ(check_conformity(flipped).misoriented_boundary_facets, 1u);
+
+  auto duplicated = good;
+  duplicated.vertices.push_back(duplicated.vertices[0]);
+  duplicated.cells[0][0] = static_cast<std::uint32_t>(duplicated.vertices.size() - 1);
+  EXPECT_GT(check_conformity(duplicated).duplicate_vertices, 0u);
+}
+
+} // namespace
+} // namespace labelmesh

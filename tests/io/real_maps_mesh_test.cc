@@ -1,0 +1,68 @@
+// The tetrahedral pipeline on every bundled real label map (copies of ../shared/data): valid,
+// conforming, and per-material volumes within 2% of the voxel volumes at the default size.
+#include "mesher/elements/conformity.h"
+#include "mesher/elements/mesh_statistics.h"
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/report/mesh_report.h"
+#include "mesher/volume/read_label_volume.h"
+
+#include <gtest/gtest.h>
+
+namespace labelmesh {
+namespace {
+
+struct RealMap {
+  const char* file;
+  std::size_t n_labels; // non-background labels in the map
+};
+
+class RealMapMeshing : public ::testing::TestWithParam<RealMap> {};
+
+void expect_valid_and_volume_preserving(const LabelVolume<3>& volume, const TetMesh& mesh,
+                                        double tolerance, std::size_t n_labels) {
+  const auto conformity = check_conformity(mesh);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+  EXPECT_EQ(conformity.non_positive_cells, 0u);
+  const auto statistics = compute_statistics(mesh);
+  EXPECT_EQ(statistics.materials.size(), n_labels);
+  const auto counts = count_voxels(volume);
+  const double voxel = volume.spacing[0] * volume.spacing[1] * volume.spacing[2];
+  for (const auto& [label, material] : statistics.materials) {
+    EXPECT_GT(material.volume, 0) << "label " << label;
+    if (counts.at(label) > 1000)
+      EXPECT_NEAR(material.volume / (double(counts.at(label)) * voxel), 1.0, tolerance)
+          << "label " << label << " (" << counts.at(label) << " voxels)";
+  }
+}
+
+TEST_P(RealMapMeshing, DefaultSizeIsValidConformingAndKeepsVolumes) {
+  const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + GetParam().file);
+  MeshingParameters parameters;
+  parameters.threads = 2;
+  const auto mesh = mesh_tetrahedra(volume, parameters);
+  expect_valid_and_volume_preserving(volume, mesh, 0.02, GetParam().n_labels);
+}
+
+TEST_P(RealMapMeshing, TwoVoxelLeavesAreValidAndConforming) {
+  const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + GetParam().file);
+  MeshingParameters parameters;
+  parameters.threads = 2;
+  parameters.size = 2 * std::cbrt(volume.spacing[0] * volume.spacing[1] * volume.spacing[2]);
+  SimplexBuildStatistics statistics;
+  const auto mesh = mesh_tetrahedra(volume, parameters, nullptr, &statistics);
+  EXPECT_EQ(statistics.leaf_level, 1u);
+  const auto conformity = check_conformity(mesh);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+}
+
+INSTANTIATE_TEST_SUITE_P(BundledMaps, RealMapMeshing,
+                         ::testing::Values(RealMap{"brodmann/brodmann.nii.gz", 41},
+                                           RealMap{"mni152_pveseg/mni152_pveseg.nii.gz", 3},
+                                           RealMap{"frogtissue/frogtissue.mhd", 25}),
+                         [](const auto& info) {
+                           const std::string f = info.param.file;
+                           return f.substr(0, f.find('/'));
+                         });
+
+} // namespace
+} // namespace labelmesh
