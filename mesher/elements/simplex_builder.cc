@@ -2,8 +2,8 @@
 
 #include "mesher/core/parallel.h"
 #include "mesher/hermite/hermite_data.h"
-#include "mesher/minimizers/cell_minimizer.h"
-#include "mesher/octree/octree.h"
+#include "mesher/minimizers/leaf_minimizers.h"
+#include "mesher/octree/leaf_lattice.h"
 
 #include <algorithm>
 #include <cmath>
@@ -16,10 +16,6 @@ namespace {
 
 using Index = std::ptrdiff_t;
 
-// Pull levels: a minimizer at level k sits at centre + 2^-k (target - centre); past the last level
-// it sits at the centre.
-constexpr std::uint8_t centred_level = 7;
-
 template <int dim>
 double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
   Matrix<dim> m;
@@ -27,50 +23,6 @@ double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
     m.col(d) = x[d + 1] - x[0];
   return m.determinant() / (dim == 3 ? 6.0 : 2.0);
 }
-
-// The lattice of leaf grid points and of leaf cells (ghosts included, stored with offset 1).
-template <int dim>
-struct Lattice {
-  std::array<std::size_t, dim> n_points, n_cells;
-  std::array<std::size_t, dim> point_stride, cell_stride;
-  std::size_t total_points = 1, total_cells = 1;
-
-  explicit Lattice(const Octree<dim>& octree) {
-    n_points = octree.n_points();
-    n_cells = octree.n_cells_with_ghosts();
-    for (int d = 0; d < dim; ++d) {
-      point_stride[d] = total_points;
-      cell_stride[d] = total_cells;
-      total_points *= n_points[d];
-      total_cells *= n_cells[d];
-    }
-  }
-  std::array<Index, dim> point_index(std::size_t p) const {
-    std::array<Index, dim> i;
-    for (int d = 0; d < dim; ++d)
-      i[d] = static_cast<Index>((p / point_stride[d]) % n_points[d]);
-    return i;
-  }
-  std::array<Index, dim> cell_index(std::size_t s) const {
-    std::array<Index, dim> i;
-    for (int d = 0; d < dim; ++d)
-      i[d] = static_cast<Index>((s / cell_stride[d]) % n_cells[d]);
-    return i;
-  }
-  std::size_t point(const std::array<Index, dim>& i) const {
-    std::size_t p = 0;
-    for (int d = 0; d < dim; ++d)
-      p += static_cast<std::size_t>(i[d]) * point_stride[d];
-    return p;
-  }
-  // Storage index of the cell whose (ghost-offset) index is s.
-  std::size_t cell(const std::array<Index, dim>& s) const {
-    std::size_t c = 0;
-    for (int d = 0; d < dim; ++d)
-      c += static_cast<std::size_t>(s[d]) * cell_stride[d];
-    return c;
-  }
-};
 
 // An edge unit: the edge from grid point p along +axis (slot axis) or, at the lower box face, the
 // half edge from p to that face (slot dim + axis). A forward slot at the upper box face is the half
@@ -84,7 +36,7 @@ struct Unit {
 };
 
 template <int dim>
-Unit<dim> make_unit(const Lattice<dim>& lattice, std::size_t p, int slot) {
+Unit<dim> make_unit(const LeafLattice<dim>& lattice, std::size_t p, int slot) {
   Unit<dim> unit;
   unit.axis = slot % dim;
   unit.backward = slot >= dim;
@@ -171,7 +123,9 @@ public:
       meshed_[p] = std::binary_search(meshed_labels.begin(), meshed_labels.end(), (*labels_)[p]);
 
     log_.begin("minimizers");
-    compute_minimizers(hermite);
+    LeafMinimizers<dim> minimizers(volume_, octree_, lattice_, hermite, parameters_);
+    minimizers_ = &minimizers;
+    statistics_.n_boundary_cells = minimizers.n_boundary_cells();
 
     log_.begin("elements");
     choose_diagonals_and_repair();
@@ -188,77 +142,7 @@ private:
     return std::pow(product, 1.0 / dim);
   }
 
-  CellBox<dim> cell_box(std::size_t s) const {
-    const auto c = lattice_.cell_index(s);
-    CellBox<dim> box;
-    for (int d = 0; d < dim; ++d) {
-      const Index real = c[d] - 1; // cell spans grid points real and real + 1
-      const double h = volume_.spacing[d];
-      if (real < 0) {
-        box.pinned[d] = true;
-        box.pinned_value[d] = -0.5 * h;
-      } else if (real + 1 >= static_cast<Index>(lattice_.n_points[d])) {
-        box.pinned[d] = true;
-        box.pinned_value[d] = (double(volume_.size[d]) - 0.5) * h;
-      }
-      box.lower[d] = box.pinned[d] ? box.pinned_value[d] : double(octree_.voxel_of(d, real)) * h;
-      box.upper[d] =
-          box.pinned[d] ? box.pinned_value[d] : double(octree_.voxel_of(d, real + 1)) * h;
-    }
-    return box;
-  }
-
-  void compute_minimizers(const HermiteData<dim>& hermite) {
-    const std::size_t n = lattice_.total_cells;
-    target_.assign(n, Point<dim>::Zero());
-    centre_.assign(n, Point<dim>::Zero());
-    level_.assign(n, 0);
-    std::vector<std::size_t> boundary_cells(std::max(1u, parameters_.threads), 0);
-    parallel_for_chunks(
-        n, parameters_.threads, [&](std::size_t begin, std::size_t end, unsigned int thread) {
-          CellMinimizer<dim> minimizer(parameters_.qef_truncation, parameters_.cell_margin);
-          for (std::size_t s = begin; s < end; ++s) {
-            const auto box = cell_box(s);
-            const auto c = lattice_.cell_index(s);
-            minimizer.clear();
-            // The cell's edges: for each axis, the 2^(dim-1) edges between corners that are real
-            // grid points.
-            for (int d = 0; d < dim; ++d)
-              for (int corner = 0; corner < (1 << dim); ++corner) {
-                if (corner & (1 << d))
-                  continue;
-                std::array<Index, dim> k;
-                bool real = true;
-                for (int e = 0; e < dim; ++e) {
-                  k[e] = c[e] - 1 + ((corner >> e) & 1);
-                  const Index limit = static_cast<Index>(lattice_.n_points[e]) - (e == d ? 1 : 0);
-                  real = real && k[e] >= 0 && k[e] < limit;
-                }
-                if (!real)
-                  continue;
-                if (const auto* edge = hermite.find(lattice_.point(k), d))
-                  minimizer.add(edge->position, edge->normal);
-              }
-            centre_[s] = box.centre();
-            target_[s] = minimizer.solve(box);
-            if (!minimizer.empty())
-              ++boundary_cells[thread];
-            else
-              level_[s] = centred_level;
-          }
-        });
-    for (auto b : boundary_cells)
-      statistics_.n_boundary_cells += b;
-  }
-
-  Point<dim> position(std::size_t s) const {
-    const std::uint8_t k = level_[s];
-    if (k == 0)
-      return target_[s];
-    if (k >= centred_level)
-      return centre_[s];
-    return centre_[s] + std::ldexp(1.0, -int(k)) * (target_[s] - centre_[s]);
-  }
+  Point<dim> position(std::size_t s) const { return minimizers_->position(s); }
 
   Point<dim> point_position(std::int64_t p) const {
     const auto i = lattice_.point_index(static_cast<std::size_t>(p));
@@ -303,14 +187,14 @@ private:
           std::array<Point<dim>, dim + 1> x, reference;
           for (int k = 0; k < dim; ++k) {
             x[k] = position(facet[k]);
-            reference[k] = centre_[facet[k]];
+            reference[k] = minimizers_->centre(facet[k]);
           }
           x[dim] = reference[dim] = point_position(apex);
           const double ratio = simplex_measure<dim>(x) / simplex_measure<dim>(reference);
           worst = std::min(worst, ratio);
           if (bad && ratio < parameters_.min_relative_volume)
             for (int k = 0; k < dim; ++k)
-              if (level_[facet[k]] < centred_level)
+              if (!minimizers_->is_centred(facet[k]))
                 bad->push_back(facet[k]);
         });
     return worst;
@@ -347,15 +231,13 @@ private:
     for (auto& b : bad_per_thread)
       bad.insert(bad.end(), b.begin(), b.end());
 
-    std::vector<char> pulled(lattice_.total_cells, 0);
     while (!bad.empty()) {
       ++statistics_.repair_rounds;
       std::sort(bad.begin(), bad.end());
       bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
       std::vector<std::pair<std::size_t, int>> units;
       for (const std::size_t s : bad) {
-        level_[s] = level_[s] + 1 >= 6 ? centred_level : level_[s] + 1;
-        pulled[s] = 1;
+        minimizers_->pull(s);
         units_around_cell(s, units);
       }
       std::sort(units.begin(), units.end());
@@ -366,9 +248,9 @@ private:
           settle(p, slot, bad);
     }
     for (std::size_t s = 0; s < lattice_.total_cells; ++s)
-      if (pulled[s]) {
+      if (minimizers_->was_pulled(s)) {
         ++statistics_.n_pulled_minimizers;
-        if (level_[s] >= centred_level)
+        if (minimizers_->is_centred(s))
           ++statistics_.n_centred_minimizers;
       }
   }
@@ -509,11 +391,10 @@ private:
   PhaseLog& log_;
   SimplexBuildStatistics& statistics_;
   Octree<dim> octree_;
-  Lattice<dim> lattice_;
+  LeafLattice<dim> lattice_;
   const std::vector<Label>* labels_ = nullptr;
   std::vector<char> meshed_;
-  std::vector<Point<dim>> target_, centre_;
-  std::vector<std::uint8_t> level_;
+  LeafMinimizers<dim>* minimizers_ = nullptr;
   std::vector<std::uint8_t> diagonal_;
 };
 
