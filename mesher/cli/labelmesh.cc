@@ -9,6 +9,7 @@
 #include "mesher/output/surface_writer.h"
 #include "mesher/output/write_mesh.h"
 #include "mesher/quality/quality_summary.h"
+#include "mesher/report/cross_section.h"
 #include "mesher/report/mesh_report.h"
 #include "mesher/volume/read_label_volume.h"
 
@@ -50,6 +51,7 @@ materials) into one conforming mesh whose cell material ids are the image's labe
                         instead of edge midpoints (smoother, but thin regions shrink)
   --threads N           worker threads (default: all cores; the mesh does not depend on it)
   --report R.json       statistics and quality report; also writes R.svg (quality histograms)
+                        and R-section.svg (a cut through the middle, coloured by material)
   --interfaces P.EXT    one surface per material pair: P_A_B.EXT (.stl, .ply, .obj; 2D: .vtu, .obj)
   --no-check            skip the conformity check of the finished mesh
   --parameters F.prm    read options from a deal.II parameter file (flags override it)
@@ -429,6 +431,11 @@ void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern,
   }
 }
 
+std::string section_name(const std::string& report) {
+  const std::string extension = file_extension(report);
+  return report.substr(0, report.size() - extension.size()) + "-section.svg";
+}
+
 std::string svg_name(const std::string& report) {
   const std::string extension = file_extension(report);
   return report.substr(0, report.size() - extension.size()) + ".svg";
@@ -480,6 +487,8 @@ int run(const Options& o) {
   if (!o.report.empty()) {
     write_histogram_svg(report.quality, svg_name(o.report));
     outputs.written(svg_name(o.report));
+    write_cross_section_svg(mesh, section_name(o.report));
+    outputs.written(section_name(o.report));
     AtomicFile file(o.report);
     file.stream() << to_json(report);
     file.commit();
@@ -499,8 +508,10 @@ int main_mesh(int argc, char** argv) {
   const Options o = parse_command_line(argc, argv);
   check_writable(o.output);
   check_writable(o.report);
-  if (!o.report.empty())
+  if (!o.report.empty()) {
     check_writable(svg_name(o.report));
+    check_writable(section_name(o.report));
+  }
   if (!o.interfaces.empty()) {
     const std::string extension = file_extension(o.interfaces);
     const bool known = image_dimension_hint_2d(o) ? extension == ".vtu" || extension == ".obj"

@@ -243,3 +243,46 @@ TEST(ConformityCheck, DetectsDefects) {
 
 } // namespace
 } // namespace labelmesh
+
+#include "mesher/report/cross_section.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace labelmesh {
+namespace {
+
+// The cross-section picture draws one polygon per cut tetrahedron, each filled by material.
+TEST(CrossSection, DrawsEveryCutTetrahedron) {
+  const auto mesh = mesh_tetrahedra(phantoms::nested_spheres<3>(16), {});
+  const auto file = std::filesystem::temp_directory_path() / "labelmesh-section-test.svg";
+  write_cross_section_svg(mesh, file.string());
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string svg = text.str();
+  std::size_t polygons = 0;
+  for (auto at = svg.find("<polygon"); at != std::string::npos; at = svg.find("<polygon", at + 1))
+    ++polygons;
+  // Tets crossing the middle plane of the bounding box (vertices on it count as above).
+  double lo = 1e300, hi = -1e300;
+  for (const auto& x : mesh.vertices) {
+    lo = std::min(lo, x[2]);
+    hi = std::max(hi, x[2]);
+  }
+  const double plane = 0.5 * (lo + hi);
+  std::size_t cut = 0;
+  for (const auto& cell : mesh.cells) {
+    int below = 0;
+    for (const auto v : cell)
+      below += mesh.vertices[v][2] - plane < 0.0;
+    cut += below > 0 && below < 4;
+  }
+  EXPECT_GT(cut, 0u);
+  EXPECT_EQ(polygons, cut);
+  std::filesystem::remove(file);
+}
+
+} // namespace
+} // namespace labelmesh
