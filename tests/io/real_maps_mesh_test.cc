@@ -16,6 +16,8 @@ struct RealMap {
   std::size_t n_labels; // non-background labels in the map
 };
 
+void PrintTo(const RealMap& map, std::ostream* out) { *out << map.file; }
+
 class RealMapMeshing : public ::testing::TestWithParam<RealMap> {};
 
 void expect_valid_and_volume_preserving(const LabelVolume<3>& volume, const TetMesh& mesh,
