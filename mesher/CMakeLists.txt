@@ -3,7 +3,7 @@
 
 file(GLOB LABELMESH_CORE_SOURCES CONFIGURE_DEPENDS
   volume/*.cc octree/*.cc hermite/*.cc minimizers/*.cc elements/*.cc quality/*.cc output/*.cc
-  report/*.cc)
+  report/*.cc improvement/*.cc)
 list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
 
 add_library(labelmesh_core STATIC ${LABELMESH_CORE_SOURCES})

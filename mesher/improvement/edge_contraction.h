@@ -1,0 +1,65 @@
+// Edge contraction (seed paper, 5.1): the element with the worst edge ratio loses its shortest
+// edge, repeatedly, until no edge ratio exceeds the threshold.
+//
+// Contracting a onto b removes a and the cells around the edge ab; a's other cells get b. It is
+// made only if
+//  - a may move to b: an interface or boundary vertex only along an edge of its surface, a curve
+//    vertex only along its curve, a corner only along a curve onto another corner (so b has an
+//    equal or higher constraint on a feature a belongs to), and a box-face vertex only onto a
+//    vertex of the same faces; no interface loses its last facet, no material its last cell;
+//  - the topology survives: the link condition holds for the tet complex (closed by a vertex at
+//    infinity over the boundary), for the complex of interface and boundary facets, and for the
+//    feature curves. This also excludes the seed's Fig. 10 case (a vertex inside a triangle or
+//    tet), which is resolved by removing the embedded vertex first;
+//  - no new cell is inverted or flat and the neighbourhood gets better: a smaller worst edge ratio,
+//    and a worst Liu-Joe ratio that does not drop below what it was (or below 0.2).
+#pragma once
+
+#include "mesher/improvement/improvement_mesh.h"
+#include "mesher/improvement/tet_improvement_parameters.h"
+
+#include <cstddef>
+#include <vector>
+
+namespace labelmesh::improvement {
+
+// Why a contraction is not made, in the order of the checks.
+enum class ContractionRefusal {
+  none,
+  corner,            // a is a corner and b no corner at the other end of a curve edge
+  leaves_box_face,   // b is not on all of a's box faces
+  not_along_feature, // ab is not an edge of a's surface or curve
+  topology,          // a link condition fails
+  feature_vanishes,  // the last facet of an interface or the last cell of a material would go
+  inverts,           // a new cell would be inverted or flat
+  no_improvement     // the neighbourhood would not get better
+};
+
+const char* to_string(ContractionRefusal refusal);
+
+struct ContractionCheck {
+  ContractionRefusal refusal = ContractionRefusal::none;
+  double new_min_quality = 0; // worst Liu-Joe ratio of the changed cells
+  // On a topology refusal: vertices in both links that are not in the link of the edge, the
+  // candidates for the seed's Fig. 10 case.
+  std::vector<std::uint32_t> offending;
+};
+
+// Whether a may be contracted onto b. With relaxed, only validity matters (no improvement
+// needed): used for removing embedded vertices.
+ContractionCheck check_contraction(const ImprovementMesh& mesh, std::uint32_t a, std::uint32_t b,
+                                   bool relaxed = false);
+
+// Contracts a onto b (check first). Marks the touched vertices dirty.
+void contract(ImprovementMesh& mesh, std::uint32_t a, std::uint32_t b);
+
+struct EdgeContractionStatistics {
+  std::size_t contractions = 0;
+  std::size_t embedded_vertices_removed = 0; // Fig. 10 cases resolved
+  unsigned int rounds = 0;
+};
+
+EdgeContractionStatistics contract_edges(ImprovementMesh& mesh,
+                                         const TetImprovementParameters& parameters);
+
+} // namespace labelmesh::improvement

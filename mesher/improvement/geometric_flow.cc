@@ -1,0 +1,218 @@
+#include "mesher/improvement/geometric_flow.h"
+
+#include "mesher/improvement/tet_measures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace labelmesh::improvement {
+
+bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
+              const double feature_cap) {
+  if (!(d.squaredNorm() > 0) || !d.allFinite())
+    return false;
+  const Point<3> x = m.mesh.vertices[v];
+  const auto before = m.cached_star_shape(v);
+  const double liu_joe = std::min(before.min_liu_joe, floor.liu_joe);
+  const double dihedral = std::min(before.min_dihedral, floor.dihedral);
+  double t = 1;
+  for (int attempt = 0; attempt < 4; ++attempt, t *= 0.5) {
+    const Point<3> y = x + t * d;
+    if (!m.within_feature_cap(v, y, feature_cap))
+      continue;
+    const auto after = m.star_shape(v, y);
+    if (after.min_liu_joe > 0 && after.min_liu_joe >= liu_joe && after.min_dihedral >= dihedral) {
+      m.mesh.vertices[v] = y;
+      m.refresh_star(v);
+      return true;
+    }
+  }
+  return false;
+}
+
+namespace {
+
+// A surface vertex's neighbours on its surface and its share of the surface area.
+struct SurfaceStencil {
+  std::vector<std::uint32_t> neighbours;
+  double area = 0;
+};
+
+void surface_stencil(const ImprovementMesh& m, const std::uint32_t v, SurfaceStencil& s) {
+  s.neighbours.clear();
+  s.area = 0;
+  const auto& x = m.mesh.vertices;
+  for (auto f = m.facets_of.begin(v); f != m.facets_of.end(v); ++f) {
+    if (!m.facet_alive[*f])
+      continue;
+    const auto& t = m.facets[*f];
+    s.area += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]).norm() / 6.0;
+    for (const auto w : t)
+      if (w != v)
+        s.neighbours.push_back(w);
+  }
+  std::sort(s.neighbours.begin(), s.neighbours.end());
+  s.neighbours.erase(std::unique(s.neighbours.begin(), s.neighbours.end()), s.neighbours.end());
+}
+
+// Limits a displacement to a fraction of the vertex's shortest incident edge length.
+Point<3> clamp_to(const Point<3>& d, const double length) {
+  const double norm = d.norm();
+  return norm > length ? Point<3>(d * (length / norm)) : d;
+}
+
+double shortest_incident_edge(const ImprovementMesh& m, const std::uint32_t v) {
+  double shortest = std::numeric_limits<double>::infinity();
+  const auto& x = m.mesh.vertices;
+  for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
+    if (m.cell_alive[*c])
+      for (const auto w : m.mesh.cells[*c])
+        if (w != v)
+          shortest = std::min(shortest, (x[w] - x[v]).squaredNorm());
+  return std::sqrt(shortest);
+}
+
+} // namespace
+
+GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
+                                                 const TetImprovementParameters& parameters) {
+  GeometricFlowStatistics statistics;
+  const std::size_t n = m.mesh.n_vertices();
+  const ShapeFloor floor{parameters.smoothing_quality_threshold,
+                         parameters.smoothing_dihedral_threshold};
+  const double cap = parameters.max_feature_displacement;
+  const double lambda = parameters.flow_step_length, mu = parameters.tangential_weight;
+  auto& x = m.mesh.vertices;
+
+  std::vector<std::uint32_t> surfaces, curves;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (!m.vertex_alive[v])
+      continue;
+    if (m.dimension[v] == surface)
+      surfaces.push_back(v);
+    else if (m.dimension[v] == curve)
+      curves.push_back(v);
+  }
+  // Surface neighbours (the topology does not change during the flow), by surface index.
+  constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> index_of(n, none);
+  for (std::size_t i = 0; i < surfaces.size(); ++i)
+    index_of[surfaces[i]] = static_cast<std::uint32_t>(i);
+  std::vector<std::size_t> stencil_offsets(surfaces.size() + 1, 0);
+  std::vector<std::uint32_t> stencil;
+  SurfaceStencil local;
+  for (std::size_t i = 0; i < surfaces.size(); ++i) {
+    surface_stencil(m, surfaces[i], local);
+    stencil.insert(stencil.end(), local.neighbours.begin(), local.neighbours.end());
+    stencil_offsets[i + 1] = stencil.size();
+  }
+  const std::size_t ns = surfaces.size();
+  std::vector<double> h(ns, 0), area(ns, 0), speed(ns, 0);
+  std::vector<Point<3>> normal(ns), offset(ns), displacement(ns);
+
+  for (unsigned int step = 0; step < parameters.flow_steps; ++step) {
+    // Umbrella offsets, normals, areas and the curvature stand-in h.
+    for (std::size_t i = 0; i < ns; ++i) {
+      const auto v = surfaces[i];
+      Point<3> centroid = Point<3>::Zero();
+      for (std::size_t j = stencil_offsets[i]; j < stencil_offsets[i + 1]; ++j)
+        centroid += x[stencil[j]];
+      centroid /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
+      offset[i] = centroid - x[v];
+      Point<3> n_sum = Point<3>::Zero();
+      double a = 0;
+      for (auto f = m.facets_of.begin(v); f != m.facets_of.end(v); ++f)
+        if (m.facet_alive[*f]) {
+          const auto& t = m.facets[*f];
+          const Point<3> cross = (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+          n_sum += cross;
+          a += cross.norm() / 6.0;
+        }
+      const double norm = n_sum.norm();
+      normal[i] = norm > 0 ? Point<3>(n_sum / norm) : Point<3>::Zero();
+      h[i] = offset[i].dot(normal[i]);
+      area[i] = a;
+    }
+    // Normal speed -step * umbrella(h), zero flux to neighbours that cannot move normally.
+    std::vector<double> key_flux(m.keys.size(), 0), key_area(m.keys.size(), 0);
+    for (std::size_t i = 0; i < ns; ++i) {
+      const auto v = surfaces[i];
+      speed[i] = 0;
+      if (!m.has_normal_freedom(v))
+        continue;
+      double laplacian = 0;
+      for (std::size_t j = stencil_offsets[i]; j < stencil_offsets[i + 1]; ++j) {
+        const auto k = index_of[stencil[j]];
+        if (k != none && m.has_normal_freedom(stencil[j]))
+          laplacian += h[k] - h[i];
+      }
+      laplacian /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
+      speed[i] = -lambda * laplacian;
+      key_flux[m.surface_key[v]] += area[i] * speed[i];
+      key_area[m.surface_key[v]] += area[i];
+    }
+    for (std::size_t i = 0; i < ns; ++i) {
+      const auto v = surfaces[i];
+      Point<3> d = mu * (offset[i] - offset[i].dot(normal[i]) * normal[i]);
+      if (m.has_normal_freedom(v)) {
+        const auto k = m.surface_key[v];
+        const double s = speed[i] - (key_area[k] > 0 ? key_flux[k] / key_area[k] : 0.0);
+        d += s * normal[i];
+      }
+      displacement[i] = m.keep_on_box_faces(v, d);
+    }
+    // Moves, each checked against the current positions of its neighbours.
+    for (std::size_t i = 0; i < ns; ++i) {
+      const auto v = surfaces[i];
+      const double shortest = shortest_incident_edge(m, v);
+      if (!(displacement[i].norm() > 1e-3 * shortest))
+        continue;
+      const Point<3> d = clamp_to(displacement[i], 0.25 * shortest);
+      if (try_move(m, v, d, floor, cap))
+        ++statistics.surface_moves;
+      else
+        ++statistics.refused_moves;
+    }
+    for (const auto v : curves) {
+      const auto* p = m.curve_begin(v);
+      if (m.curve_end(v) - p != 2)
+        continue;
+      const Point<3> t = m.curve_tangent(v);
+      const Point<3> mid = 0.5 * (x[p[0]] + x[p[1]]);
+      const Point<3> d = m.keep_on_box_faces(v, mu * (mid - x[v]).dot(t) * t);
+      if (try_move(m, v, clamp_to(d, 0.25 * shortest_incident_edge(m, v)), floor, cap))
+        ++statistics.curve_moves;
+      else
+        ++statistics.refused_moves;
+    }
+    if (!parameters.interior_smoothing)
+      continue;
+    for (std::uint32_t v = 0; v < n; ++v) {
+      if (!m.vertex_alive[v] || m.dimension[v] != interior)
+        continue;
+      const auto shape = m.cached_star_shape(v);
+      if (shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral)
+        continue;
+      Point<3> weighted = Point<3>::Zero();
+      double total = 0;
+      for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c) {
+        if (!m.cell_alive[*c])
+          continue;
+        const auto& t = m.mesh.cells[*c];
+        const double volume = signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+        weighted += volume * 0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]);
+        total += volume;
+      }
+      if (!(total > 0))
+        continue;
+      if (try_move(m, v, weighted / total - x[v], floor, cap))
+        ++statistics.interior_moves;
+      else
+        ++statistics.refused_moves;
+    }
+  }
+  return statistics;
+}
+
+} // namespace labelmesh::improvement

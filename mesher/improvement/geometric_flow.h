@@ -1,0 +1,46 @@
+// Geometric flow smoothing (seed paper, 5.1): interface and boundary vertices move by surface
+// diffusion flow, interior vertices by volume-weighted averaging.
+//
+// Surface diffusion V_n = -Laplace-Beltrami(H) is discretized with umbrella weights: h_i, the
+// normal component of the umbrella Laplacian (x_i's offset to its neighbours' centroid), stands
+// for the mean curvature, and the vertex moves by -step * umbrella(h)_i along its normal. The
+// normal speeds of each interface (each pair of materials, each boundary) are made to sum to zero
+// weighted by vertex area, so the flow preserves every material's volume to first order. Curve
+// and corner neighbours enter with zero flux (Neumann). Tangentially the vertex moves a fraction
+// of the way to its neighbours' centroid, for aspect ratio. Box-face vertices move only in their
+// face planes; vertices on non-manifold curves only along their curve (towards the midpoint of
+// their two curve neighbours); curve ends (corners) stay.
+//
+// Interior vertices whose incident tets are not all good move towards the centroid of their
+// star, the volume-weighted average of the cell centroids.
+//
+// Every move is checked: halved up to three times until no incident tet is inverted and neither
+// the worst incident Liu-Joe ratio nor the worst dihedral angle drops below min(before, the
+// smoothing thresholds); feature vertices stay within max_feature_displacement of their input
+// positions.
+#pragma once
+
+#include "mesher/improvement/improvement_mesh.h"
+#include "mesher/improvement/tet_improvement_parameters.h"
+
+namespace labelmesh::improvement {
+
+struct GeometricFlowStatistics {
+  std::size_t surface_moves = 0, curve_moves = 0, interior_moves = 0;
+  std::size_t refused_moves = 0;
+};
+
+// What a move must keep: the worst incident Liu-Joe ratio and dihedral angle (degrees) may
+// drop to min(before, floor), no further.
+struct ShapeFloor {
+  double liu_joe, dihedral;
+};
+
+// A guarded move of v by d: tries d, d/2, d/4, d/8; returns whether one was made.
+bool try_move(ImprovementMesh& mesh, std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
+              double feature_cap);
+
+GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& mesh,
+                                                 const TetImprovementParameters& parameters);
+
+} // namespace labelmesh::improvement

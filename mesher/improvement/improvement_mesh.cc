@@ -1,0 +1,408 @@
+#include "mesher/improvement/improvement_mesh.h"
+
+#include "mesher/improvement/tet_measures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+
+namespace labelmesh::improvement {
+
+ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale) : mesh(m) {
+  const std::size_t n_vertices = mesh.n_vertices();
+  cell_alive.assign(mesh.n_cells(), 1);
+  cells_of.build(n_vertices, mesh.cells, cell_alive);
+
+  std::map<FeatureKey, std::uint32_t> key_number;
+  const auto intern = [&](const FeatureKey& key) {
+    const auto it = key_number.emplace(key, static_cast<std::uint32_t>(keys.size()));
+    if (it.second)
+      keys.push_back(key);
+    return it.first->second;
+  };
+  facets.reserve(mesh.boundary_facets.size() + mesh.interface_facets.size());
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f) {
+    const auto& t = mesh.boundary_facets[f];
+    // The material of a boundary facet is that of the one cell it bounds.
+    Label material = 0;
+    for (auto c = cells_of.begin(t[0]); c != cells_of.end(t[0]); ++c)
+      if (contains(*c, t[1]) && contains(*c, t[2])) {
+        material = mesh.materials[*c];
+        break;
+      }
+    facets.push_back(t);
+    facet_key.push_back(intern({material, -1 - std::int64_t(mesh.boundary_ids[f])}));
+  }
+  for (std::size_t f = 0; f < mesh.interface_facets.size(); ++f) {
+    facets.push_back(mesh.interface_facets[f]);
+    facet_key.push_back(intern({mesh.interface_materials[f][0], mesh.interface_materials[f][1]}));
+  }
+  facet_alive.assign(facets.size(), 1);
+  facets_per_key.assign(keys.size(), 0);
+  for (const auto k : facet_key)
+    ++facets_per_key[k];
+  for (const Label l : mesh.materials)
+    ++cells_per_material[l];
+
+  vertex_alive.assign(n_vertices, 0);
+  for (const auto& t : mesh.cells)
+    for (const auto v : t)
+      vertex_alive[v] = 1;
+  original_position = mesh.vertices;
+
+  length_scale = scale;
+  if (!(length_scale > 0)) {
+    double volume = 0;
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+      const auto& t = mesh.cells[c];
+      volume += signed_volume(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]],
+                              mesh.vertices[t[3]]);
+    }
+    length_scale = mesh.n_cells() ? std::cbrt(12.0 * volume / double(mesh.n_cells())) : 1.0;
+  }
+
+  // Box planes from the facets on them; normals that are axis aligned up to round-off are made
+  // exactly so, so that moves in the plane leave the fixed coordinate untouched.
+  for (int i = 0; i < 6; ++i) {
+    box_normal[i] = Point<3>::Zero();
+    box_offset[i] = 0;
+  }
+  std::array<double, 6> offset_sum{};
+  std::array<std::size_t, 6> offset_count{};
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f) {
+    const BoundaryId id = mesh.boundary_ids[f];
+    if (id >= 6)
+      continue;
+    const auto& t = mesh.boundary_facets[f];
+    const auto& x = mesh.vertices;
+    box_normal[id] += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+  }
+  for (int i = 0; i < 6; ++i) {
+    const double norm = box_normal[i].norm();
+    if (norm > 0) {
+      box_normal[i] /= norm;
+      for (int d = 0; d < 3; ++d)
+        if (std::abs(box_normal[i][d]) < 1e-9)
+          box_normal[i][d] = 0;
+      box_normal[i].normalize();
+    }
+  }
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f) {
+    const BoundaryId id = mesh.boundary_ids[f];
+    if (id >= 6)
+      continue;
+    for (const auto v : mesh.boundary_facets[f]) {
+      offset_sum[id] += box_normal[id].dot(mesh.vertices[v]);
+      ++offset_count[id];
+    }
+  }
+  for (int i = 0; i < 6; ++i)
+    if (offset_count[i])
+      box_offset[i] = offset_sum[i] / double(offset_count[i]);
+
+  rebuild();
+}
+
+void ImprovementMesh::rebuild() {
+  cells_of.build(mesh.n_vertices(), mesh.cells, cell_alive);
+  facets_of.build(mesh.n_vertices(), facets, facet_alive);
+  classify();
+  dirty.assign(mesh.n_vertices(), 0);
+}
+
+void ImprovementMesh::rebuild_cell_stars() {
+  cells_of.build(mesh.n_vertices(), mesh.cells, cell_alive);
+  dirty.assign(mesh.n_vertices(), 0);
+}
+
+void ImprovementMesh::classify() {
+  const std::size_t n = mesh.n_vertices();
+  dimension.assign(n, interior);
+  box_faces.assign(n, 0);
+  surface_key.assign(n, std::numeric_limits<std::uint32_t>::max());
+  curve_offsets.assign(n + 1, 0);
+  curve_neighbours.clear();
+
+  struct Incidence {
+    std::uint32_t neighbour, key, facet;
+    bool operator<(const Incidence& o) const {
+      return neighbour < o.neighbour || (neighbour == o.neighbour && key < o.key);
+    }
+  };
+  std::vector<Incidence> around;
+  std::vector<std::uint32_t> local_keys, parent;
+  std::vector<std::pair<std::size_t, std::size_t>> curve_groups; // ranges in `around`
+
+  for (std::uint32_t v = 0; v < n; ++v) {
+    curve_offsets[v] = curve_neighbours.size();
+    if (facets_of.size(v) == 0 || !vertex_alive[v])
+      continue;
+    around.clear();
+    local_keys.clear();
+    for (auto f = facets_of.begin(v); f != facets_of.end(v); ++f) {
+      const auto& t = facets[*f];
+      const std::uint32_t k = facet_key[*f];
+      local_keys.push_back(k);
+      if (key_is_boundary(k) && boundary_id(k) < 6)
+        box_faces[v] |= std::uint8_t(1u << boundary_id(k));
+      for (const auto w : t)
+        if (w != v)
+          around.push_back({w, k, *f});
+    }
+    std::sort(local_keys.begin(), local_keys.end());
+    local_keys.erase(std::unique(local_keys.begin(), local_keys.end()), local_keys.end());
+    std::sort(around.begin(), around.end());
+
+    // Group by neighbour: two facets of one key make a surface edge, anything else a curve edge.
+    curve_groups.clear();
+    bool surface_edges_only = true;
+    for (std::size_t i = 0; i < around.size();) {
+      std::size_t j = i + 1;
+      while (j < around.size() && around[j].neighbour == around[i].neighbour)
+        ++j;
+      const bool surface_edge = j - i == 2 && around[i].key == around[i + 1].key;
+      if (!surface_edge) {
+        surface_edges_only = false;
+        curve_groups.emplace_back(i, j);
+        curve_neighbours.push_back(around[i].neighbour);
+      }
+      i = j;
+    }
+
+    if (surface_edges_only) {
+      // One key, and the facets form one fan around v (a disk), else v is a pinch point.
+      bool one_disk = local_keys.size() == 1;
+      if (one_disk) {
+        const std::size_t m = facets_of.size(v);
+        parent.resize(m);
+        std::iota(parent.begin(), parent.end(), 0u);
+        const auto root = [&](std::uint32_t a) {
+          while (parent[a] != a)
+            a = parent[a] = parent[parent[a]];
+          return a;
+        };
+        const auto local = [&](const std::uint32_t f) {
+          return static_cast<std::uint32_t>(std::find(facets_of.begin(v), facets_of.end(v), f) -
+                                            facets_of.begin(v));
+        };
+        std::size_t components = m;
+        for (std::size_t i = 0; i + 1 < around.size(); i += 2) {
+          const auto a = root(local(around[i].facet)), b = root(local(around[i + 1].facet));
+          if (a != b) {
+            parent[a] = b;
+            --components;
+          }
+        }
+        one_disk = components == 1;
+      }
+      if (one_disk) {
+        dimension[v] = surface;
+        surface_key[v] = local_keys.front();
+      } else
+        dimension[v] = corner;
+      continue;
+    }
+
+    // A curve vertex: two curve edges with the same facet keys around them, and no other keys.
+    bool on_one_curve = curve_groups.size() == 2;
+    if (on_one_curve) {
+      const auto [a0, a1] = curve_groups[0];
+      const auto [b0, b1] = curve_groups[1];
+      on_one_curve = a1 - a0 == b1 - b0;
+      for (std::size_t i = 0; on_one_curve && i < a1 - a0; ++i)
+        on_one_curve = around[a0 + i].key == around[b0 + i].key;
+      if (on_one_curve) {
+        std::vector<std::uint32_t> curve_keys;
+        for (std::size_t i = a0; i < a1; ++i)
+          curve_keys.push_back(around[i].key);
+        curve_keys.erase(std::unique(curve_keys.begin(), curve_keys.end()), curve_keys.end());
+        on_one_curve = curve_keys == local_keys;
+      }
+    }
+    dimension[v] = on_one_curve ? curve : corner;
+  }
+  curve_offsets[n] = curve_neighbours.size();
+}
+
+void ImprovementMesh::compact() {
+  const std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> number(mesh.n_vertices(), none);
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    if (cell_alive[c])
+      for (const auto v : mesh.cells[c])
+        number[v] = 0;
+  std::uint32_t next = 0;
+  std::vector<Point<3>> vertices;
+  for (std::size_t v = 0; v < number.size(); ++v)
+    if (number[v] == 0) {
+      number[v] = next++;
+      vertices.push_back(mesh.vertices[v]);
+    }
+  std::vector<std::array<std::uint32_t, 4>> cells;
+  std::vector<Label> materials;
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    if (cell_alive[c]) {
+      auto t = mesh.cells[c];
+      for (auto& v : t)
+        v = number[v];
+      cells.push_back(t);
+      materials.push_back(mesh.materials[c]);
+    }
+  mesh.boundary_facets.clear();
+  mesh.boundary_ids.clear();
+  mesh.interface_facets.clear();
+  mesh.interface_materials.clear();
+  for (std::size_t f = 0; f < facets.size(); ++f) {
+    if (!facet_alive[f])
+      continue;
+    auto t = facets[f];
+    for (auto& v : t)
+      v = number[v];
+    const std::uint32_t k = facet_key[f];
+    if (key_is_boundary(k)) {
+      mesh.boundary_facets.push_back(t);
+      mesh.boundary_ids.push_back(boundary_id(k));
+    } else {
+      mesh.interface_facets.push_back(t);
+      mesh.interface_materials.push_back({keys[k].first, static_cast<Label>(keys[k].second)});
+    }
+  }
+  mesh.vertices = std::move(vertices);
+  mesh.cells = std::move(cells);
+  mesh.materials = std::move(materials);
+}
+
+Point<3> ImprovementMesh::surface_normal(const std::uint32_t v) const {
+  Point<3> n = Point<3>::Zero();
+  const auto& x = mesh.vertices;
+  for (auto f = facets_of.begin(v); f != facets_of.end(v); ++f) {
+    const auto& t = facets[*f];
+    n += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+  }
+  const double norm = n.norm();
+  return norm > 0 ? Point<3>(n / norm) : Point<3>::Zero();
+}
+
+Point<3> ImprovementMesh::curve_tangent(const std::uint32_t v) const {
+  if (curve_end(v) - curve_begin(v) != 2)
+    return Point<3>::Zero();
+  const Point<3> t = mesh.vertices[curve_begin(v)[1]] - mesh.vertices[curve_begin(v)[0]];
+  const double norm = t.norm();
+  return norm > 0 ? Point<3>(t / norm) : Point<3>::Zero();
+}
+
+Point<3> ImprovementMesh::keep_on_box_faces(const std::uint32_t v, Point<3> d) const {
+  for (int i = 0; i < 6; ++i)
+    if (box_faces[v] & (1u << i))
+      d -= d.dot(box_normal[i]) * box_normal[i];
+  return d;
+}
+
+Point<3> ImprovementMesh::allowed_displacement(const std::uint32_t v, const Point<3>& d) const {
+  switch (dimension[v]) {
+  case interior:
+    return d;
+  case surface: {
+    const Point<3> n = surface_normal(v);
+    return keep_on_box_faces(v, d - d.dot(n) * n);
+  }
+  case curve: {
+    const Point<3> t = curve_tangent(v);
+    return keep_on_box_faces(v, d.dot(t) * t);
+  }
+  default:
+    return Point<3>::Zero();
+  }
+}
+
+bool ImprovementMesh::within_feature_cap(const std::uint32_t v, const Point<3>& x,
+                                         const double cap) const {
+  if (dimension[v] == interior)
+    return true;
+  return (x - original_position[v]).norm() <= cap * length_scale;
+}
+
+double ImprovementMesh::cell_quality(const std::uint32_t c) const {
+  const auto& t = mesh.cells[c];
+  const auto& x = mesh.vertices;
+  return mean_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+}
+
+double ImprovementMesh::cell_min_dihedral(const std::uint32_t c) const {
+  const auto& t = mesh.cells[c];
+  const auto& x = mesh.vertices;
+  return min_dihedral(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+}
+
+ImprovementMesh::StarShape ImprovementMesh::star_shape(const std::uint32_t v,
+                                                       const Point<3>& at) const {
+  StarShape s{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  const auto& x = mesh.vertices;
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c) {
+    if (!cell_alive[*c])
+      continue;
+    const auto& t = mesh.cells[*c];
+    const Point<3>& p0 = t[0] == v ? at : x[t[0]];
+    const Point<3>& p1 = t[1] == v ? at : x[t[1]];
+    const Point<3>& p2 = t[2] == v ? at : x[t[2]];
+    const Point<3>& p3 = t[3] == v ? at : x[t[3]];
+    const TetShape shape = tet_shape(p0, p1, p2, p3);
+    if (!(shape.liu_joe > 0))
+      return {-1, -1};
+    s.min_liu_joe = std::min(s.min_liu_joe, shape.liu_joe);
+    s.min_dihedral = std::min(s.min_dihedral, shape.min_dihedral);
+  }
+  return s;
+}
+
+void ImprovementMesh::refresh_cell(const std::uint32_t c) {
+  if (cached_liu_joe.size() < mesh.n_cells()) {
+    cached_liu_joe.resize(mesh.n_cells(), -1);
+    cached_dihedral.resize(mesh.n_cells(), -1);
+  }
+  const auto& t = mesh.cells[c];
+  const auto& x = mesh.vertices;
+  const TetShape shape = tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+  cached_liu_joe[c] = static_cast<float>(shape.liu_joe);
+  cached_dihedral[c] = static_cast<float>(shape.min_dihedral);
+}
+
+void ImprovementMesh::refresh_star(const std::uint32_t v) {
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+    if (cell_alive[*c])
+      refresh_cell(*c);
+}
+
+ImprovementMesh::StarShape ImprovementMesh::cached_star_shape(const std::uint32_t v) const {
+  StarShape s{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+    if (cell_alive[*c]) {
+      s.min_liu_joe = std::min<double>(s.min_liu_joe, cached_liu_joe[*c]);
+      s.min_dihedral = std::min<double>(s.min_dihedral, cached_dihedral[*c]);
+    }
+  return s;
+}
+
+double ImprovementMesh::star_min_quality(const std::uint32_t v, const Point<3>& at) const {
+  double worst = std::numeric_limits<double>::infinity();
+  const auto& x = mesh.vertices;
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c) {
+    if (!cell_alive[*c])
+      continue;
+    const auto& t = mesh.cells[*c];
+    const Point<3>& p0 = t[0] == v ? at : x[t[0]];
+    const Point<3>& p1 = t[1] == v ? at : x[t[1]];
+    const Point<3>& p2 = t[2] == v ? at : x[t[2]];
+    const Point<3>& p3 = t[3] == v ? at : x[t[3]];
+    worst = std::min(worst, mean_ratio(p0, p1, p2, p3));
+  }
+  return worst;
+}
+
+std::size_t ImprovementMesh::n_alive_cells() const {
+  return static_cast<std::size_t>(std::count(cell_alive.begin(), cell_alive.end(), 1));
+}
+
+} // namespace labelmesh::improvement

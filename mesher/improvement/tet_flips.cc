@@ -1,0 +1,262 @@
+#include "mesher/improvement/tet_flips.h"
+
+#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/vertex_optimization.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace labelmesh::improvement {
+
+namespace {
+
+constexpr double infinity = std::numeric_limits<double>::infinity();
+constexpr int max_ring = 7;
+
+struct FlipPlan {
+  double old_min = infinity, new_min = -infinity;
+  std::vector<std::uint32_t> removed;
+  std::vector<std::array<std::uint32_t, 4>> added;
+  Label material = 0;
+};
+
+enum class PlanResult { made, blocked, impossible };
+
+// Flips are judged by the smallest dihedral angle (degrees, negative if inverted).
+double quality_of(const ImprovementMesh& m, const std::array<std::uint32_t, 4>& t) {
+  const auto& x = m.mesh.vertices;
+  return min_dihedral(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+}
+
+bool is_even(const std::array<int, 4>& p) {
+  int inversions = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      inversions += p[i] > p[j];
+  return inversions % 2 == 0;
+}
+
+// Edge removal of the edge uw: the ring of the cells around it and its best triangulation.
+PlanResult plan_edge_removal(const ImprovementMesh& m, const std::uint32_t u, const std::uint32_t w,
+                             FlipPlan& plan) {
+  std::vector<std::uint32_t> around;
+  for (auto c = m.cells_of.begin(u); c != m.cells_of.end(u); ++c)
+    if (m.cell_alive[*c] && m.contains(*c, w))
+      around.push_back(*c);
+  const int n = static_cast<int>(around.size());
+  if (n < 3)
+    return PlanResult::impossible;
+  const Label material = m.mesh.materials[around[0]];
+  for (const auto c : around)
+    if (m.mesh.materials[c] != material)
+      return PlanResult::blocked;
+  if (n > max_ring)
+    return PlanResult::impossible;
+  // (u, w, p, q) positively oriented for each cell; the q of one is the p of the next.
+  std::array<std::uint32_t, max_ring> from, to;
+  for (int i = 0; i < n; ++i) {
+    const auto& t = m.mesh.cells[around[i]];
+    std::array<int, 4> order;
+    int j = 2;
+    for (int k = 0; k < 4; ++k) {
+      if (t[k] == u)
+        order[0] = k;
+      else if (t[k] == w)
+        order[1] = k;
+      else
+        order[j++] = k;
+    }
+    if (!is_even(order))
+      std::swap(order[2], order[3]);
+    from[i] = t[order[2]];
+    to[i] = t[order[3]];
+  }
+  std::array<std::uint32_t, max_ring> ring;
+  ring[0] = from[0];
+  std::uint32_t next = to[0];
+  for (int k = 1; k <= n; ++k) {
+    if (k == n) {
+      if (next != ring[0])
+        return PlanResult::blocked; // open: the edge is on the boundary
+      break;
+    }
+    ring[k] = next;
+    int i = 0;
+    while (i < n && from[i] != next)
+      ++i;
+    if (i == n)
+      return PlanResult::blocked;
+    next = to[i];
+  }
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (ring[i] == ring[j])
+        return PlanResult::impossible;
+
+  plan.removed = around;
+  plan.material = material;
+  plan.old_min = infinity;
+  for (const auto c : around)
+    plan.old_min = std::min(plan.old_min, m.cell_min_dihedral(c));
+
+  // Triangle (i, j, k) of the ring gives the tets (ring i, j, k, w) and (ring k, j, i, u).
+  const auto triangle_quality = [&](int i, int j, int k) {
+    return std::min(quality_of(m, {ring[i], ring[j], ring[k], w}),
+                    quality_of(m, {ring[k], ring[j], ring[i], u}));
+  };
+  double best[max_ring][max_ring];
+  int choice[max_ring][max_ring];
+  for (int i = 0; i + 1 < n; ++i)
+    best[i][i + 1] = infinity;
+  for (int length = 2; length < n; ++length)
+    for (int i = 0; i + length < n; ++i) {
+      const int k = i + length;
+      best[i][k] = -infinity;
+      for (int j = i + 1; j < k; ++j) {
+        const double q = std::min({best[i][j], best[j][k], triangle_quality(i, j, k)});
+        if (q > best[i][k]) {
+          best[i][k] = q;
+          choice[i][k] = j;
+        }
+      }
+    }
+  plan.new_min = best[0][n - 1];
+  plan.added.clear();
+  std::vector<std::pair<int, int>> stack = {{0, n - 1}};
+  while (!stack.empty()) {
+    const auto [i, k] = stack.back();
+    stack.pop_back();
+    if (k - i < 2)
+      continue;
+    const int j = choice[i][k];
+    plan.added.push_back({ring[i], ring[j], ring[k], w});
+    plan.added.push_back({ring[k], ring[j], ring[i], u});
+    stack.emplace_back(i, j);
+    stack.emplace_back(j, k);
+  }
+  return PlanResult::made;
+}
+
+// 2-3 flip of the face of cell c opposite its vertex k.
+PlanResult plan_face_flip(const ImprovementMesh& m, const std::uint32_t c, const int k,
+                          FlipPlan& plan) {
+  const auto t = m.mesh.cells[c];
+  const auto o = with_vertex_first(k);
+  const std::uint32_t d = t[o[0]], a = t[o[1]], b = t[o[2]], f = t[o[3]];
+  std::uint32_t other = std::numeric_limits<std::uint32_t>::max();
+  for (auto n = m.cells_of.begin(a); n != m.cells_of.end(a); ++n)
+    if (*n != c && m.cell_alive[*n] && m.contains(*n, b) && m.contains(*n, f)) {
+      other = *n;
+      break;
+    }
+  if (other == std::numeric_limits<std::uint32_t>::max())
+    return PlanResult::blocked; // a boundary facet
+  if (m.mesh.materials[other] != m.mesh.materials[c])
+    return PlanResult::blocked; // an interface facet
+  std::uint32_t e = 0;
+  for (const auto v : m.mesh.cells[other])
+    if (v != a && v != b && v != f)
+      e = v;
+  plan.removed = {c, other};
+  plan.material = m.mesh.materials[c];
+  plan.old_min = std::min(m.cell_min_dihedral(c), m.cell_min_dihedral(other));
+  // (d, a, b, f) is positive, so the face (a, b, f) turns counter-clockwise seen from e.
+  plan.added = {{d, e, a, b}, {d, e, b, f}, {d, e, f, a}};
+  plan.new_min = infinity;
+  for (const auto& tet : plan.added)
+    plan.new_min = std::min(plan.new_min, quality_of(m, tet));
+  return PlanResult::made;
+}
+
+// The best improving flip of a cell's faces and edges.
+bool best_flip(const ImprovementMesh& m, const std::uint32_t c, FlipPlan& best,
+               bool* all_blocked = nullptr) {
+  bool found = false, blocked_only = true;
+  FlipPlan plan;
+  const auto consider = [&](const PlanResult r) {
+    if (r != PlanResult::blocked)
+      blocked_only = false;
+    if (r != PlanResult::made)
+      return;
+    if (plan.new_min > plan.old_min + 1e-3 && plan.new_min > 0 &&
+        (!found || plan.new_min > best.new_min)) {
+      best = plan;
+      found = true;
+    }
+  };
+  const auto t = m.mesh.cells[c];
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      consider(plan_edge_removal(m, t[i], t[j], plan));
+  for (int k = 0; k < 4; ++k)
+    consider(plan_face_flip(m, c, k, plan));
+  if (all_blocked)
+    *all_blocked = blocked_only;
+  return found;
+}
+
+bool clean_cell(const ImprovementMesh& m, const std::uint32_t c) {
+  for (const auto v : m.mesh.cells[c])
+    if (m.dirty[v])
+      return false;
+  return true;
+}
+
+} // namespace
+
+FlipRefusal check_flips(const ImprovementMesh& m, const std::uint32_t c) {
+  FlipPlan plan;
+  bool blocked = false;
+  if (best_flip(m, c, plan, &blocked))
+    return FlipRefusal::none;
+  return blocked ? FlipRefusal::interface : FlipRefusal::no_improvement;
+}
+
+FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& parameters) {
+  FlipStatistics statistics;
+  std::vector<std::pair<double, std::uint32_t>> candidates;
+  for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
+    if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
+      candidates.emplace_back(m.cached_dihedral[c], c);
+  FlipPlan plan;
+  for (unsigned int round = 0; round < parameters.max_flip_rounds && !candidates.empty(); ++round) {
+    std::sort(candidates.begin(), candidates.end());
+    ++statistics.rounds;
+    std::vector<std::pair<double, std::uint32_t>> next;
+    std::size_t flips = 0;
+    for (const auto& [quality, c] : candidates) {
+      if (!m.cell_alive[c])
+        continue;
+      if (!clean_cell(m, c) || !best_flip(m, c, plan)) {
+        next.emplace_back(quality, c);
+        continue;
+      }
+      for (const auto r : plan.removed) {
+        m.cell_alive[r] = 0;
+        for (const auto v : m.mesh.cells[r])
+          m.dirty[v] = 1;
+      }
+      for (const auto& tet : plan.added) {
+        const auto added = static_cast<std::uint32_t>(m.mesh.cells.size());
+        m.mesh.cells.push_back(tet);
+        m.mesh.materials.push_back(plan.material);
+        m.cell_alive.push_back(1);
+        m.refresh_cell(added);
+        if (is_sliver_candidate(m, added, parameters))
+          next.emplace_back(m.cached_dihedral[added], added);
+      }
+      ++flips;
+      ++(plan.removed.size() == 2 ? statistics.face_flips : statistics.edge_removals);
+    }
+    m.rebuild_cell_stars();
+    candidates.clear();
+    for (const auto& [quality, c] : next)
+      if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
+        candidates.emplace_back(m.cached_dihedral[c], c);
+    if (flips == 0)
+      break;
+  }
+  return statistics;
+}
+
+} // namespace labelmesh::improvement

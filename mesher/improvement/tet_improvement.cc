@@ -1,0 +1,260 @@
+#include "mesher/improvement/tet_improvement.h"
+
+#include "mesher/improvement/edge_contraction.h"
+#include "mesher/improvement/geometric_flow.h"
+#include "mesher/improvement/improvement_mesh.h"
+#include "mesher/improvement/tet_flips.h"
+#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/vertex_optimization.h"
+#include "mesher/quality/tet_quality.h"
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <limits>
+#include <map>
+#include <sstream>
+
+namespace labelmesh {
+
+namespace {
+
+using namespace improvement;
+
+const char* class_name(const std::uint8_t dimension) {
+  static const char* names[4] = {"corner", "curve", "surface", "interior"};
+  return names[dimension];
+}
+
+Counts sorted_counts(const std::map<std::string, std::size_t>& counts) {
+  Counts out(counts.begin(), counts.end());
+  std::stable_sort(out.begin(), out.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  return out;
+}
+
+// "2 surface, 2 interior": the classes of a cell's vertices.
+std::string vertex_classes_of(const ImprovementMesh& m, const std::uint32_t c) {
+  std::array<int, 4> n{};
+  for (const auto v : m.mesh.cells[c])
+    ++n[m.dimension[v]];
+  std::string s;
+  for (int d = 0; d < 4; ++d)
+    if (n[d])
+      s += (s.empty() ? "" : ", ") + std::to_string(n[d]) + " " + class_name(std::uint8_t(d));
+  return s;
+}
+
+// Why the shortest edge of a cell cannot be contracted, from the direction that got furthest.
+std::string contraction_reason(const ImprovementMesh& m, const std::uint32_t c) {
+  const auto& t = m.mesh.cells[c];
+  const auto& x = m.mesh.vertices;
+  std::pair<std::uint32_t, std::uint32_t> shortest(t[0], t[1]);
+  double length = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      if ((x[t[i]] - x[t[j]]).squaredNorm() < length) {
+        length = (x[t[i]] - x[t[j]]).squaredNorm();
+        shortest = {t[i], t[j]};
+      }
+  const auto [a, b] = shortest;
+  const auto ab = check_contraction(m, a, b).refusal, ba = check_contraction(m, b, a).refusal;
+  const ContractionRefusal furthest = std::max(ab, ba);
+  std::string ends = std::string(class_name(std::min(m.dimension[a], m.dimension[b]))) + "-" +
+                     class_name(std::max(m.dimension[a], m.dimension[b]));
+  if (furthest == ContractionRefusal::corner)
+    return "shortest edge (" + ends + ") from a corner, not along a curve to a corner";
+  if (furthest == ContractionRefusal::not_along_feature) {
+    if (m.dimension[a] <= curve && m.dimension[b] <= curve)
+      return "shortest edge: both ends on feature curves (triple lines, box edges), not along one";
+    if (m.dimension[a] == surface && m.dimension[b] == surface)
+      return "shortest edge: both ends on surfaces, edge crosses a material";
+    return "shortest edge (" + ends + ") not along a feature its ends share";
+  }
+  return "shortest edge (" + ends + "): " + to_string(furthest);
+}
+
+// Why a badly shaped cell stayed bad.
+std::string shape_reason(const ImprovementMesh& m, const std::uint32_t c) {
+  int free = 0;
+  for (const auto v : m.mesh.cells[c])
+    free += m.dimension[v] >= surface;
+  if (free == 0)
+    return "all vertices on feature curves or corners";
+  const FlipRefusal flip = check_flips(m, c);
+  if (flip == FlipRefusal::none)
+    return "an improving flip is left (round limit)";
+  std::string moves = free == 1 ? "one vertex free to move" : "vertex moves at a local optimum";
+  return flip == FlipRefusal::interface ? "flip blocked by interface, " + moves
+                                        : "no improving flip, " + moves;
+}
+
+double cell_min_dihedral(const ImprovementMesh& m, const std::uint32_t c) {
+  const auto& t = m.mesh.cells[c];
+  const auto& x = m.mesh.vertices;
+  return tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]).min_dihedral;
+}
+
+void analyse_misses(const ImprovementMesh& m, const TetImprovementParameters& p,
+                    TetImprovementReport& report) {
+  const QualitySnapshot& s = report.after;
+  struct Target {
+    std::string name;
+    double achieved;
+    bool met;
+    std::function<bool(std::uint32_t)> misses;
+    bool shape;
+  };
+  const auto& x = m.mesh.vertices;
+  std::vector<Target> targets = {
+      {"min dihedral >= " + std::to_string(int(p.target_min_dihedral)), s.min_dihedral,
+       s.min_dihedral >= p.target_min_dihedral,
+       [&](std::uint32_t c) { return cell_min_dihedral(m, c) < p.target_min_dihedral; }, true},
+      {"1st percentile dihedral >= " + std::to_string(int(p.target_p01_dihedral)), s.p01_dihedral,
+       s.p01_dihedral >= p.target_p01_dihedral,
+       [&](std::uint32_t c) { return cell_min_dihedral(m, c) < p.target_p01_dihedral; }, true},
+      {"min Liu-Joe >= " + std::to_string(p.target_min_liu_joe).substr(0, 4), s.min_liu_joe,
+       s.min_liu_joe >= p.target_min_liu_joe,
+       [&](std::uint32_t c) { return m.cell_quality(c) < p.target_min_liu_joe; }, true},
+      {"max edge ratio <= " + std::to_string(p.edge_ratio_threshold).substr(0, 4), s.max_edge_ratio,
+       s.max_edge_ratio <= p.edge_ratio_threshold,
+       [&](std::uint32_t c) {
+         const auto& t = m.mesh.cells[c];
+         return edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]) > p.edge_ratio_threshold;
+       },
+       false}};
+  report.targets_met = true;
+  for (const auto& target : targets) {
+    if (target.met)
+      continue;
+    report.targets_met = false;
+    TetImprovementMiss miss;
+    miss.target = target.name;
+    miss.achieved = target.achieved;
+    std::map<std::string, std::size_t> reasons, classes;
+    for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c) {
+      if (!m.cell_alive[c] || !target.misses(c))
+        continue;
+      ++miss.elements;
+      ++reasons[target.shape ? shape_reason(m, c) : contraction_reason(m, c)];
+      ++classes[vertex_classes_of(m, c)];
+    }
+    miss.reasons = sorted_counts(reasons);
+    miss.vertex_classes = sorted_counts(classes);
+    report.misses.push_back(std::move(miss));
+  }
+}
+
+bool improved(const QualitySnapshot& before, const QualitySnapshot& after) {
+  return after.min_dihedral > before.min_dihedral + 0.01 ||
+         after.p01_dihedral > before.p01_dihedral + 0.01 ||
+         after.min_liu_joe > before.min_liu_joe + 1e-4 ||
+         after.max_edge_ratio < before.max_edge_ratio - 1e-3;
+}
+
+bool targets_hold(const QualitySnapshot& s, const TetImprovementParameters& p) {
+  return s.min_dihedral >= p.target_min_dihedral && s.p01_dihedral >= p.target_p01_dihedral &&
+         s.min_liu_joe >= p.target_min_liu_joe && s.max_edge_ratio <= p.edge_ratio_threshold;
+}
+
+std::string brief(const QualitySnapshot& s) {
+  std::ostringstream o;
+  o.imbue(std::locale::classic());
+  o.precision(4);
+  o << "min dihedral " << s.min_dihedral << ", p01 " << s.p01_dihedral << ", min Liu-Joe "
+    << s.min_liu_joe << ", max edge ratio " << s.max_edge_ratio;
+  return o.str();
+}
+
+} // namespace
+
+TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParameters& p,
+                                      PhaseLog* log) {
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  TetImprovementReport report;
+  report.parameters = p;
+  report.vertices_before = mesh.n_vertices();
+  const auto input_volumes = material_volumes(mesh, nullptr);
+
+  if (log)
+    log->begin("improvement: classification");
+  ImprovementMesh work(mesh, p.length_scale);
+  report.length_scale = work.length_scale;
+  for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
+    if (work.vertex_alive[v])
+      ++report.vertex_classes[work.dimension[v]];
+  const auto measure = [&] {
+    return measure_quality(mesh, &work.cell_alive, p, input_volumes, work.length_scale,
+                           &work.cached_liu_joe, &work.cached_dihedral);
+  };
+  report.before = measure();
+  if (log)
+    log->note("before: " + brief(report.before));
+
+  QualitySnapshot current = report.before;
+  const auto run_step = [&](const std::string& name, unsigned int round, const auto& body) {
+    if (log)
+      log->begin("improvement: " + name);
+    TetImprovementStep step;
+    step.name = name;
+    step.round = round;
+    step.before = current;
+    const auto step_start = clock::now();
+    body(step.counts);
+    step.seconds = std::chrono::duration<double>(clock::now() - step_start).count();
+    step.after = current = measure();
+    if (log)
+      log->note(name + ": " + brief(step.after));
+    report.steps.push_back(std::move(step));
+  };
+
+  for (unsigned int round = 1; round <= p.max_rounds && !targets_hold(current, p); ++round) {
+    const QualitySnapshot round_start = current;
+    report.rounds = round;
+    if (p.edge_contraction)
+      run_step("edge contraction", round, [&](Counts& counts) {
+        const auto s = contract_edges(work, p);
+        counts = {{"contractions", s.contractions},
+                  {"embedded vertices removed", s.embedded_vertices_removed},
+                  {"rounds", s.rounds}};
+      });
+    if (p.geometric_flow)
+      run_step("geometric flow", round, [&](Counts& counts) {
+        const auto s = smooth_by_geometric_flow(work, p);
+        counts = {{"surface moves", s.surface_moves},
+                  {"curve moves", s.curve_moves},
+                  {"interior moves", s.interior_moves},
+                  {"refused moves", s.refused_moves}};
+      });
+    if (p.sliver_optimization)
+      run_step("sliver optimization", round, [&](Counts& counts) {
+        FlipStatistics flips;
+        if (p.flips)
+          flips = flip_slivers(work, p);
+        const auto moves = optimize_vertices(work, p);
+        FlipStatistics more;
+        if (p.flips)
+          more = flip_slivers(work, p);
+        counts = {{"2-3 flips", flips.face_flips + more.face_flips},
+                  {"edge removals", flips.edge_removals + more.edge_removals},
+                  {"vertices optimized", moves.candidates},
+                  {"vertex moves", moves.moves}};
+      });
+    if (!improved(round_start, current))
+      break;
+  }
+
+  if (log)
+    log->begin("improvement: report");
+  report.after = current;
+  analyse_misses(work, p, report);
+  work.compact();
+  report.vertices_after = mesh.n_vertices();
+  report.seconds = std::chrono::duration<double>(clock::now() - start).count();
+  if (log)
+    log->note("after: " + brief(report.after));
+  return report;
+}
+
+} // namespace labelmesh

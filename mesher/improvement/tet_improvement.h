@@ -1,0 +1,26 @@
+// Quality improvement of a tetrahedral mesh from dual contouring (seed paper, 5.1): the
+// pipeline stage after elements.
+//
+// Rounds of three steps, each switchable in the parameters:
+//  1. edge contraction of the elements with the worst edge ratio (edge_contraction.h);
+//  2. geometric flow smoothing: surface diffusion on interfaces and boundaries, motion along
+//     non-manifold curves, volume-weighted averaging inside (geometric_flow.h);
+//  3. sliver optimization: flips inside one material and local optimization of vertex
+//     positions (tet_flips.h, vertex_optimization.h);
+// until the targets hold or a round improves nothing. Every step keeps every tet positive, the
+// interfaces on their materials (each facet between the same two materials, curves and corners
+// where they were) and the boundary on the box faces and label surfaces; the boundary and
+// interface facet lists stay consistent with the cells, and unused vertices are removed.
+#pragma once
+
+#include "mesher/elements/simplex_mesh.h"
+#include "mesher/improvement/tet_improvement_parameters.h"
+#include "mesher/improvement/tet_improvement_report.h"
+#include "mesher/report/phase_log.h"
+
+namespace labelmesh {
+
+TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParameters& parameters,
+                                      PhaseLog* log = nullptr);
+
+} // namespace labelmesh

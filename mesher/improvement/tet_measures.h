@@ -1,0 +1,173 @@
+// Cheap shape measures of one tetrahedron for the inner loops of mesh improvement, and the
+// gradient of the Liu-Joe mean ratio with respect to one vertex (for vertex optimization).
+#pragma once
+
+#include "mesher/core/types.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace labelmesh::improvement {
+
+inline double signed_volume(const Point<3>& a, const Point<3>& b, const Point<3>& c,
+                            const Point<3>& d) {
+  return (b - a).dot((c - a).cross(d - a)) / 6.0;
+}
+
+inline double sum_squared_edges(const Point<3>& a, const Point<3>& b, const Point<3>& c,
+                                const Point<3>& d) {
+  return (b - a).squaredNorm() + (c - a).squaredNorm() + (d - a).squaredNorm() +
+         (c - b).squaredNorm() + (d - b).squaredNorm() + (d - c).squaredNorm();
+}
+
+// Liu-Joe mean ratio 12 (3|V|)^(2/3) / sum l^2 with the sign of V: 1 regular, 0 flat.
+inline double mean_ratio(const Point<3>& a, const Point<3>& b, const Point<3>& c,
+                         const Point<3>& d) {
+  const double v = signed_volume(a, b, c, d);
+  const double s = sum_squared_edges(a, b, c, d);
+  if (!(s > 0))
+    return 0;
+  return std::copysign(12.0 * std::cbrt(9.0 * v * v) / s, v);
+}
+
+inline double edge_ratio(const Point<3>& a, const Point<3>& b, const Point<3>& c,
+                         const Point<3>& d) {
+  const std::array<double, 6> l2 = {(b - a).squaredNorm(), (c - a).squaredNorm(),
+                                    (d - a).squaredNorm(), (c - b).squaredNorm(),
+                                    (d - b).squaredNorm(), (d - c).squaredNorm()};
+  const auto [lo, hi] = std::minmax_element(l2.begin(), l2.end());
+  return *lo > 0 ? std::sqrt(*hi / *lo) : std::numeric_limits<double>::infinity();
+}
+
+// Gradient of the mean ratio of the positively oriented tet (x, b, c, d) with respect to x.
+// log q = const + 2/3 log V - log S, so grad q = q (2/3 grad V / V - grad S / S).
+inline Point<3> mean_ratio_gradient(const Point<3>& x, const Point<3>& b, const Point<3>& c,
+                                    const Point<3>& d, double* value = nullptr) {
+  const double v = signed_volume(x, b, c, d);
+  const double s = sum_squared_edges(x, b, c, d);
+  const double q = 12.0 * std::cbrt(9.0 * v * v) / s;
+  if (value)
+    *value = std::copysign(q, v);
+  const Point<3> grad_v = -(c - b).cross(d - b) / 6.0;
+  const Point<3> grad_s = 2.0 * (3.0 * x - b - c - d);
+  return q * (2.0 / 3.0 * grad_v / v - grad_s / s);
+}
+
+// Smallest interior dihedral angle in degrees; -1 for an inverted or flat tet, so that it can
+// serve as a quality that is positive exactly for valid tets.
+inline double min_dihedral(const Point<3>& a, const Point<3>& b, const Point<3>& c,
+                           const Point<3>& d) {
+  const Point<3> ab = b - a, ac = c - a, ad = d - a;
+  // Normals of the faces opposite a, b, c, d, inward for a positive tet, scaled alike.
+  const Point<3> n1 = ac.cross(ad), n2 = ad.cross(ab), n3 = ab.cross(ac);
+  const double det = ab.dot(n1);
+  if (!(det > 0))
+    return -1;
+  const Point<3> n0 = -(n1 + n2 + n3);
+  const std::array<const Point<3>*, 4> n = {&n0, &n1, &n2, &n3};
+  const std::array<double, 4> length = {n0.norm(), n1.norm(), n2.norm(), n3.norm()};
+  // The dihedral angle at the edge shared by faces i and j grows with their normals' dot product.
+  double largest = -2;
+  int bi = 0, bj = 1;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      const double cosine = -n[i]->dot(*n[j]) / (length[i] * length[j]);
+      if (cosine > largest) {
+        largest = cosine;
+        bi = i;
+        bj = j;
+      }
+    }
+  return std::atan2(n[bi]->cross(*n[bj]).norm(), -n[bi]->dot(*n[bj])) * 57.295779513082320876;
+}
+
+// Mean ratio and smallest dihedral angle (degrees) from one set of face normals; both -1 for an
+// inverted or flat tet.
+struct TetShape {
+  double liu_joe, min_dihedral;
+};
+
+inline TetShape tet_shape(const Point<3>& a, const Point<3>& b, const Point<3>& c,
+                          const Point<3>& d) {
+  const Point<3> ab = b - a, ac = c - a, ad = d - a;
+  const Point<3> n1 = ac.cross(ad), n2 = ad.cross(ab), n3 = ab.cross(ac);
+  const double det = ab.dot(n1);
+  if (!(det > 0))
+    return {-1, -1};
+  const Point<3> n0 = -(n1 + n2 + n3);
+  const double s = ab.squaredNorm() + ac.squaredNorm() + ad.squaredNorm() + (c - b).squaredNorm() +
+                   (d - b).squaredNorm() + (d - c).squaredNorm();
+  const std::array<const Point<3>*, 4> n = {&n0, &n1, &n2, &n3};
+  const std::array<double, 4> inverse = {1 / n0.norm(), 1 / n1.norm(), 1 / n2.norm(),
+                                         1 / n3.norm()};
+  double largest = -1; // cosine of the smallest dihedral angle
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      largest = std::max(largest, -n[i]->dot(*n[j]) * inverse[i] * inverse[j]);
+  // 12 (3 V)^(2/3) with V = det / 6: 12 cbrt(det^2 / 4).
+  return {12.0 * std::cbrt(0.25 * det * det) / s,
+          std::acos(std::min(1.0, largest)) * 57.295779513082320876};
+}
+
+// The six interior dihedral angles (radians) at the edges (0,1), (0,2), (0,3), (1,2), (1,3),
+// (2,3) of a positive tet p, and the gradient of the one at edge e with respect to vertex m.
+inline constexpr int tet_edges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+
+inline std::array<double, 6> dihedral_radians(const std::array<Point<3>, 4>& p) {
+  const Point<3> ab = p[1] - p[0], ac = p[2] - p[0], ad = p[3] - p[0];
+  const Point<3> n1 = ac.cross(ad), n2 = ad.cross(ab), n3 = ab.cross(ac);
+  const Point<3> n0 = -(n1 + n2 + n3);
+  const std::array<const Point<3>*, 4> n = {&n0, &n1, &n2, &n3};
+  std::array<double, 6> angles;
+  for (int e = 0; e < 6; ++e) {
+    // The edge (i, j) is shared by the faces opposite the two other vertices.
+    int k = 0;
+    while (k == tet_edges[e][0] || k == tet_edges[e][1])
+      ++k;
+    int l = k + 1;
+    while (l == tet_edges[e][0] || l == tet_edges[e][1])
+      ++l;
+    angles[e] = std::atan2(n[k]->cross(*n[l]).norm(), -n[k]->dot(*n[l]));
+  }
+  return angles;
+}
+
+inline Point<3> dihedral_gradient(const std::array<Point<3>, 4>& p, const int e, const int m) {
+  const int i = tet_edges[e][0], j = tet_edges[e][1];
+  int k = 0;
+  while (k == i || k == j)
+    ++k;
+  int l = k + 1;
+  while (l == i || l == j)
+    ++l;
+  const Point<3> edge = p[j] - p[i];
+  const double length2 = edge.squaredNorm();
+  // Moving an apex along the outward normal of its face (i, j, apex) opens the angle at the
+  // rate |e| / (2 area): gradient |e| n / |n|^2 with n the outward area normal.
+  const auto apex_gradient = [&](const int apex, const int opposite) {
+    Point<3> n = edge.cross(p[apex] - p[i]);
+    if (n.dot(p[opposite] - p[i]) > 0)
+      n = -n;
+    return Point<3>(std::sqrt(length2) * n / n.squaredNorm());
+  };
+  const Point<3> gk = apex_gradient(k, l), gl = apex_gradient(l, k);
+  if (m == k)
+    return gk;
+  if (m == l)
+    return gl;
+  // The edge's end points: translation and sliding along the edge leave the angle alone.
+  const double sk = (p[k] - p[i]).dot(edge) / length2, sl = (p[l] - p[i]).dot(edge) / length2;
+  if (m == i)
+    return -(1 - sk) * gk - (1 - sl) * gl;
+  return -sk * gk - sl * gl;
+}
+
+// The cell's vertices reordered by an even permutation so that vertex k comes first.
+inline std::array<int, 4> with_vertex_first(const int k) {
+  static constexpr int orders[4][4] = {{0, 1, 2, 3}, {1, 0, 3, 2}, {2, 0, 1, 3}, {3, 0, 2, 1}};
+  return {orders[k][0], orders[k][1], orders[k][2], orders[k][3]};
+}
+
+} // namespace labelmesh::improvement

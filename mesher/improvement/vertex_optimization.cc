@@ -1,0 +1,169 @@
+#include "mesher/improvement/vertex_optimization.h"
+
+#include "mesher/improvement/tet_measures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace labelmesh::improvement {
+
+namespace {
+
+// The point of smallest norm in the convex hull of the vectors (Frank-Wolfe with exact line
+// search; a handful of vectors converge in a few dozen iterations).
+Point<3> min_norm_in_hull(const std::vector<Point<3>>& g) {
+  Point<3> z = g.front();
+  for (int iteration = 0; iteration < 64; ++iteration) {
+    std::size_t best = 0;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const double s = g[i].dot(z);
+      if (s < lowest) {
+        lowest = s;
+        best = i;
+      }
+    }
+    const double zz = z.squaredNorm();
+    if (lowest >= zz * (1 - 1e-9))
+      break;
+    const Point<3> e = g[best] - z;
+    const double ee = e.squaredNorm();
+    if (!(ee > 0))
+      break;
+    const double t = std::clamp(-z.dot(e) / ee, 0.0, 1.0);
+    z += t * e;
+  }
+  return z;
+}
+
+} // namespace
+
+bool is_sliver_candidate(const ImprovementMesh& m, const std::uint32_t c,
+                         const TetImprovementParameters& parameters) {
+  return m.cached_dihedral[c] < parameters.sliver_dihedral_threshold ||
+         m.cached_liu_joe[c] < parameters.sliver_quality_threshold;
+}
+
+bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double feature_cap) {
+  if (m.dimension[v] == corner)
+    return false;
+  auto& x = m.mesh.vertices;
+  std::vector<std::uint32_t> star;
+  for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
+    if (m.cell_alive[*c])
+      star.push_back(*c);
+  if (star.empty())
+    return false;
+  double shortest = std::numeric_limits<double>::infinity();
+  for (const auto c : star)
+    for (const auto w : m.mesh.cells[c])
+      if (w != v)
+        shortest = std::min(shortest, (x[w] - x[v]).norm());
+
+  // Stop once the worst incident angle is this good (radians).
+  constexpr double good_enough = 40 * M_PI / 180, active_band = 2 * M_PI / 180;
+  struct Angle {
+    double value;
+    std::uint32_t cell;
+    int edge, slot;
+  };
+  std::vector<Angle> angles;
+  std::vector<Point<3>> active;
+  bool moved = false;
+  for (int iteration = 0; iteration < 12; ++iteration) {
+    angles.clear();
+    double worst = std::numeric_limits<double>::infinity();
+    for (const auto c : star) {
+      const auto& t = m.mesh.cells[c];
+      std::array<Point<3>, 4> p;
+      int slot = 0;
+      for (int k = 0; k < 4; ++k) {
+        p[k] = x[t[k]];
+        if (t[k] == v)
+          slot = k;
+      }
+      const auto a = dihedral_radians(p);
+      for (int e = 0; e < 6; ++e) {
+        angles.push_back({a[e], c, e, slot});
+        worst = std::min(worst, a[e]);
+      }
+    }
+    if (worst >= good_enough)
+      break;
+    const auto before = m.star_shape(v);
+    if (!(before.min_dihedral > 0))
+      break;
+    active.clear();
+    for (const auto& a : angles)
+      if (a.value < worst + active_band) {
+        const auto& t = m.mesh.cells[a.cell];
+        const std::array<Point<3>, 4> p = {x[t[0]], x[t[1]], x[t[2]], x[t[3]]};
+        const Point<3> g = m.allowed_displacement(v, dihedral_gradient(p, a.edge, a.slot));
+        if (g.allFinite())
+          active.push_back(g);
+      }
+    if (active.empty())
+      break;
+    const Point<3> direction = min_norm_in_hull(active);
+    const double norm = direction.norm();
+    if (!(norm * shortest > 1e-9))
+      break;
+    // The worst angle grows at rate `norm` along the unit direction: aim at 3 degrees more,
+    // never farther than a third of the shortest edge.
+    double step = std::min(0.05 / norm, shortest / 3);
+    const Point<3> unit = m.allowed_displacement(v, direction / norm);
+    const Point<3> start = x[v];
+    bool improved = false;
+    for (int attempt = 0; attempt < 6; ++attempt, step *= 0.5) {
+      const Point<3> y = start + step * unit;
+      if (!m.within_feature_cap(v, y, feature_cap))
+        continue;
+      const auto after = m.star_shape(v, y);
+      if (after.min_dihedral > before.min_dihedral + 1e-4 &&
+          after.min_liu_joe >= std::min(before.min_liu_joe, 0.2)) {
+        x[v] = y;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved)
+      break;
+    moved = true;
+  }
+  if (moved)
+    m.refresh_star(v);
+  return moved;
+}
+
+VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
+                                               const TetImprovementParameters& parameters) {
+  VertexOptimizationStatistics statistics;
+  std::vector<char> candidate(m.mesh.n_vertices(), 0);
+  for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
+    if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
+      for (const auto v : m.mesh.cells[c])
+        candidate[v] = 1;
+  std::vector<std::uint32_t> vertices;
+  for (std::uint32_t v = 0; v < candidate.size(); ++v)
+    if (candidate[v] && m.vertex_alive[v] && m.dimension[v] != corner)
+      vertices.push_back(v);
+  statistics.candidates = vertices.size();
+  for (unsigned int sweep = 0; sweep < parameters.optimization_sweeps; ++sweep) {
+    std::size_t moves = 0;
+    for (const auto v : vertices) {
+      const auto shape = m.cached_star_shape(v);
+      if (shape.min_dihedral >= parameters.sliver_dihedral_threshold &&
+          shape.min_liu_joe >= parameters.sliver_quality_threshold)
+        continue;
+      if (optimize_vertex(m, v, parameters.max_feature_displacement))
+        ++moves;
+    }
+    statistics.moves += moves;
+    if (moves == 0)
+      break;
+  }
+  return statistics;
+}
+
+} // namespace labelmesh::improvement

@@ -1,0 +1,36 @@
+// Sliver removal by local optimization of vertex positions: a vertex of a bad tet moves to
+// maximize the smallest dihedral angle of its incident tets (a non-smooth max-min problem,
+// solved by steepest ascent along the smallest vector in the convex hull of the gradients of
+// the nearly smallest angles, with a backtracking line search, as in Freitag and
+// Ollivier-Gooch); the worst Liu-Joe ratio may not drop below min(before, 0.2).
+//
+// The vertex keeps its constraint: inside it moves freely, on a surface in its tangent plane, on a
+// curve along the curve, corners stay; box-face vertices stay in their planes, and feature
+// vertices stay within max_feature_displacement of their input positions.
+#pragma once
+
+#include "mesher/improvement/improvement_mesh.h"
+#include "mesher/improvement/tet_improvement_parameters.h"
+
+#include <vector>
+
+namespace labelmesh::improvement {
+
+// Whether a tet is bad enough for sliver removal: Liu-Joe ratio or smallest dihedral angle
+// below the parameters' thresholds.
+bool is_sliver_candidate(const ImprovementMesh& mesh, std::uint32_t cell,
+                         const TetImprovementParameters& parameters);
+
+// Moves v to a better position; returns whether it moved.
+bool optimize_vertex(ImprovementMesh& mesh, std::uint32_t v, double feature_cap);
+
+struct VertexOptimizationStatistics {
+  std::size_t candidates = 0; // vertices of bad tets
+  std::size_t moves = 0;
+};
+
+// Sweeps over the vertices of the bad tets.
+VertexOptimizationStatistics optimize_vertices(ImprovementMesh& mesh,
+                                               const TetImprovementParameters& parameters);
+
+} // namespace labelmesh::improvement
