@@ -91,7 +91,7 @@ bool in_sorted(const std::vector<std::uint32_t>& v, const std::uint32_t x) {
 }
 
 bool topology_allows(const ImprovementMesh& m, const std::uint32_t a, const std::uint32_t b,
-                     std::vector<std::uint32_t>& offending) {
+                     std::vector<std::uint32_t>& common_neighbours) {
   std::vector<std::uint32_t> va, vb, vab;
   std::vector<Edge> ea, eb, eab;
   // Tet complex.
@@ -123,20 +123,15 @@ bool topology_allows(const ImprovementMesh& m, const std::uint32_t a, const std:
   sort_unique(vab);
   sort_unique(eab);
   bool ok = true;
-  for (const auto w : common(va, vb))
-    if (!in_sorted(vab, w)) {
+  for (const auto w : common(va, vb)) {
+    if (w != ghost)
+      common_neighbours.push_back(w);
+    if (!in_sorted(vab, w))
       ok = false;
-      if (w != ghost)
-        offending.push_back(w);
-    }
+  }
   for (const auto& e : common(ea, eb))
-    if (!std::binary_search(eab.begin(), eab.end(), e)) {
+    if (!std::binary_search(eab.begin(), eab.end(), e))
       ok = false;
-      if (e.first != ghost)
-        offending.push_back(e.first);
-      if (e.second != ghost)
-        offending.push_back(e.second);
-    }
   if (!ok)
     return false;
 
@@ -156,10 +151,8 @@ bool topology_allows(const ImprovementMesh& m, const std::uint32_t a, const std:
     }
     sort_unique(vab);
     for (const auto w : common(va, vb))
-      if (!in_sorted(vab, w)) {
+      if (!in_sorted(vab, w))
         ok = false;
-        offending.push_back(w);
-      }
     if (!common(ea, eb).empty())
       ok = false;
     if (!ok)
@@ -255,8 +248,8 @@ ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t
     if (std::find(m.curve_begin(a), m.curve_end(a), b) == m.curve_end(a))
       return refuse(ContractionRefusal::not_along_feature);
   }
-  if (!topology_allows(m, a, b, check.offending)) {
-    sort_unique(check.offending);
+  if (!topology_allows(m, a, b, check.common_neighbours)) {
+    sort_unique(check.common_neighbours);
     return refuse(ContractionRefusal::topology);
   }
   if (vanishing_feature(m, a, b))
@@ -292,6 +285,8 @@ ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t
 }
 
 void contract(ImprovementMesh& m, const std::uint32_t a, const std::uint32_t b) {
+  // To first order the interfaces around a move as if a moved to b.
+  m.record_move(a, m.mesh.vertices[b] - m.mesh.vertices[a]);
   for (auto c = m.cells_of.begin(a); c != m.cells_of.end(a); ++c) {
     if (!m.cell_alive[*c])
       continue;
@@ -329,8 +324,8 @@ bool clean_cell(const ImprovementMesh& m, const std::uint32_t c) {
   return true;
 }
 
-// Removes an embedded vertex (seed, Fig. 10: a vertex whose few cells fill a triangle or tet of
-// its neighbours) by contracting it onto its best neighbour.
+} // namespace
+
 bool remove_embedded_vertex(ImprovementMesh& m, const std::uint32_t p) {
   if (m.dirty[p] || !m.vertex_alive[p] || m.cells_of.size(p) > 8)
     return false;
@@ -357,8 +352,6 @@ bool remove_embedded_vertex(ImprovementMesh& m, const std::uint32_t p) {
   contract(m, p, target);
   return true;
 }
-
-} // namespace
 
 EdgeContractionStatistics contract_edges(ImprovementMesh& m,
                                          const TetImprovementParameters& parameters) {
@@ -395,7 +388,7 @@ EdgeContractionStatistics contract_edges(ImprovementMesh& m,
       std::sort(edges.begin(), edges.end());
       double best = -1;
       Edge chosen(ghost, ghost);
-      std::vector<std::uint32_t> offending;
+      std::vector<std::uint32_t> blocking;
       for (int k = 0; k < 3 && chosen.first == ghost; ++k) {
         const auto [u, v] = edges[k].second;
         for (const auto& [from, to] : {Edge(u, v), Edge(v, u)}) {
@@ -405,7 +398,8 @@ EdgeContractionStatistics contract_edges(ImprovementMesh& m,
             chosen = {from, to};
           }
           if (check.refusal == ContractionRefusal::topology)
-            offending.insert(offending.end(), check.offending.begin(), check.offending.end());
+            blocking.insert(blocking.end(), check.common_neighbours.begin(),
+                            check.common_neighbours.end());
         }
       }
       if (chosen.first != ghost) {
@@ -416,8 +410,8 @@ EdgeContractionStatistics contract_edges(ImprovementMesh& m,
       }
       // The link condition failed: perhaps because of an embedded vertex; remove it, and try
       // this element again in the next round.
-      sort_unique(offending);
-      for (const auto p : offending)
+      sort_unique(blocking);
+      for (const auto p : blocking)
         if (remove_embedded_vertex(m, p)) {
           ++statistics.embedded_vertices_removed;
           ++changes;

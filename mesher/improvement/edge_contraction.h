@@ -40,9 +40,9 @@ const char* to_string(ContractionRefusal refusal);
 struct ContractionCheck {
   ContractionRefusal refusal = ContractionRefusal::none;
   double new_min_quality = 0; // worst Liu-Joe ratio of the changed cells
-  // On a topology refusal: vertices in both links that are not in the link of the edge, the
-  // candidates for the seed's Fig. 10 case.
-  std::vector<std::uint32_t> offending;
+  // On a topology refusal: the vertices adjacent to both ends, among which an embedded vertex
+  // (the seed's Fig. 10 case) would be.
+  std::vector<std::uint32_t> common_neighbours;
 };
 
 // Whether a may be contracted onto b. With relaxed, only validity matters (no improvement
@@ -52,6 +52,11 @@ ContractionCheck check_contraction(const ImprovementMesh& mesh, std::uint32_t a,
 
 // Contracts a onto b (check first). Marks the touched vertices dirty.
 void contract(ImprovementMesh& mesh, std::uint32_t a, std::uint32_t b);
+
+// The seed's Fig. 10 case: a vertex with few cells that fill a triangle or tet of its
+// neighbours blocks the contraction of that triangle's or tet's edges. Removes it by contracting
+// it onto the neighbour that leaves the best tets (if any may take it); returns whether it did.
+bool remove_embedded_vertex(ImprovementMesh& mesh, std::uint32_t p);
 
 struct EdgeContractionStatistics {
   std::size_t contractions = 0;

@@ -14,15 +14,16 @@ bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, cons
     return false;
   const Point<3> x = m.mesh.vertices[v];
   const auto before = m.cached_star_shape(v);
-  const double liu_joe = std::min(before.min_liu_joe, floor.liu_joe);
-  const double dihedral = std::min(before.min_dihedral, floor.dihedral);
+  // A tiny margin below the cached (float) values keeps round-off from refusing good moves.
+  const ShapeBounds bounds(std::min(before.min_liu_joe, floor.liu_joe) - 1e-6,
+                           std::min(before.min_dihedral, floor.dihedral) - 1e-4);
   double t = 1;
-  for (int attempt = 0; attempt < 4; ++attempt, t *= 0.5) {
+  for (int attempt = 0; attempt < 3; ++attempt, t *= 0.5) {
     const Point<3> y = x + t * d;
     if (!m.within_feature_cap(v, y, feature_cap))
       continue;
-    const auto after = m.star_shape(v, y);
-    if (after.min_liu_joe > 0 && after.min_liu_joe >= liu_joe && after.min_dihedral >= dihedral) {
+    if (m.star_within(v, y, bounds)) {
+      m.record_move(v, y - x);
       m.mesh.vertices[v] = y;
       m.refresh_star(v);
       return true;
@@ -108,11 +109,11 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     stencil_offsets[i + 1] = stencil.size();
   }
   const std::size_t ns = surfaces.size();
-  std::vector<double> h(ns, 0), area(ns, 0), speed(ns, 0);
-  std::vector<Point<3>> normal(ns), offset(ns), displacement(ns);
+  std::vector<double> h(ns, 0), speed(ns, 0);
+  std::vector<Point<3>> normal(ns), volume_gradient(ns), offset(ns), displacement(ns);
 
   for (unsigned int step = 0; step < parameters.flow_steps; ++step) {
-    // Umbrella offsets, normals, areas and the curvature stand-in h.
+    // Umbrella offsets, normals and the curvature stand-in h.
     for (std::size_t i = 0; i < ns; ++i) {
       const auto v = surfaces[i];
       Point<3> centroid = Point<3>::Zero();
@@ -121,25 +122,21 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
       centroid /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
       offset[i] = centroid - x[v];
       Point<3> n_sum = Point<3>::Zero();
-      double a = 0;
       for (auto f = m.facets_of.begin(v); f != m.facets_of.end(v); ++f)
         if (m.facet_alive[*f]) {
           const auto& t = m.facets[*f];
-          const Point<3> cross = (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
-          n_sum += cross;
-          a += cross.norm() / 6.0;
+          n_sum += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
         }
+      // The gradient of the volume behind the surface with respect to the vertex.
+      volume_gradient[i] = n_sum / 6.0;
       const double norm = n_sum.norm();
       normal[i] = norm > 0 ? Point<3>(n_sum / norm) : Point<3>::Zero();
       h[i] = offset[i].dot(normal[i]);
-      area[i] = a;
     }
     // Normal speed -step * umbrella(h), zero flux to neighbours that cannot move normally.
-    std::vector<double> key_flux(m.keys.size(), 0), key_area(m.keys.size(), 0);
     for (std::size_t i = 0; i < ns; ++i) {
-      const auto v = surfaces[i];
       speed[i] = 0;
-      if (!m.has_normal_freedom(v))
+      if (!m.has_normal_freedom(surfaces[i]))
         continue;
       double laplacian = 0;
       for (std::size_t j = stencil_offsets[i]; j < stencil_offsets[i + 1]; ++j) {
@@ -149,20 +146,31 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
       }
       laplacian /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
       speed[i] = -lambda * laplacian;
-      key_flux[m.surface_key[v]] += area[i] * speed[i];
-      key_area[m.surface_key[v]] += area[i];
     }
+    // Normal plus tangential displacement; then, per interface, the normal offset that makes the
+    // first-order volume change of all displacements together vanish.
+    std::vector<double> key_flux(m.keys.size(), 0), key_weight(m.keys.size(), 0);
     for (std::size_t i = 0; i < ns; ++i) {
       const auto v = surfaces[i];
       Point<3> d = mu * (offset[i] - offset[i].dot(normal[i]) * normal[i]);
-      if (m.has_normal_freedom(v)) {
-        const auto k = m.surface_key[v];
-        const double s = speed[i] - (key_area[k] > 0 ? key_flux[k] / key_area[k] : 0.0);
-        d += s * normal[i];
-      }
+      if (m.has_normal_freedom(v))
+        d += speed[i] * normal[i];
       displacement[i] = m.keep_on_box_faces(v, d);
+      key_flux[m.surface_key[v]] += displacement[i].dot(volume_gradient[i]);
+      if (m.has_normal_freedom(v))
+        key_weight[m.surface_key[v]] += volume_gradient[i].norm();
     }
-    // Moves, each checked against the current positions of its neighbours.
+    // The volume that earlier moves (refused or shortened ones, curve moves, contractions,
+    // vertex optimization) left displaced is given back as well.
+    for (std::size_t k = 0; k < m.keys.size(); ++k)
+      key_flux[k] += m.volume_drift[k];
+    for (std::size_t i = 0; i < ns; ++i) {
+      const auto k = m.surface_key[surfaces[i]];
+      if (m.has_normal_freedom(surfaces[i]) && key_weight[k] > 0)
+        displacement[i] -= key_flux[k] / key_weight[k] * normal[i];
+    }
+    // Moves, each checked against the current positions of its neighbours; what they really
+    // displace is recorded in the drift.
     for (std::size_t i = 0; i < ns; ++i) {
       const auto v = surfaces[i];
       const double shortest = shortest_incident_edge(m, v);
@@ -212,7 +220,48 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
         ++statistics.refused_moves;
     }
   }
+  restore_volumes(m, parameters);
   return statistics;
+}
+
+void restore_volumes(ImprovementMesh& m, const TetImprovementParameters& parameters) {
+  const ShapeFloor floor{parameters.smoothing_quality_threshold,
+                         parameters.smoothing_dihedral_threshold};
+  auto& x = m.mesh.vertices;
+  std::vector<std::uint32_t> movable;
+  for (std::uint32_t v = 0; v < m.mesh.n_vertices(); ++v)
+    if (m.vertex_alive[v] && m.has_normal_freedom(v))
+      movable.push_back(v);
+  std::vector<Point<3>> gradient(movable.size());
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<double> weight(m.keys.size(), 0);
+    for (std::size_t i = 0; i < movable.size(); ++i) {
+      Point<3> n_sum = Point<3>::Zero();
+      for (auto f = m.facets_of.begin(movable[i]); f != m.facets_of.end(movable[i]); ++f)
+        if (m.facet_alive[*f]) {
+          const auto& t = m.facets[*f];
+          n_sum += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+        }
+      gradient[i] = n_sum / 6.0;
+      weight[m.surface_key[movable[i]]] += gradient[i].norm();
+    }
+    // Uniform normal offsets per key that undo the drift to first order.
+    std::vector<double> offset(m.keys.size(), 0);
+    bool any = false;
+    for (std::size_t k = 0; k < m.keys.size(); ++k)
+      if (weight[k] > 0 && std::abs(m.volume_drift[k]) > 1e-12 * weight[k] * m.length_scale) {
+        offset[k] = -m.volume_drift[k] / weight[k];
+        any = true;
+      }
+    if (!any)
+      break;
+    for (std::size_t i = 0; i < movable.size(); ++i) {
+      const double o = offset[m.surface_key[movable[i]]];
+      const double norm = gradient[i].norm();
+      if (o != 0 && norm > 0)
+        try_move(m, movable[i], o / norm * gradient[i], floor, parameters.max_feature_displacement);
+    }
+  }
 }
 
 } // namespace labelmesh::improvement

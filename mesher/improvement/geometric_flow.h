@@ -3,18 +3,18 @@
 //
 // Surface diffusion V_n = -Laplace-Beltrami(H) is discretized with umbrella weights: h_i, the
 // normal component of the umbrella Laplacian (x_i's offset to its neighbours' centroid), stands
-// for the mean curvature, and the vertex moves by -step * umbrella(h)_i along its normal. The
-// normal speeds of each interface (each pair of materials, each boundary) are made to sum to zero
-// weighted by vertex area, so the flow preserves every material's volume to first order. Curve
+// for the mean curvature, and the vertex moves by -step * umbrella(h)_i along its normal; curve
 // and corner neighbours enter with zero flux (Neumann). Tangentially the vertex moves a fraction
-// of the way to its neighbours' centroid, for aspect ratio. Box-face vertices move only in their
-// face planes; vertices on non-manifold curves only along their curve (towards the midpoint of
-// their two curve neighbours); curve ends (corners) stay.
+// of the way to its neighbours' centroid, for aspect ratio. Then every interface (each pair of
+// materials, each boundary) gets the uniform normal offset that makes the first-order volume
+// change of all its vertices' displacements vanish, so every material keeps its volume. Box-face
+// vertices move only in their face planes; vertices on non-manifold curves only along their curve
+// (towards the midpoint of their two curve neighbours); curve ends (corners) stay.
 //
 // Interior vertices whose incident tets are not all good move towards the centroid of their
 // star, the volume-weighted average of the cell centroids.
 //
-// Every move is checked: halved up to three times until no incident tet is inverted and neither
+// Every move is checked: halved up to twice until no incident tet is inverted and neither
 // the worst incident Liu-Joe ratio nor the worst dihedral angle drops below min(before, the
 // smoothing thresholds); feature vertices stay within max_feature_displacement of their input
 // positions.
@@ -36,11 +36,16 @@ struct ShapeFloor {
   double liu_joe, dihedral;
 };
 
-// A guarded move of v by d: tries d, d/2, d/4, d/8; returns whether one was made.
+// A guarded move of v by d: tries d, d/2, d/4; returns whether one was made.
 bool try_move(ImprovementMesh& mesh, std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
               double feature_cap);
 
 GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& mesh,
                                                  const TetImprovementParameters& parameters);
+
+// Gives back the volume drift of every interface (mesh.volume_drift: what refused or shortened
+// flow moves, contractions and vertex optimization displaced) by uniform guarded normal offsets
+// of its vertices that can move normally; up to three passes.
+void restore_volumes(ImprovementMesh& mesh, const TetImprovementParameters& parameters);
 
 } // namespace labelmesh::improvement

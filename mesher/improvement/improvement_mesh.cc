@@ -40,6 +40,7 @@ ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale) : mesh(m) {
     facet_key.push_back(intern({mesh.interface_materials[f][0], mesh.interface_materials[f][1]}));
   }
   facet_alive.assign(facets.size(), 1);
+  volume_drift.assign(keys.size(), 0);
   facets_per_key.assign(keys.size(), 0);
   for (const auto k : facet_key)
     ++facets_per_key[k];
@@ -355,6 +356,30 @@ ImprovementMesh::StarShape ImprovementMesh::star_shape(const std::uint32_t v,
     s.min_dihedral = std::min(s.min_dihedral, shape.min_dihedral);
   }
   return s;
+}
+
+void ImprovementMesh::record_move(const std::uint32_t v, const Point<3>& d) {
+  const auto& x = mesh.vertices;
+  for (auto f = facets_of.begin(v); f != facets_of.end(v); ++f)
+    if (facet_alive[*f]) {
+      const auto& t = facets[*f];
+      // The volume swept by moving one corner of a triangle is d . (area normal) / 3.
+      volume_drift[facet_key[*f]] += d.dot((x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]])) / 6.0;
+    }
+}
+
+bool ImprovementMesh::star_within(const std::uint32_t v, const Point<3>& at,
+                                  const ShapeBounds& bounds) const {
+  const auto& x = mesh.vertices;
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c) {
+    if (!cell_alive[*c])
+      continue;
+    const auto& t = mesh.cells[*c];
+    if (!tet_within(t[0] == v ? at : x[t[0]], t[1] == v ? at : x[t[1]], t[2] == v ? at : x[t[2]],
+                    t[3] == v ? at : x[t[3]], bounds))
+      return false;
+  }
+  return true;
 }
 
 void ImprovementMesh::refresh_cell(const std::uint32_t c) {

@@ -20,6 +20,7 @@
 #pragma once
 
 #include "mesher/elements/simplex_mesh.h"
+#include "mesher/improvement/tet_measures.h"
 #include "mesher/improvement/vertex_star.h"
 
 #include <cstdint>
@@ -58,6 +59,11 @@ public:
   BoundaryId boundary_id(const std::uint32_t k) const {
     return static_cast<BoundaryId>(-1 - keys[k].second);
   }
+
+  // Volume moved across each key's facets (first order, positive along the facet normals) by
+  // the moves of feature vertices; the geometric flow gives it back.
+  std::vector<double> volume_drift;
+  void record_move(std::uint32_t v, const Point<3>& displacement);
 
   // Alive facets per key and alive cells per material: no contraction may remove the last one.
   std::vector<std::size_t> facets_per_key;
@@ -115,6 +121,9 @@ public:
   };
   StarShape star_shape(std::uint32_t v, const Point<3>& x) const;
   StarShape star_shape(std::uint32_t v) const { return star_shape(v, mesh.vertices[v]); }
+  // Whether every alive cell around v, with v at x, is within the bounds (stops at the first
+  // that is not).
+  bool star_within(std::uint32_t v, const Point<3>& x, const ShapeBounds& bounds) const;
   double cell_quality(std::uint32_t c) const;
   double cell_min_dihedral(std::uint32_t c) const;
 

@@ -3,7 +3,6 @@
 #include "mesher/core/parallel.h"
 #include "mesher/improvement/tet_improvement_parameters.h"
 #include "mesher/improvement/tet_measures.h"
-#include "mesher/quality/tet_quality.h"
 
 #include <algorithm>
 #include <cmath>
@@ -78,20 +77,22 @@ QualitySnapshot measure_quality(const TetMesh& mesh, const std::vector<char>* al
     const auto& x = mesh.vertices;
     for (std::size_t i = begin; i < end; ++i) {
       const auto& t = mesh.cells[cells[i]];
-      const TetQuality q = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+      // Inverted and flat cells count with both figures -1.
+      const auto q = improvement::tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+      const double ratio = improvement::edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
       dihedral[i] = static_cast<float>(q.min_dihedral);
       liu_joe[i] = static_cast<float>(q.liu_joe);
       if (cell_liu_joe)
-        (*cell_liu_joe)[cells[i]] = q.volume > 0 ? liu_joe[i] : -1.0f;
+        (*cell_liu_joe)[cells[i]] = liu_joe[i];
       if (cell_dihedral)
-        (*cell_dihedral)[cells[i]] = q.volume > 0 ? dihedral[i] : -1.0f;
-      e.inverted += !(q.volume > 0);
+        (*cell_dihedral)[cells[i]] = dihedral[i];
+      e.inverted += !(q.liu_joe > 0);
       e.low_dihedral += q.min_dihedral < parameters.target_min_dihedral;
       e.low_liu_joe += q.liu_joe < parameters.target_min_liu_joe;
-      e.high_edge_ratio += q.edge_ratio > parameters.edge_ratio_threshold;
+      e.high_edge_ratio += ratio > parameters.edge_ratio_threshold;
       e.min_dihedral = std::min(e.min_dihedral, q.min_dihedral);
       e.min_liu_joe = std::min(e.min_liu_joe, q.liu_joe);
-      e.max_edge_ratio = std::max(e.max_edge_ratio, q.edge_ratio);
+      e.max_edge_ratio = std::max(e.max_edge_ratio, ratio);
     }
   });
   QualitySnapshot s;

@@ -245,6 +245,9 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
       break;
   }
 
+  if (p.geometric_flow)
+    run_step("volume restoration", report.rounds, [&](Counts&) { restore_volumes(work, p); });
+
   if (log)
     log->begin("improvement: report");
   report.after = current;

@@ -111,6 +111,46 @@ inline TetShape tet_shape(const Point<3>& a, const Point<3>& b, const Point<3>& 
           std::acos(std::min(1.0, largest)) * 57.295779513082320876};
 }
 
+// Lower bounds on the mean ratio and the smallest dihedral angle, in the form a test without
+// roots needs: the cube of the mean ratio, the cosine of the angle (at most 90 degrees).
+struct ShapeBounds {
+  ShapeBounds(const double min_liu_joe, const double min_dihedral_degrees)
+      : liu_joe_cubed(min_liu_joe > 0 ? min_liu_joe * min_liu_joe * min_liu_joe : 0),
+        dihedral_cosine(
+            std::cos(std::clamp(min_dihedral_degrees, 0.0, 90.0) / 57.295779513082320876)) {}
+  double liu_joe_cubed, dihedral_cosine;
+};
+
+// Whether a tet is positive with mean ratio and smallest dihedral angle at least the bounds.
+inline bool tet_within(const Point<3>& a, const Point<3>& b, const Point<3>& c, const Point<3>& d,
+                       const ShapeBounds& bounds) {
+  const Point<3> ab = b - a, ac = c - a, ad = d - a;
+  const Point<3> n1 = ac.cross(ad), n2 = ad.cross(ab), n3 = ab.cross(ac);
+  const double det = ab.dot(n1);
+  if (!(det > 0))
+    return false;
+  // mean ratio^3 = 432 det^2 / S^3.
+  const double s = ab.squaredNorm() + ac.squaredNorm() + ad.squaredNorm() + (c - b).squaredNorm() +
+                   (d - b).squaredNorm() + (d - c).squaredNorm();
+  if (432.0 * det * det < bounds.liu_joe_cubed * s * s * s)
+    return false;
+  if (bounds.dihedral_cosine >= 1)
+    return true;
+  const Point<3> n0 = -(n1 + n2 + n3);
+  const std::array<const Point<3>*, 4> n = {&n0, &n1, &n2, &n3};
+  const std::array<double, 4> l2 = {n0.squaredNorm(), n1.squaredNorm(), n2.squaredNorm(),
+                                    n3.squaredNorm()};
+  const double c2 = bounds.dihedral_cosine * bounds.dihedral_cosine;
+  // The dihedral angle's cosine is -n_i.n_j / (|n_i| |n_j|) with inward normals.
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      const double minus_dot = -n[i]->dot(*n[j]);
+      if (minus_dot > 0 && minus_dot * minus_dot > c2 * l2[i] * l2[j])
+        return false;
+    }
+  return true;
+}
+
 // The six interior dihedral angles (radians) at the edges (0,1), (0,2), (0,3), (1,2), (1,3),
 // (2,3) of a positive tet p, and the gradient of the one at edge e with respect to vertex m.
 inline constexpr int tet_edges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};

@@ -69,6 +69,7 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
     int edge, slot;
   };
   std::vector<Angle> angles;
+  const Point<3> initial = x[v];
   std::vector<Point<3>> active;
   bool moved = false;
   for (int iteration = 0; iteration < 12; ++iteration) {
@@ -115,13 +116,12 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
     const Point<3> unit = m.allowed_displacement(v, direction / norm);
     const Point<3> start = x[v];
     bool improved = false;
+    const ShapeBounds better(std::min(before.min_liu_joe, 0.2), before.min_dihedral + 1e-4);
     for (int attempt = 0; attempt < 6; ++attempt, step *= 0.5) {
       const Point<3> y = start + step * unit;
       if (!m.within_feature_cap(v, y, feature_cap))
         continue;
-      const auto after = m.star_shape(v, y);
-      if (after.min_dihedral > before.min_dihedral + 1e-4 &&
-          after.min_liu_joe >= std::min(before.min_liu_joe, 0.2)) {
+      if (m.star_within(v, y, better)) {
         x[v] = y;
         improved = true;
         break;
@@ -131,8 +131,10 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
       break;
     moved = true;
   }
-  if (moved)
+  if (moved) {
+    m.record_move(v, x[v] - initial);
     m.refresh_star(v);
+  }
   return moved;
 }
 

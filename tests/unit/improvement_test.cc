@@ -1,0 +1,411 @@
+// Tetrahedral mesh improvement (issue 3) on the phantoms: validity, conformity, volumes,
+// interface positions, the quality targets, and the pieces: measures, classification, the
+// seed's Fig. 10 case.
+#include "mesher/elements/conformity.h"
+#include "mesher/elements/mesh_statistics.h"
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/edge_contraction.h"
+#include "mesher/improvement/improvement_mesh.h"
+#include "mesher/improvement/tet_improvement.h"
+#include "mesher/improvement/tet_measures.h"
+#include "mesher/quality/quality_summary.h"
+#include "mesher/quality/tet_quality.h"
+#include "mesher/volume/phantoms.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+namespace labelmesh {
+namespace {
+
+using improvement::ImprovementMesh;
+
+std::map<Label, std::size_t> voxel_counts(const LabelVolume<3>& v) {
+  std::map<Label, std::size_t> counts;
+  for (const Label l : v.labels)
+    ++counts[l];
+  return counts;
+}
+
+// The figures the targets are about, from the quality module (not the improvement's own code).
+struct Figures {
+  double min_dihedral, p01_dihedral, min_liu_joe, max_edge_ratio;
+};
+
+Figures figures_of(const TetMesh& mesh) {
+  const auto q = summarize_quality(mesh);
+  return {q.figure("min_dihedral").min, q.figure("min_dihedral").p01, q.figure("liu_joe").min,
+          q.figure("edge_ratio").max};
+}
+
+// No inverted or flat tet, conforming, every region over 1000 voxels within 2% of its voxel
+// volume.
+void expect_valid(const LabelVolume<3>& volume, const TetMesh& mesh) {
+  const auto conformity = check_conformity(mesh);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+  EXPECT_EQ(summarize_quality(mesh).n_inverted, 0u);
+  EXPECT_GT(figures_of(mesh).min_liu_joe, 0.01); // nothing flat
+  const double voxel = volume.spacing[0] * volume.spacing[1] * volume.spacing[2];
+  const auto counts = voxel_counts(volume);
+  for (const auto& [label, material] : compute_statistics(mesh).materials) {
+    EXPECT_GT(material.volume, 0) << "label " << label;
+    if (counts.at(label) > 1000)
+      EXPECT_NEAR(material.volume / (double(counts.at(label)) * voxel), 1.0, 0.02)
+          << "label " << label;
+  }
+}
+
+void expect_targets(const TetMesh& mesh, const TetImprovementReport& report) {
+  const Figures f = figures_of(mesh);
+  EXPECT_GE(f.min_dihedral, 10);
+  EXPECT_GE(f.p01_dihedral, 25);
+  EXPECT_GE(f.min_liu_joe, 0.1);
+  EXPECT_LE(f.max_edge_ratio, 8.5);
+  EXPECT_TRUE(report.targets_met);
+  EXPECT_TRUE(report.misses.empty());
+  // The report's own figures agree with the quality module.
+  EXPECT_NEAR(report.after.min_dihedral, f.min_dihedral, 1e-3);
+  EXPECT_NEAR(report.after.p01_dihedral, f.p01_dihedral, 1e-3);
+  EXPECT_NEAR(report.after.min_liu_joe, f.min_liu_joe, 1e-6);
+  EXPECT_NEAR(report.after.max_edge_ratio, f.max_edge_ratio, 1e-9);
+}
+
+struct Improved {
+  TetMesh input, mesh;
+  TetImprovementReport report;
+};
+
+Improved improve(const LabelVolume<3>& volume, const MeshingParameters& meshing = {},
+                 const TetImprovementParameters& parameters = {}) {
+  Improved r;
+  r.input = mesh_tetrahedra(volume, meshing);
+  r.mesh = r.input;
+  r.report = improve_tet_mesh(r.mesh, parameters);
+  return r;
+}
+
+MeshingParameters with_background() {
+  MeshingParameters p;
+  p.mesh_background = true;
+  return p;
+}
+
+// Targets beyond reach, so that every step runs on meshes that are already good.
+TetImprovementParameters demanding() {
+  TetImprovementParameters p;
+  p.target_p01_dihedral = 40;
+  p.max_rounds = 2;
+  return p;
+}
+
+TEST(TetMeasures, GradientsMatchFiniteDifferences) {
+  std::mt19937 engine(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int tested = 0;
+  while (tested < 200) {
+    std::array<Point<3>, 4> p;
+    for (auto& x : p)
+      x = Point<3>(u(engine), u(engine), u(engine));
+    if (improvement::signed_volume(p[0], p[1], p[2], p[3]) < 0.02)
+      continue;
+    ++tested;
+    const double h = 1e-6;
+    for (int m = 0; m < 4; ++m)
+      for (int e = 0; e < 6; ++e) {
+        const Point<3> g = improvement::dihedral_gradient(p, e, m);
+        for (int d = 0; d < 3; ++d) {
+          auto plus = p, minus = p;
+          plus[m][d] += h;
+          minus[m][d] -= h;
+          const double fd =
+              (improvement::dihedral_radians(plus)[e] - improvement::dihedral_radians(minus)[e]) /
+              (2 * h);
+          EXPECT_NEAR(g[d], fd, 1e-5 * (1 + std::abs(fd)));
+        }
+      }
+    for (int k = 0; k < 4; ++k) {
+      const auto o = improvement::with_vertex_first(k);
+      const Point<3> g = improvement::mean_ratio_gradient(p[o[0]], p[o[1]], p[o[2]], p[o[3]]);
+      for (int d = 0; d < 3; ++d) {
+        auto plus = p, minus = p;
+        plus[k][d] += h;
+        minus[k][d] -= h;
+        const double fd = (improvement::mean_ratio(plus[0], plus[1], plus[2], plus[3]) -
+                           improvement::mean_ratio(minus[0], minus[1], minus[2], minus[3])) /
+                          (2 * h);
+        EXPECT_NEAR(g[d], fd, 1e-5 * (1 + std::abs(fd)));
+      }
+    }
+    // The cheap measures agree with the quality module.
+    const TetQuality q = tet_quality(p[0], p[1], p[2], p[3]);
+    const auto shape = improvement::tet_shape(p[0], p[1], p[2], p[3]);
+    EXPECT_NEAR(shape.liu_joe, q.liu_joe, 1e-12);
+    EXPECT_NEAR(shape.min_dihedral, q.min_dihedral, 1e-5);
+    EXPECT_NEAR(improvement::min_dihedral(p[0], p[1], p[2], p[3]), q.min_dihedral, 1e-9);
+    EXPECT_TRUE(improvement::tet_within(p[0], p[1], p[2], p[3],
+                                        {q.liu_joe * 0.999, q.min_dihedral * 0.999}));
+    EXPECT_FALSE(improvement::tet_within(p[0], p[1], p[2], p[3], {q.liu_joe * 1.001, 0}));
+    EXPECT_FALSE(improvement::tet_within(p[0], p[1], p[2], p[3], {0, q.min_dihedral * 1.001}));
+  }
+  // Inverted tets are never within any bounds.
+  EXPECT_FALSE(improvement::tet_within(Point<3>(0, 0, 0), Point<3>(0, 1, 0), Point<3>(1, 0, 0),
+                                       Point<3>(0, 0, 1), {0, 0}));
+}
+
+TEST(FeatureClassification, FourMaterialsInTheBox) {
+  TetMesh mesh = mesh_tetrahedra(phantoms::four_materials_along_line(16), with_background());
+  const ImprovementMesh m(mesh, 0);
+  std::array<std::size_t, 4> count{};
+  for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
+    ++count[m.dimension[v]];
+  // The line where four materials meet ends at two corners on the box, besides the 8 box corners
+  // and the points where triple lines meet the box edges.
+  EXPECT_GE(count[improvement::corner], 10u);
+  EXPECT_GT(count[improvement::curve], 100u);
+  EXPECT_GT(count[improvement::surface], 1000u);
+  EXPECT_GT(count[improvement::interior], 1000u);
+  // Box-face vertices know their faces; a vertex on three faces is a corner, on two a curve
+  // vertex (box edge) or a corner.
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
+    for (const auto v : mesh.boundary_facets[f])
+      EXPECT_TRUE(m.box_faces[v] & (1u << mesh.boundary_ids[f]));
+  for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
+    const int faces = __builtin_popcount(m.box_faces[v]);
+    if (faces == 3)
+      EXPECT_EQ(m.dimension[v], improvement::corner);
+    if (faces == 2)
+      EXPECT_LE(m.dimension[v], improvement::curve);
+    if (faces >= 1)
+      EXPECT_LE(m.dimension[v], improvement::surface);
+  }
+}
+
+// The seed's Fig. 10, in 3D: a vertex inside a tet, joined to its four faces.
+TEST(EdgeContraction, VertexInsideATet) {
+  TetMesh mesh;
+  mesh.vertices = {Point<3>(0, 0, 0), Point<3>(1, 0, 0), Point<3>(0, 1, 0), Point<3>(0, 0, 1),
+                   Point<3>(0.25, 0.25, 0.25)};
+  const std::uint32_t p = 4;
+  mesh.cells = {{p, 1, 2, 3}, {0, p, 2, 3}, {0, 1, p, 3}, {0, 1, 2, p}};
+  for (auto& c : mesh.cells)
+    ASSERT_GT(improvement::signed_volume(mesh.vertices[c[0]], mesh.vertices[c[1]],
+                                         mesh.vertices[c[2]], mesh.vertices[c[3]]),
+              0);
+  mesh.materials.assign(4, 1);
+  mesh.boundary_facets = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  mesh.boundary_ids.assign(4, label_surface_boundary_id);
+  ASSERT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
+
+  ImprovementMesh m(mesh, 0);
+  EXPECT_EQ(m.dimension[p], improvement::interior);
+  // Contracting an edge of the outer tet would make two of the inner tets coincide.
+  const auto check = improvement::check_contraction(m, 0, 1, true);
+  EXPECT_EQ(check.refusal, improvement::ContractionRefusal::topology);
+  EXPECT_TRUE(std::count(check.common_neighbours.begin(), check.common_neighbours.end(), p));
+  // Removing the embedded vertex leaves the outer tet, and nothing else.
+  EXPECT_TRUE(improvement::remove_embedded_vertex(m, p));
+  m.compact();
+  EXPECT_EQ(mesh.n_cells(), 1u);
+  EXPECT_EQ(mesh.n_vertices(), 4u);
+  EXPECT_EQ(mesh.boundary_facets.size(), 4u);
+  EXPECT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
+}
+
+// ... and on an interface: a vertex inside an interface triangle between two materials.
+TEST(EdgeContraction, VertexInsideAnInterfaceTriangle) {
+  TetMesh mesh;
+  mesh.vertices = {Point<3>(0, 0, 0),     Point<3>(1, 0, 0),      Point<3>(0, 1, 0),
+                   Point<3>(0.3, 0.3, 0), Point<3>(0.3, 0.3, -1), Point<3>(0.3, 0.3, 1)};
+  const std::uint32_t p = 3, below = 4, above = 5;
+  // The interface triangles (p, i, j) turn counter-clockwise seen from above.
+  const std::array<std::array<std::uint32_t, 3>, 3> fan = {{{p, 0, 1}, {p, 1, 2}, {p, 2, 0}}};
+  for (const auto& t : fan) {
+    mesh.cells.push_back({t[0], t[2], t[1], below});
+    mesh.materials.push_back(1);
+    mesh.cells.push_back({t[0], t[1], t[2], above});
+    mesh.materials.push_back(2);
+    mesh.interface_facets.push_back({t[0], t[1], t[2]});
+    mesh.interface_materials.push_back({1, 2});
+  }
+  for (const auto& [i, j] :
+       std::vector<std::pair<std::uint32_t, std::uint32_t>>{{0, 1}, {1, 2}, {2, 0}}) {
+    mesh.boundary_facets.push_back({j, i, below});
+    mesh.boundary_facets.push_back({i, j, above});
+    mesh.boundary_ids.push_back(label_surface_boundary_id);
+    mesh.boundary_ids.push_back(label_surface_boundary_id);
+  }
+  ASSERT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
+
+  ImprovementMesh m(mesh, 0);
+  EXPECT_EQ(m.dimension[p], improvement::surface);
+  EXPECT_EQ(m.dimension[0], improvement::curve); // the interface meets the boundary
+  EXPECT_NE(improvement::check_contraction(m, 0, 1, true).refusal,
+            improvement::ContractionRefusal::none);
+  EXPECT_TRUE(improvement::remove_embedded_vertex(m, p));
+  m.compact();
+  EXPECT_EQ(mesh.n_cells(), 2u);
+  EXPECT_EQ(mesh.n_vertices(), 5u);
+  EXPECT_EQ(mesh.interface_facets.size(), 1u);
+  EXPECT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
+}
+
+TEST(TetImprovement, NestedSpheres) {
+  const std::size_t n = 32;
+  const auto volume = phantoms::nested_spheres<3>(n);
+  const auto r = improve(volume);
+  expect_valid(volume, r.mesh);
+  expect_targets(r.mesh, r.report);
+  // Before: p01 dihedral 22.4 degrees (measured); the improvement did something.
+  EXPECT_LT(figures_of(r.input).p01_dihedral, 25);
+  EXPECT_GT(r.report.steps.size(), 0u);
+
+  // The core's surface stays within half a voxel of the sphere r = 0.25: from the mesh side by
+  // its vertices, from the sphere side by rays from the centre to the interface.
+  const double voxel = 1.0 / double(n);
+  std::vector<std::array<std::uint32_t, 3>> core;
+  for (std::size_t f = 0; f < r.mesh.interface_facets.size(); ++f)
+    if (r.mesh.interface_materials[f] == std::array<Label, 2>{1, 2})
+      core.push_back(r.mesh.interface_facets[f]);
+  ASSERT_FALSE(core.empty());
+  double worst = 0;
+  for (const auto& t : core)
+    for (const auto v : t)
+      worst = std::max(worst, std::abs(r.mesh.vertices[v].norm() - 0.25));
+  std::mt19937 engine(3);
+  std::normal_distribution<double> gauss;
+  for (int ray = 0; ray < 400; ++ray) {
+    Point<3> d(gauss(engine), gauss(engine), gauss(engine));
+    d.normalize();
+    double hit = std::numeric_limits<double>::infinity();
+    for (const auto& t : core) {
+      // Moller-Trumbore from the centre.
+      const Point<3>& a = r.mesh.vertices[t[0]];
+      const Point<3> e1 = r.mesh.vertices[t[1]] - a, e2 = r.mesh.vertices[t[2]] - a;
+      const Point<3> p = d.cross(e2);
+      const double det = e1.dot(p);
+      if (std::abs(det) < 1e-14)
+        continue;
+      const Point<3> s = -a;
+      const double u = s.dot(p) / det;
+      const Point<3> q = s.cross(e1);
+      const double v = d.dot(q) / det, t_hit = e2.dot(q) / det;
+      if (u >= 0 && v >= 0 && u + v <= 1 && t_hit > 0)
+        hit = std::min(hit, t_hit);
+    }
+    ASSERT_TRUE(std::isfinite(hit));
+    worst = std::max(worst, std::abs(hit - 0.25));
+  }
+  EXPECT_LT(worst, 0.5 * voxel);
+}
+
+TEST(TetImprovement, FourMaterialsAlongALineKeepTheBox) {
+  const auto volume = phantoms::four_materials_along_line(24);
+  const auto r = improve(volume, with_background(), demanding());
+  expect_valid(volume, r.mesh);
+  // Box-face vertices stayed in their planes: the box is still exactly filled and covered.
+  const auto stats = compute_statistics(r.mesh);
+  EXPECT_NEAR(stats.total_volume, 1.0, 1e-9);
+  EXPECT_NEAR(stats.boundary_area, 6.0, 1e-9);
+  // Already good before (worst 24 degrees, 1st percentile 34); the worst does not get worse and
+  // smoothing keeps the 1st percentile above its floor of 30 degrees.
+  const Figures before = figures_of(r.input), after = figures_of(r.mesh);
+  EXPECT_GE(after.min_dihedral, before.min_dihedral);
+  EXPECT_GE(after.p01_dihedral, 30);
+  EXPECT_FALSE(r.report.targets_met); // 40 degrees at the 1st percentile is out of reach
+  ASSERT_FALSE(r.report.misses.empty());
+  std::size_t explained = 0;
+  for (const auto& [reason, count] : r.report.misses.front().reasons)
+    explained += count;
+  EXPECT_EQ(explained, r.report.misses.front().elements);
+}
+
+TEST(TetImprovement, VoronoiPolycrystal) {
+  const auto volume = phantoms::voronoi_polycrystal(24, 12, 7);
+  const auto r = improve(volume);
+  expect_valid(volume, r.mesh);
+  expect_targets(r.mesh, r.report);
+  EXPECT_LT(figures_of(r.input).min_dihedral, 10); // triple lines and quadruple points
+  EXPECT_EQ(compute_statistics(r.mesh).materials.size(), 12u);
+}
+
+TEST(TetImprovement, ThinSheets) {
+  const auto volume = phantoms::thin_sheets(32);
+  const auto r = improve(volume);
+  expect_valid(volume, r.mesh);
+  expect_targets(r.mesh, r.report);
+  EXPECT_GT(figures_of(r.input).max_edge_ratio, 8.5); // needles before
+}
+
+TEST(TetImprovement, IslandsSurvive) {
+  const auto volume = phantoms::islands(24, 3);
+  const auto r = improve(volume, {}, demanding());
+  expect_valid(volume, r.mesh);
+  // Every single-voxel island keeps its interface: the same material pairs, none lost.
+  std::map<std::array<Label, 2>, std::size_t> before, after;
+  for (const auto& pair : r.input.interface_materials)
+    ++before[pair];
+  for (const auto& pair : r.mesh.interface_materials)
+    ++after[pair];
+  EXPECT_EQ(before.size(), after.size());
+  for (const auto& [pair, count] : before)
+    EXPECT_GT(after[pair], 0u);
+}
+
+TEST(TetImprovement, TouchingBox) {
+  const auto volume = phantoms::touching_box(32);
+  const auto r = improve(volume, {}, demanding());
+  expect_valid(volume, r.mesh);
+  EXPECT_GE(figures_of(r.mesh).min_dihedral, figures_of(r.input).min_dihedral);
+}
+
+TEST(TetImprovement, RandomNoise) {
+  for (const std::uint32_t seed : {1u, 2u}) {
+    const auto volume = phantoms::random_noise<3>(12, 4, seed);
+    const auto r = improve(volume, with_background());
+    expect_valid(volume, r.mesh);
+    expect_targets(r.mesh, r.report);
+    EXPECT_NEAR(compute_statistics(r.mesh).total_volume, 1.0, 1e-9);
+  }
+}
+
+TEST(TetImprovement, EveryStepAloneKeepsTheMeshValid) {
+  const auto volume = phantoms::voronoi_polycrystal(20, 8, 3);
+  for (int step = 0; step < 3; ++step) {
+    TetImprovementParameters p;
+    p.edge_contraction = step == 0;
+    p.geometric_flow = step == 1;
+    p.sliver_optimization = step == 2;
+    const auto r = improve(volume, {}, p);
+    expect_valid(volume, r.mesh);
+    ASSERT_FALSE(r.report.steps.empty());
+    const std::string only = step == 0   ? "edge contraction"
+                             : step == 1 ? "geometric flow"
+                                         : "sliver optimization";
+    for (const auto& s : r.report.steps)
+      EXPECT_TRUE(s.name == only || (step == 1 && s.name == "volume restoration")) << s.name;
+  }
+  TetImprovementParameters off;
+  off.edge_contraction = off.geometric_flow = off.sliver_optimization = false;
+  const auto r = improve(volume, {}, off);
+  EXPECT_EQ(r.mesh.cells, r.input.cells);
+  EXPECT_EQ(r.mesh.vertices, r.input.vertices);
+}
+
+TEST(TetImprovement, DeterministicForAnyThreadCount) {
+  const auto volume = phantoms::voronoi_polycrystal(20, 8, 11);
+  TetImprovementParameters p;
+  p.threads = 1;
+  const auto a = improve(volume, {}, p);
+  p.threads = 2;
+  const auto b = improve(volume, {}, p);
+  EXPECT_EQ(a.mesh.cells, b.mesh.cells);
+  EXPECT_EQ(a.mesh.vertices, b.mesh.vertices);
+  EXPECT_EQ(a.mesh.interface_facets, b.mesh.interface_facets);
+  EXPECT_EQ(a.report.after.p01_dihedral, b.report.after.p01_dihedral);
+}
+
+} // namespace
+} // namespace labelmesh
