@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <tuple>
 
 namespace labelmesh::improvement {
 
@@ -224,7 +225,8 @@ const char* to_string(const ContractionRefusal refusal) {
 }
 
 ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t a,
-                                   const std::uint32_t b, const bool relaxed) {
+                                   const std::uint32_t b, const ContractionGoal goal,
+                                   const TetImprovementParameters& targets) {
   ContractionCheck check;
   const auto refuse = [&](const ContractionRefusal r) {
     check.refusal = r;
@@ -258,6 +260,12 @@ ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t
   // Geometry: the cells of a without b, with a moved to b.
   const auto& x = m.mesh.vertices;
   double old_min = std::numeric_limits<double>::infinity(), new_min = old_min;
+  double old_min_dihedral = old_min, new_min_dihedral = old_min;
+  // For slivers: the worst of dihedral angle and Liu-Joe ratio, each relative to its target.
+  const auto score = [&](const double dihedral, const double liu_joe) {
+    return std::min(dihedral / targets.target_min_dihedral, liu_joe / targets.target_min_liu_joe);
+  };
+  double old_score = old_min, new_score = old_min;
   double old_max_ratio = 0, new_max_ratio = 0;
   for (auto c = m.cells_of.begin(a); c != m.cells_of.end(a); ++c) {
     if (!m.cell_alive[*c])
@@ -265,6 +273,11 @@ ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t
     const auto& t = m.mesh.cells[*c];
     old_min = std::min(old_min, mean_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]));
     old_max_ratio = std::max(old_max_ratio, edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]));
+    if (goal == ContractionGoal::shape) {
+      const auto shape = tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+      old_min_dihedral = std::min(old_min_dihedral, shape.min_dihedral);
+      old_score = std::min(old_score, score(shape.min_dihedral, shape.liu_joe));
+    }
     if (m.contains(*c, b))
       continue;
     std::array<Point<3>, 4> p;
@@ -275,10 +288,19 @@ ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t
       return refuse(ContractionRefusal::inverts);
     new_min = std::min(new_min, q);
     new_max_ratio = std::max(new_max_ratio, edge_ratio(p[0], p[1], p[2], p[3]));
+    const double dihedral = min_dihedral(p[0], p[1], p[2], p[3]);
+    new_min_dihedral = std::min(new_min_dihedral, dihedral);
+    new_score = std::min(new_score, score(dihedral, q));
   }
   check.new_min_quality = new_min;
-  if (!relaxed && !(new_max_ratio < old_max_ratio))
+  check.new_min_dihedral = new_min_dihedral;
+  if (goal == ContractionGoal::edge_ratio && !(new_max_ratio < old_max_ratio))
     return refuse(ContractionRefusal::no_improvement);
+  if (goal == ContractionGoal::shape)
+    return new_score > old_score + 0.01 &&
+                   new_max_ratio <= std::max(old_max_ratio, targets.edge_ratio_threshold)
+               ? check
+               : refuse(ContractionRefusal::no_improvement);
   if (new_min < std::min(old_min, acceptable_quality))
     return refuse(ContractionRefusal::no_improvement);
   return check;
@@ -341,7 +363,7 @@ bool remove_embedded_vertex(ImprovementMesh& m, const std::uint32_t p) {
   for (const auto w : neighbours) {
     if (m.dirty[w])
       continue;
-    const auto check = check_contraction(m, p, w, true);
+    const auto check = check_contraction(m, p, w, ContractionGoal::validity);
     if (check.refusal == ContractionRefusal::none && check.new_min_quality > best) {
       best = check.new_min_quality;
       target = w;
@@ -353,33 +375,38 @@ bool remove_embedded_vertex(ImprovementMesh& m, const std::uint32_t p) {
   return true;
 }
 
-EdgeContractionStatistics contract_edges(ImprovementMesh& m,
-                                         const TetImprovementParameters& parameters) {
+EdgeContractionStatistics
+contract_edges(ImprovementMesh& m, const TetImprovementParameters& parameters, const bool slivers) {
   EdgeContractionStatistics statistics;
   const auto& x = m.mesh.vertices;
+  const double threshold = parameters.edge_ratio_threshold;
   for (unsigned int round = 0; round < parameters.max_contraction_rounds; ++round) {
     if (round > 0)
       m.rebuild();
-    // The bad elements, worst first (ties by number, for determinism).
-    std::vector<std::pair<double, std::uint32_t>> bad;
+    // Needles worst first, then slivers and caps worst first (ties by number).
+    std::vector<std::tuple<int, double, std::uint32_t>> bad;
     for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c) {
       if (!m.cell_alive[c])
         continue;
       const auto& t = m.mesh.cells[c];
       const double ratio = edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-      if (ratio > parameters.edge_ratio_threshold)
-        bad.emplace_back(-ratio, c);
+      if (ratio > threshold)
+        bad.emplace_back(0, -ratio, c);
+      else if (slivers && (m.cached_dihedral[c] < parameters.target_min_dihedral ||
+                           m.cached_liu_joe[c] < parameters.target_min_liu_joe))
+        bad.emplace_back(1, m.cached_dihedral[c], c);
     }
     if (bad.empty())
       break;
     std::sort(bad.begin(), bad.end());
     ++statistics.rounds;
     std::size_t changes = 0;
-    for (const auto& [minus_ratio, c] : bad) {
+    for (const auto& [kind, figure, c] : bad) {
       if (!m.cell_alive[c] || !clean_cell(m, c))
         continue;
       const auto& t = m.mesh.cells[c];
-      // Edges by length, shortest first.
+      const ContractionGoal goal = kind == 0 ? ContractionGoal::edge_ratio : ContractionGoal::shape;
+      // Edges by length, shortest first: the three shortest for a needle, all for a sliver.
       std::array<std::pair<double, Edge>, 6> edges;
       int e = 0;
       for (int i = 0; i < 4; ++i)
@@ -389,12 +416,13 @@ EdgeContractionStatistics contract_edges(ImprovementMesh& m,
       double best = -1;
       Edge chosen(ghost, ghost);
       std::vector<std::uint32_t> blocking;
-      for (int k = 0; k < 3 && chosen.first == ghost; ++k) {
+      for (int k = 0; k < (kind == 0 ? 3 : 6) && (kind == 1 || chosen.first == ghost); ++k) {
         const auto [u, v] = edges[k].second;
         for (const auto& [from, to] : {Edge(u, v), Edge(v, u)}) {
-          const auto check = check_contraction(m, from, to);
-          if (check.refusal == ContractionRefusal::none && check.new_min_quality > best) {
-            best = check.new_min_quality;
+          const auto check = check_contraction(m, from, to, goal, parameters);
+          const double score = kind == 0 ? check.new_min_quality : check.new_min_dihedral;
+          if (check.refusal == ContractionRefusal::none && score > best) {
+            best = score;
             chosen = {from, to};
           }
           if (check.refusal == ContractionRefusal::topology)

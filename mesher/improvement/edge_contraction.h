@@ -11,8 +11,9 @@
 //    infinity over the boundary), for the complex of interface and boundary facets, and for the
 //    feature curves. This also excludes the seed's Fig. 10 case (a vertex inside a triangle or
 //    tet), which is resolved by removing the embedded vertex first;
-//  - no new cell is inverted or flat and the neighbourhood gets better: a smaller worst edge ratio,
-//    and a worst Liu-Joe ratio that does not drop below what it was (or below 0.2).
+//  - no new cell is inverted or flat and the neighbourhood gets better (ContractionGoal).
+// Needles (edge ratio above the threshold) are worked on worst first, then (on request) elements
+// below the dihedral or Liu-Joe target, which may have a short edge that is better gone.
 #pragma once
 
 #include "mesher/improvement/improvement_mesh.h"
@@ -37,18 +38,26 @@ enum class ContractionRefusal {
 
 const char* to_string(ContractionRefusal refusal);
 
+// What a contraction must achieve besides validity: for needles a smaller worst edge ratio
+// around a, with the worst Liu-Joe ratio dropping to min(before, 0.2) at most; for slivers and
+// caps with a short edge a better worst of (smallest dihedral / its target, Liu-Joe / its
+// target), with the worst edge ratio growing to max(before, threshold) at most; for removing
+// embedded vertices nothing.
+enum class ContractionGoal { edge_ratio, shape, validity };
+
 struct ContractionCheck {
   ContractionRefusal refusal = ContractionRefusal::none;
-  double new_min_quality = 0; // worst Liu-Joe ratio of the changed cells
+  double new_min_quality = 0;  // worst Liu-Joe ratio of the changed cells
+  double new_min_dihedral = 0; // their smallest dihedral angle (degrees)
   // On a topology refusal: the vertices adjacent to both ends, among which an embedded vertex
   // (the seed's Fig. 10 case) would be.
   std::vector<std::uint32_t> common_neighbours;
 };
 
-// Whether a may be contracted onto b. With relaxed, only validity matters (no improvement
-// needed): used for removing embedded vertices.
+// Whether a may be contracted onto b.
 ContractionCheck check_contraction(const ImprovementMesh& mesh, std::uint32_t a, std::uint32_t b,
-                                   bool relaxed = false);
+                                   ContractionGoal goal = ContractionGoal::edge_ratio,
+                                   const TetImprovementParameters& targets = {});
 
 // Contracts a onto b (check first). Marks the touched vertices dirty.
 void contract(ImprovementMesh& mesh, std::uint32_t a, std::uint32_t b);
@@ -64,7 +73,9 @@ struct EdgeContractionStatistics {
   unsigned int rounds = 0;
 };
 
+// Needles; with slivers also the elements below the dihedral and Liu-Joe targets (the driver
+// asks for those only once smoothing and optimization had their go).
 EdgeContractionStatistics contract_edges(ImprovementMesh& mesh,
-                                         const TetImprovementParameters& parameters);
+                                         const TetImprovementParameters& parameters, bool slivers);
 
 } // namespace labelmesh::improvement

@@ -16,7 +16,8 @@ bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, cons
   const auto before = m.cached_star_shape(v);
   // A tiny margin below the cached (float) values keeps round-off from refusing good moves.
   const ShapeBounds bounds(std::min(before.min_liu_joe, floor.liu_joe) - 1e-6,
-                           std::min(before.min_dihedral, floor.dihedral) - 1e-4);
+                           std::min(before.min_dihedral, floor.dihedral) - 1e-4,
+                           std::max(m.star_max_edge_ratio(v), floor.edge_ratio));
   double t = 1;
   for (int attempt = 0; attempt < 3; ++attempt, t *= 0.5) {
     const Point<3> y = x + t * d;
@@ -77,36 +78,48 @@ double shortest_incident_edge(const ImprovementMesh& m, const std::uint32_t v) {
 } // namespace
 
 GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
-                                                 const TetImprovementParameters& parameters) {
+                                                 const TetImprovementParameters& parameters,
+                                                 const std::vector<char>* active) {
   GeometricFlowStatistics statistics;
   const std::size_t n = m.mesh.n_vertices();
   const ShapeFloor floor{parameters.smoothing_quality_threshold,
-                         parameters.smoothing_dihedral_threshold};
+                         parameters.smoothing_dihedral_threshold, parameters.edge_ratio_threshold};
   const double cap = parameters.max_feature_displacement;
   const double lambda = parameters.flow_step_length, mu = parameters.tangential_weight;
   auto& x = m.mesh.vertices;
 
-  std::vector<std::uint32_t> surfaces, curves;
+  // The vertices that move; surface vertices next to moving ones take part in the curvature.
+  const auto moves = [&](const std::uint32_t v) { return !active || (*active)[v]; };
+  std::vector<std::uint32_t> surfaces, curves, interiors;
   for (std::uint32_t v = 0; v < n; ++v) {
-    if (!m.vertex_alive[v])
+    if (!m.vertex_alive[v] || !moves(v))
       continue;
     if (m.dimension[v] == surface)
       surfaces.push_back(v);
     else if (m.dimension[v] == curve)
       curves.push_back(v);
+    else if (m.dimension[v] == interior)
+      interiors.push_back(v);
   }
+  const std::size_t n_moving = surfaces.size();
   // Surface neighbours (the topology does not change during the flow), by surface index.
   constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
   std::vector<std::uint32_t> index_of(n, none);
   for (std::size_t i = 0; i < surfaces.size(); ++i)
     index_of[surfaces[i]] = static_cast<std::uint32_t>(i);
-  std::vector<std::size_t> stencil_offsets(surfaces.size() + 1, 0);
+  std::vector<std::size_t> stencil_offsets(1, 0);
   std::vector<std::uint32_t> stencil;
   SurfaceStencil local;
   for (std::size_t i = 0; i < surfaces.size(); ++i) {
     surface_stencil(m, surfaces[i], local);
     stencil.insert(stencil.end(), local.neighbours.begin(), local.neighbours.end());
-    stencil_offsets[i + 1] = stencil.size();
+    stencil_offsets.push_back(stencil.size());
+    if (i < n_moving)
+      for (const auto w : local.neighbours)
+        if (m.dimension[w] == surface && index_of[w] == none) {
+          index_of[w] = static_cast<std::uint32_t>(surfaces.size());
+          surfaces.push_back(w);
+        }
   }
   const std::size_t ns = surfaces.size();
   std::vector<double> h(ns, 0), speed(ns, 0);
@@ -134,7 +147,7 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
       h[i] = offset[i].dot(normal[i]);
     }
     // Normal speed -step * umbrella(h), zero flux to neighbours that cannot move normally.
-    for (std::size_t i = 0; i < ns; ++i) {
+    for (std::size_t i = 0; i < n_moving; ++i) {
       speed[i] = 0;
       if (!m.has_normal_freedom(surfaces[i]))
         continue;
@@ -150,7 +163,7 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     // Normal plus tangential displacement; then, per interface, the normal offset that makes the
     // first-order volume change of all displacements together vanish.
     std::vector<double> key_flux(m.keys.size(), 0), key_weight(m.keys.size(), 0);
-    for (std::size_t i = 0; i < ns; ++i) {
+    for (std::size_t i = 0; i < n_moving; ++i) {
       const auto v = surfaces[i];
       Point<3> d = mu * (offset[i] - offset[i].dot(normal[i]) * normal[i]);
       if (m.has_normal_freedom(v))
@@ -164,14 +177,14 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     // vertex optimization) left displaced is given back as well.
     for (std::size_t k = 0; k < m.keys.size(); ++k)
       key_flux[k] += m.volume_drift[k];
-    for (std::size_t i = 0; i < ns; ++i) {
+    for (std::size_t i = 0; i < n_moving; ++i) {
       const auto k = m.surface_key[surfaces[i]];
       if (m.has_normal_freedom(surfaces[i]) && key_weight[k] > 0)
         displacement[i] -= key_flux[k] / key_weight[k] * normal[i];
     }
     // Moves, each checked against the current positions of its neighbours; what they really
     // displace is recorded in the drift.
-    for (std::size_t i = 0; i < ns; ++i) {
+    for (std::size_t i = 0; i < n_moving; ++i) {
       const auto v = surfaces[i];
       const double shortest = shortest_incident_edge(m, v);
       if (!(displacement[i].norm() > 1e-3 * shortest))
@@ -196,9 +209,7 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     }
     if (!parameters.interior_smoothing)
       continue;
-    for (std::uint32_t v = 0; v < n; ++v) {
-      if (!m.vertex_alive[v] || m.dimension[v] != interior)
-        continue;
+    for (const auto v : interiors) {
       const auto shape = m.cached_star_shape(v);
       if (shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral)
         continue;
@@ -226,7 +237,7 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
 
 void restore_volumes(ImprovementMesh& m, const TetImprovementParameters& parameters) {
   const ShapeFloor floor{parameters.smoothing_quality_threshold,
-                         parameters.smoothing_dihedral_threshold};
+                         parameters.smoothing_dihedral_threshold, parameters.edge_ratio_threshold};
   auto& x = m.mesh.vertices;
   std::vector<std::uint32_t> movable;
   for (std::uint32_t v = 0; v < m.mesh.n_vertices(); ++v)

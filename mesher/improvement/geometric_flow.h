@@ -31,17 +31,20 @@ struct GeometricFlowStatistics {
 };
 
 // What a move must keep: the worst incident Liu-Joe ratio and dihedral angle (degrees) may
-// drop to min(before, floor), no further.
+// drop to min(before, floor), no further; the largest edge ratio may grow to
+// max(before, edge_ratio).
 struct ShapeFloor {
-  double liu_joe, dihedral;
+  double liu_joe, dihedral, edge_ratio;
 };
 
 // A guarded move of v by d: tries d, d/2, d/4; returns whether one was made.
 bool try_move(ImprovementMesh& mesh, std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
               double feature_cap);
 
+// Moves all vertices, or (active given) only those with active[v].
 GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& mesh,
-                                                 const TetImprovementParameters& parameters);
+                                                 const TetImprovementParameters& parameters,
+                                                 const std::vector<char>* active = nullptr);
 
 // Gives back the volume drift of every interface (mesh.volume_drift: what refused or shortened
 // flow moves, contractions and vertex optimization displaced) by uniform guarded normal offsets

@@ -103,7 +103,10 @@ ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale) : mesh(m) {
     if (offset_count[i])
       box_offset[i] = offset_sum[i] / double(offset_count[i]);
 
-  rebuild();
+  // The cell stars are current already.
+  facets_of.build(mesh.n_vertices(), facets, facet_alive);
+  classify();
+  dirty.assign(mesh.n_vertices(), 0);
 }
 
 void ImprovementMesh::rebuild() {
@@ -371,15 +374,38 @@ void ImprovementMesh::record_move(const std::uint32_t v, const Point<3>& d) {
 bool ImprovementMesh::star_within(const std::uint32_t v, const Point<3>& at,
                                   const ShapeBounds& bounds) const {
   const auto& x = mesh.vertices;
-  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c) {
-    if (!cell_alive[*c])
-      continue;
-    const auto& t = mesh.cells[*c];
-    if (!tet_within(t[0] == v ? at : x[t[0]], t[1] == v ? at : x[t[1]], t[2] == v ? at : x[t[2]],
-                    t[3] == v ? at : x[t[3]], bounds))
+  const auto within = [&](const std::uint32_t c) {
+    const auto& t = mesh.cells[c];
+    return tet_within(t[0] == v ? at : x[t[0]], t[1] == v ? at : x[t[1]], t[2] == v ? at : x[t[2]],
+                      t[3] == v ? at : x[t[3]], bounds);
+  };
+  // The cell that was worst is the likeliest to fail: test it first.
+  std::uint32_t worst = std::numeric_limits<std::uint32_t>::max();
+  if (cached_dihedral.size() == mesh.n_cells()) {
+    float lowest = std::numeric_limits<float>::infinity();
+    for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+      if (cell_alive[*c] && cached_dihedral[*c] < lowest) {
+        lowest = cached_dihedral[*c];
+        worst = *c;
+      }
+    if (worst != std::numeric_limits<std::uint32_t>::max() && !within(worst))
       return false;
   }
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+    if (cell_alive[*c] && *c != worst && !within(*c))
+      return false;
   return true;
+}
+
+double ImprovementMesh::star_max_edge_ratio(const std::uint32_t v) const {
+  double largest = 1;
+  const auto& x = mesh.vertices;
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+    if (cell_alive[*c]) {
+      const auto& t = mesh.cells[*c];
+      largest = std::max(largest, edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]));
+    }
+  return largest;
 }
 
 void ImprovementMesh::refresh_cell(const std::uint32_t c) {

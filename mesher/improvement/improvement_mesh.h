@@ -124,6 +124,7 @@ public:
   // Whether every alive cell around v, with v at x, is within the bounds (stops at the first
   // that is not).
   bool star_within(std::uint32_t v, const Point<3>& x, const ShapeBounds& bounds) const;
+  double star_max_edge_ratio(std::uint32_t v) const;
   double cell_quality(std::uint32_t c) const;
   double cell_min_dihedral(std::uint32_t c) const;
 

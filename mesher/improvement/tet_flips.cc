@@ -15,12 +15,29 @@ constexpr int max_ring = 7;
 
 struct FlipPlan {
   double old_min = infinity, new_min = -infinity;
+  // A flip may not make needles: the new tets' largest edge ratio stays below
+  // max(old one, edge ratio threshold).
+  double old_max_ratio = 0, new_max_ratio = 0;
   std::vector<std::uint32_t> removed;
   std::vector<std::array<std::uint32_t, 4>> added;
   Label material = 0;
 };
 
 enum class PlanResult { made, blocked, impossible };
+
+double edge_ratio_of(const ImprovementMesh& m, const std::array<std::uint32_t, 4>& t) {
+  const auto& x = m.mesh.vertices;
+  return edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+}
+
+// The largest edge ratios of the replaced and the new tets.
+void measure_edge_ratios(const ImprovementMesh& m, FlipPlan& plan) {
+  plan.old_max_ratio = plan.new_max_ratio = 0;
+  for (const auto c : plan.removed)
+    plan.old_max_ratio = std::max(plan.old_max_ratio, edge_ratio_of(m, m.mesh.cells[c]));
+  for (const auto& t : plan.added)
+    plan.new_max_ratio = std::max(plan.new_max_ratio, edge_ratio_of(m, t));
+}
 
 // Flips are judged by the smallest dihedral angle (degrees, negative if inverted).
 double quality_of(const ImprovementMesh& m, const std::array<std::uint32_t, 4>& t) {
@@ -169,8 +186,8 @@ PlanResult plan_face_flip(const ImprovementMesh& m, const std::uint32_t c, const
 }
 
 // The best improving flip of a cell's faces and edges.
-bool best_flip(const ImprovementMesh& m, const std::uint32_t c, FlipPlan& best,
-               bool* all_blocked = nullptr) {
+bool best_flip(const ImprovementMesh& m, const std::uint32_t c, const double ratio_threshold,
+               FlipPlan& best, bool* all_blocked = nullptr) {
   bool found = false, blocked_only = true;
   FlipPlan plan;
   const auto consider = [&](const PlanResult r) {
@@ -178,8 +195,11 @@ bool best_flip(const ImprovementMesh& m, const std::uint32_t c, FlipPlan& best,
       blocked_only = false;
     if (r != PlanResult::made)
       return;
-    if (plan.new_min > plan.old_min + 1e-3 && plan.new_min > 0 &&
-        (!found || plan.new_min > best.new_min)) {
+    if (!(plan.new_min > plan.old_min + 1e-3 && plan.new_min > 0 &&
+          (!found || plan.new_min > best.new_min)))
+      return;
+    measure_edge_ratios(m, plan);
+    if (plan.new_max_ratio <= std::max(plan.old_max_ratio, ratio_threshold)) {
       best = plan;
       found = true;
     }
@@ -204,10 +224,11 @@ bool clean_cell(const ImprovementMesh& m, const std::uint32_t c) {
 
 } // namespace
 
-FlipRefusal check_flips(const ImprovementMesh& m, const std::uint32_t c) {
+FlipRefusal check_flips(const ImprovementMesh& m, const std::uint32_t c,
+                        const double edge_ratio_threshold) {
   FlipPlan plan;
   bool blocked = false;
-  if (best_flip(m, c, plan, &blocked))
+  if (best_flip(m, c, edge_ratio_threshold, plan, &blocked))
     return FlipRefusal::none;
   return blocked ? FlipRefusal::interface : FlipRefusal::no_improvement;
 }
@@ -227,7 +248,7 @@ FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& 
     for (const auto& [quality, c] : candidates) {
       if (!m.cell_alive[c])
         continue;
-      if (!clean_cell(m, c) || !best_flip(m, c, plan)) {
+      if (!clean_cell(m, c) || !best_flip(m, c, parameters.edge_ratio_threshold, plan)) {
         next.emplace_back(quality, c);
         continue;
       }

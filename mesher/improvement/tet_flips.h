@@ -27,7 +27,8 @@ enum class FlipRefusal {
 };
 
 // Whether some flip would improve the tet, and if not, why.
-FlipRefusal check_flips(const ImprovementMesh& mesh, std::uint32_t cell);
+FlipRefusal check_flips(const ImprovementMesh& mesh, std::uint32_t cell,
+                        double edge_ratio_threshold);
 
 FlipStatistics flip_slivers(ImprovementMesh& mesh, const TetImprovementParameters& parameters);
 

@@ -75,13 +75,14 @@ std::string contraction_reason(const ImprovementMesh& m, const std::uint32_t c) 
 }
 
 // Why a badly shaped cell stayed bad.
-std::string shape_reason(const ImprovementMesh& m, const std::uint32_t c) {
+std::string shape_reason(const ImprovementMesh& m, const std::uint32_t c,
+                         const double edge_ratio_threshold) {
   int free = 0;
   for (const auto v : m.mesh.cells[c])
     free += m.dimension[v] >= surface;
   if (free == 0)
     return "all vertices on feature curves or corners";
-  const FlipRefusal flip = check_flips(m, c);
+  const FlipRefusal flip = check_flips(m, c, edge_ratio_threshold);
   if (flip == FlipRefusal::none)
     return "an improving flip is left (round limit)";
   std::string moves = free == 1 ? "one vertex free to move" : "vertex moves at a local optimum";
@@ -136,7 +137,8 @@ void analyse_misses(const ImprovementMesh& m, const TetImprovementParameters& p,
       if (!m.cell_alive[c] || !target.misses(c))
         continue;
       ++miss.elements;
-      ++reasons[target.shape ? shape_reason(m, c) : contraction_reason(m, c)];
+      ++reasons[target.shape ? shape_reason(m, c, p.edge_ratio_threshold)
+                             : contraction_reason(m, c)];
       ++classes[vertex_classes_of(m, c)];
     }
     miss.reasons = sorted_counts(reasons);
@@ -145,11 +147,40 @@ void analyse_misses(const ImprovementMesh& m, const TetImprovementParameters& p,
   }
 }
 
-bool improved(const QualitySnapshot& before, const QualitySnapshot& after) {
-  return after.min_dihedral > before.min_dihedral + 0.01 ||
-         after.p01_dihedral > before.p01_dihedral + 0.01 ||
-         after.min_liu_joe > before.min_liu_joe + 1e-4 ||
-         after.max_edge_ratio < before.max_edge_ratio - 1e-3;
+// Whether a round got a missed target noticeably closer.
+bool improved(const QualitySnapshot& before, const QualitySnapshot& after,
+              const TetImprovementParameters& p) {
+  return (before.min_dihedral < p.target_min_dihedral &&
+          after.min_dihedral > before.min_dihedral + 0.1) ||
+         (before.p01_dihedral < p.target_p01_dihedral &&
+          after.p01_dihedral > before.p01_dihedral + 0.05) ||
+         (before.min_liu_joe < p.target_min_liu_joe &&
+          after.min_liu_joe > before.min_liu_joe + 0.002) ||
+         (before.max_edge_ratio > p.edge_ratio_threshold &&
+          after.max_edge_ratio < before.max_edge_ratio - 0.05);
+}
+
+// The vertices of the cells that miss a target or are sliver candidates, and their neighbours:
+// where the later rounds' flow works.
+std::vector<char> around_bad_cells(const ImprovementMesh& m, const TetImprovementParameters& p) {
+  std::vector<char> bad_vertex(m.mesh.n_vertices(), 0), active(m.mesh.n_vertices(), 0);
+  const auto& x = m.mesh.vertices;
+  for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c) {
+    if (!m.cell_alive[c])
+      continue;
+    const auto& t = m.mesh.cells[c];
+    if (is_sliver_candidate(m, c, p) ||
+        edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]) > p.edge_ratio_threshold)
+      for (const auto v : t)
+        bad_vertex[v] = 1;
+  }
+  for (std::uint32_t v = 0; v < bad_vertex.size(); ++v)
+    if (bad_vertex[v])
+      for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
+        if (m.cell_alive[*c])
+          for (const auto w : m.mesh.cells[*c])
+            active[w] = 1;
+  return active;
 }
 
 bool targets_hold(const QualitySnapshot& s, const TetImprovementParameters& p) {
@@ -214,14 +245,18 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
     report.rounds = round;
     if (p.edge_contraction)
       run_step("edge contraction", round, [&](Counts& counts) {
-        const auto s = contract_edges(work, p);
+        const auto s = contract_edges(work, p, round > 1);
         counts = {{"contractions", s.contractions},
                   {"embedded vertices removed", s.embedded_vertices_removed},
                   {"rounds", s.rounds}};
       });
     if (p.geometric_flow)
       run_step("geometric flow", round, [&](Counts& counts) {
-        const auto s = smooth_by_geometric_flow(work, p);
+        // The first round smooths everything; later ones only around what is still bad.
+        std::vector<char> active;
+        if (round > 1)
+          active = around_bad_cells(work, p);
+        const auto s = smooth_by_geometric_flow(work, p, round > 1 ? &active : nullptr);
         counts = {{"surface moves", s.surface_moves},
                   {"curve moves", s.curve_moves},
                   {"interior moves", s.interior_moves},
@@ -241,7 +276,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
                   {"vertices optimized", moves.candidates},
                   {"vertex moves", moves.moves}};
       });
-    if (!improved(round_start, current))
+    if (!improved(round_start, current, p))
       break;
   }
 

@@ -12,9 +12,10 @@ struct TetImprovementParameters {
   unsigned int max_contraction_rounds = 30;
 
   // Geometric flow: surface diffusion (volume preserving) for interface and boundary vertices,
-  // along their curve for vertices on non-manifold curves, volume-weighted averaging inside.
+  // along their curve for vertices on non-manifold curves, volume-weighted averaging inside. The
+  // first round smooths every vertex, later rounds only the neighbourhood of bad tets.
   bool geometric_flow = true;
-  unsigned int flow_steps = 5;
+  unsigned int flow_steps = 3;
   double flow_step_length = 0.2;  // normal bi-Laplacian step, dimensionless (umbrella weights)
   double tangential_weight = 0.5; // fraction of the step to the neighbours' centroid in the plane
   bool interior_smoothing = true;

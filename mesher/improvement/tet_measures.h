@@ -113,12 +113,15 @@ inline TetShape tet_shape(const Point<3>& a, const Point<3>& b, const Point<3>& 
 
 // Lower bounds on the mean ratio and the smallest dihedral angle, in the form a test without
 // roots needs: the cube of the mean ratio, the cosine of the angle (at most 90 degrees).
+// Optionally also an upper bound on the edge ratio, as its square.
 struct ShapeBounds {
-  ShapeBounds(const double min_liu_joe, const double min_dihedral_degrees)
+  ShapeBounds(const double min_liu_joe, const double min_dihedral_degrees,
+              const double max_edge_ratio = std::numeric_limits<double>::infinity())
       : liu_joe_cubed(min_liu_joe > 0 ? min_liu_joe * min_liu_joe * min_liu_joe : 0),
         dihedral_cosine(
-            std::cos(std::clamp(min_dihedral_degrees, 0.0, 90.0) / 57.295779513082320876)) {}
-  double liu_joe_cubed, dihedral_cosine;
+            std::cos(std::clamp(min_dihedral_degrees, 0.0, 90.0) / 57.295779513082320876)),
+        edge_ratio_squared(max_edge_ratio * max_edge_ratio) {}
+  double liu_joe_cubed, dihedral_cosine, edge_ratio_squared;
 };
 
 // Whether a tet is positive with mean ratio and smallest dihedral angle at least the bounds.
@@ -130,22 +133,29 @@ inline bool tet_within(const Point<3>& a, const Point<3>& b, const Point<3>& c, 
   if (!(det > 0))
     return false;
   // mean ratio^3 = 432 det^2 / S^3.
-  const double s = ab.squaredNorm() + ac.squaredNorm() + ad.squaredNorm() + (c - b).squaredNorm() +
-                   (d - b).squaredNorm() + (d - c).squaredNorm();
+  const std::array<double, 6> l2 = {ab.squaredNorm(),      ac.squaredNorm(),
+                                    ad.squaredNorm(),      (c - b).squaredNorm(),
+                                    (d - b).squaredNorm(), (d - c).squaredNorm()};
+  const double s = l2[0] + l2[1] + l2[2] + l2[3] + l2[4] + l2[5];
   if (432.0 * det * det < bounds.liu_joe_cubed * s * s * s)
     return false;
+  if (bounds.edge_ratio_squared < std::numeric_limits<double>::infinity()) {
+    const auto [lo, hi] = std::minmax_element(l2.begin(), l2.end());
+    if (*hi > bounds.edge_ratio_squared * *lo)
+      return false;
+  }
   if (bounds.dihedral_cosine >= 1)
     return true;
   const Point<3> n0 = -(n1 + n2 + n3);
   const std::array<const Point<3>*, 4> n = {&n0, &n1, &n2, &n3};
-  const std::array<double, 4> l2 = {n0.squaredNorm(), n1.squaredNorm(), n2.squaredNorm(),
+  const std::array<double, 4> a2 = {n0.squaredNorm(), n1.squaredNorm(), n2.squaredNorm(),
                                     n3.squaredNorm()};
   const double c2 = bounds.dihedral_cosine * bounds.dihedral_cosine;
   // The dihedral angle's cosine is -n_i.n_j / (|n_i| |n_j|) with inward normals.
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j) {
       const double minus_dot = -n[i]->dot(*n[j]);
-      if (minus_dot > 0 && minus_dot * minus_dot > c2 * l2[i] * l2[j])
+      if (minus_dot > 0 && minus_dot * minus_dot > c2 * a2[i] * a2[j])
         return false;
     }
   return true;

@@ -45,7 +45,8 @@ bool is_sliver_candidate(const ImprovementMesh& m, const std::uint32_t c,
          m.cached_liu_joe[c] < parameters.sliver_quality_threshold;
 }
 
-bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double feature_cap) {
+bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double feature_cap,
+                     const double edge_ratio_threshold) {
   if (m.dimension[v] == corner)
     return false;
   auto& x = m.mesh.vertices;
@@ -70,6 +71,8 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
   };
   std::vector<Angle> angles;
   const Point<3> initial = x[v];
+  // Moves may not make needles: the largest edge ratio stays below max(before, threshold).
+  const double max_ratio = m.star_max_edge_ratio(v);
   std::vector<Point<3>> active;
   bool moved = false;
   for (int iteration = 0; iteration < 12; ++iteration) {
@@ -116,7 +119,8 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
     const Point<3> unit = m.allowed_displacement(v, direction / norm);
     const Point<3> start = x[v];
     bool improved = false;
-    const ShapeBounds better(std::min(before.min_liu_joe, 0.2), before.min_dihedral + 1e-4);
+    const ShapeBounds better(std::min(before.min_liu_joe, 0.2), before.min_dihedral + 1e-4,
+                             std::max(max_ratio, edge_ratio_threshold));
     for (int attempt = 0; attempt < 6; ++attempt, step *= 0.5) {
       const Point<3> y = start + step * unit;
       if (!m.within_feature_cap(v, y, feature_cap))
@@ -158,7 +162,8 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
       if (shape.min_dihedral >= parameters.sliver_dihedral_threshold &&
           shape.min_liu_joe >= parameters.sliver_quality_threshold)
         continue;
-      if (optimize_vertex(m, v, parameters.max_feature_displacement))
+      if (optimize_vertex(m, v, parameters.max_feature_displacement,
+                          parameters.edge_ratio_threshold))
         ++moves;
     }
     statistics.moves += moves;

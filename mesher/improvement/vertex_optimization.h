@@ -2,7 +2,8 @@
 // maximize the smallest dihedral angle of its incident tets (a non-smooth max-min problem,
 // solved by steepest ascent along the smallest vector in the convex hull of the gradients of
 // the nearly smallest angles, with a backtracking line search, as in Freitag and
-// Ollivier-Gooch); the worst Liu-Joe ratio may not drop below min(before, 0.2).
+// Ollivier-Gooch); the worst Liu-Joe ratio may not drop below min(before, 0.2), and no needle
+// may appear.
 //
 // The vertex keeps its constraint: inside it moves freely, on a surface in its tangent plane, on a
 // curve along the curve, corners stay; box-face vertices stay in their planes, and feature
@@ -21,8 +22,10 @@ namespace labelmesh::improvement {
 bool is_sliver_candidate(const ImprovementMesh& mesh, std::uint32_t cell,
                          const TetImprovementParameters& parameters);
 
-// Moves v to a better position; returns whether it moved.
-bool optimize_vertex(ImprovementMesh& mesh, std::uint32_t v, double feature_cap);
+// Moves v to a better position; returns whether it moved. The largest incident edge ratio may
+// grow to max(before, edge_ratio_threshold), no further.
+bool optimize_vertex(ImprovementMesh& mesh, std::uint32_t v, double feature_cap,
+                     double edge_ratio_threshold);
 
 struct VertexOptimizationStatistics {
   std::size_t candidates = 0; // vertices of bad tets

@@ -202,7 +202,8 @@ TEST(EdgeContraction, VertexInsideATet) {
   ImprovementMesh m(mesh, 0);
   EXPECT_EQ(m.dimension[p], improvement::interior);
   // Contracting an edge of the outer tet would make two of the inner tets coincide.
-  const auto check = improvement::check_contraction(m, 0, 1, true);
+  const auto check =
+      improvement::check_contraction(m, 0, 1, improvement::ContractionGoal::validity);
   EXPECT_EQ(check.refusal, improvement::ContractionRefusal::topology);
   EXPECT_TRUE(std::count(check.common_neighbours.begin(), check.common_neighbours.end(), p));
   // Removing the embedded vertex leaves the outer tet, and nothing else.
@@ -242,7 +243,7 @@ TEST(EdgeContraction, VertexInsideAnInterfaceTriangle) {
   ImprovementMesh m(mesh, 0);
   EXPECT_EQ(m.dimension[p], improvement::surface);
   EXPECT_EQ(m.dimension[0], improvement::curve); // the interface meets the boundary
-  EXPECT_NE(improvement::check_contraction(m, 0, 1, true).refusal,
+  EXPECT_NE(improvement::check_contraction(m, 0, 1, improvement::ContractionGoal::validity).refusal,
             improvement::ContractionRefusal::none);
   EXPECT_TRUE(improvement::remove_embedded_vertex(m, p));
   m.compact();
