@@ -5,6 +5,8 @@
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/tet_improvement.h"
+
 #include "mesher/output/atomic_file.h"
 #include "mesher/output/surface_writer.h"
 #include "mesher/output/write_mesh.h"
@@ -53,7 +55,12 @@ materials) into one conforming mesh whose cell material ids are the image's labe
   --report R.json       statistics and quality report; also writes R.svg (quality histograms)
                         and R-section.svg (a cut through the middle, coloured by material)
   --interfaces P.EXT    one surface per material pair: P_A_B.EXT (.stl, .ply, .obj; 2D: .vtu, .obj)
-  --no-check            skip the conformity check of the finished mesh
+    --no-check            skip the conformity check of the finished mesh
+  --no-improve          keep the raw tets (skip edge contraction, geometric flow and sliver
+                        optimization); --no-contraction, --no-flow, --no-sliver-optimization
+                        skip one step; --edge-ratio R (8.5), --flow-steps N (3) and
+                        --improvement-rounds N (4) tune them
+
   --parameters F.prm    read options from a deal.II parameter file (flags override it)
   --quiet               no progress output
   --help, --version
@@ -72,6 +79,8 @@ struct Options {
   ReadOptions read;
   MeshingParameters mesh;
   bool smoothing_given = false;
+  bool improve = true;
+  TetImprovementParameters improvement;
 };
 
 [[noreturn]] void bad_option(const std::string& message) {
@@ -195,7 +204,31 @@ void apply(Options& o, const std::string& key, const std::string& value) {
       bad_option("minimum relative volume must lie in (0, 0.5]");
   } else if (key == "--check")
     o.check = value == "true";
-  else
+  else if (key == "--improve")
+    o.improve = value == "true";
+  else if (key == "--edge-contraction")
+    o.improvement.edge_contraction = value == "true";
+  else if (key == "--geometric-flow")
+    o.improvement.geometric_flow = value == "true";
+  else if (key == "--sliver-optimization")
+    o.improvement.sliver_optimization = value == "true";
+  else if (key == "--edge-ratio") {
+    o.improvement.edge_ratio_threshold = parse_number(key, value);
+    if (!(o.improvement.edge_ratio_threshold > 1))
+      bad_option("--edge-ratio must be larger than 1, got '" + value + "'");
+  } else if (key == "--flow-steps" || key == "--improvement-rounds") {
+    const long n = parse_integer(key, value);
+    if (n < 0 || n > 1000)
+      bad_option(key + " must be between 0 and 1000, got '" + value + "'");
+    (key == "--flow-steps" ? o.improvement.flow_steps : o.improvement.max_rounds) =
+        static_cast<unsigned int>(n);
+  } else if (key == "--flow-step-length" || key == "--max-feature-displacement") {
+    const double x = parse_number(key, value);
+    if (!(x >= 0 && x <= 1))
+      bad_option(key + " must lie in [0, 1], got '" + value + "'");
+    (key == "--flow-step-length" ? o.improvement.flow_step_length
+                                 : o.improvement.max_feature_displacement) = x;
+  } else
     bad_option("unknown option '" + key + "' (see labelmesh --help)");
 }
 
@@ -231,6 +264,19 @@ void declare(dealii::ParameterHandler& prm) {
   prm.declare_entry("Report", "", Anything(), "JSON report file (and its .svg histograms)");
   prm.declare_entry("Interfaces", "", Anything(), "Interface surfaces: PREFIX.EXT");
   prm.declare_entry("Check conformity", "true", Bool(), "Check conformity of the final mesh");
+  prm.leave_subsection();
+  prm.enter_subsection("Improvement");
+  prm.declare_entry("Improve", "true", Bool(), "Improve the tets (3D); false keeps the raw mesh");
+  prm.declare_entry("Edge contraction", "true", Bool(), "Contract the worst elements' edges");
+  prm.declare_entry("Edge ratio threshold", "8.5", Anything(),
+                    "Contract until no edge ratio exceeds this");
+  prm.declare_entry("Geometric flow", "true", Bool(), "Surface diffusion and interior smoothing");
+  prm.declare_entry("Flow steps", "3", Anything(), "Geometric flow steps per round");
+  prm.declare_entry("Flow step length", "0.2", Anything(), "Normal flow step (dimensionless)");
+  prm.declare_entry("Sliver optimization", "true", Bool(), "Flips and vertex optimization");
+  prm.declare_entry("Rounds", "4", Anything(), "Rounds of the three steps at most");
+  prm.declare_entry("Max feature displacement", "0.4", Anything(),
+                    "How far interface vertices may move, in leaf widths");
   prm.leave_subsection();
 }
 
@@ -301,6 +347,17 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--interfaces", prm.get("Interfaces"));
   set("--check", prm.get("Check conformity"), true);
   prm.leave_subsection();
+  prm.enter_subsection("Improvement");
+  set("--improve", prm.get("Improve"), true);
+  set("--edge-contraction", prm.get("Edge contraction"), true);
+  set("--edge-ratio", prm.get("Edge ratio threshold"));
+  set("--geometric-flow", prm.get("Geometric flow"), true);
+  set("--flow-steps", prm.get("Flow steps"));
+  set("--flow-step-length", prm.get("Flow step length"));
+  set("--sliver-optimization", prm.get("Sliver optimization"), true);
+  set("--improvement-rounds", prm.get("Rounds"));
+  set("--max-feature-displacement", prm.get("Max feature displacement"));
+  prm.leave_subsection();
 }
 
 Options parse_command_line(int argc, char** argv) {
@@ -308,8 +365,14 @@ Options parse_command_line(int argc, char** argv) {
   o.mesh.threads = std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::pair<std::string, std::string>> flags;
   std::string parameter_file;
-  static const std::set<std::string> switches = {"--mesh-background", "--no-check", "--quiet",
-                                                 "--smoothed-positions"};
+  static const std::set<std::string> switches = {
+      "--mesh-background", "--no-check",       "--quiet",   "--smoothed-positions",
+      "--no-improve",      "--no-contraction", "--no-flow", "--no-sliver-optimization"};
+  static const std::map<std::string, std::string> negations = {
+      {"--no-improve", "--improve"},
+      {"--no-contraction", "--edge-contraction"},
+      {"--no-flow", "--geometric-flow"},
+      {"--no-sliver-optimization", "--sliver-optimization"}};
   for (int i = 2; i < argc; ++i) {
     std::string arg = argv[i];
     if (arg == "-o")
@@ -338,6 +401,8 @@ Options parse_command_line(int argc, char** argv) {
       o.quiet = true;
     else if (arg == "--no-check")
       flags.emplace_back("--check", "false");
+    else if (negations.count(arg))
+      flags.emplace_back(negations.at(arg), "false");
     else
       flags.emplace_back(arg, value);
   }
@@ -461,7 +526,14 @@ int run(const Options& o) {
   report.output = o.output;
   report.volume = &volume;
   report.parameters = &o.mesh;
-  const SimplexMesh<dim> mesh = mesh_simplices<dim>(volume, o.mesh, &log, &report.build);
+  SimplexMesh<dim> mesh = mesh_simplices<dim>(volume, o.mesh, &log, &report.build);
+  if constexpr (dim == 3)
+    if (o.improve) {
+      TetImprovementParameters improvement = o.improvement;
+      improvement.threads = o.mesh.threads;
+      improvement.length_scale = report.build.leaf_size;
+      report.improvement = improve_tet_mesh(mesh, improvement, &log);
+    }
   report.mesh = &mesh;
   log.note(std::to_string(mesh.n_cells()) + " cells, " + std::to_string(mesh.n_vertices()) +
            " vertices");
@@ -494,8 +566,11 @@ int run(const Options& o) {
     file.commit();
   }
   outputs.keep();
-  if (!o.quiet)
+  if (!o.quiet) {
     std::cout << to_text(report);
+    if (report.improvement)
+      std::cout << to_text(*report.improvement);
+  }
   return 0;
 }
 

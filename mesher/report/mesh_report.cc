@@ -133,6 +133,8 @@ std::string to_json(const MeshReport<dim>& r) {
       << ", \"interface_facets\": " << c.interface_facets
       << ", \"boundary_facets\": " << c.boundary_facets << "}";
   }
+  if (r.improvement)
+    o << ",\n  \"improvement\": " << to_json(*r.improvement);
   o << ",\n  \"phases\": [";
   first = true;
   double total = 0;

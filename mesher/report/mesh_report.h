@@ -6,6 +6,7 @@
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/tet_improvement_report.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"
@@ -26,6 +27,7 @@ struct MeshReport {
   MeshStatistics statistics;
   QualitySummary quality;
   std::optional<ConformityReport> conformity;
+  std::optional<TetImprovementReport> improvement; // 3D, unless --no-improve
   const PhaseLog* phases = nullptr;
 };
 
