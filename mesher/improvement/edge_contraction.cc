@@ -212,6 +212,8 @@ const char* to_string(const ContractionRefusal refusal) {
     return "would leave a box face";
   case ContractionRefusal::not_along_feature:
     return "not along the end's surface or curve";
+  case ContractionRefusal::too_far:
+    return "would move an interface too far";
   case ContractionRefusal::topology:
     return "link condition fails";
   case ContractionRefusal::feature_vanishes:
@@ -250,6 +252,8 @@ ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t
     if (std::find(m.curve_begin(a), m.curve_end(a), b) == m.curve_end(a))
       return refuse(ContractionRefusal::not_along_feature);
   }
+  if (!m.within_feature_cap(a, m.mesh.vertices[b], targets.max_feature_displacement))
+    return refuse(ContractionRefusal::too_far);
   if (!topology_allows(m, a, b, check.common_neighbours)) {
     sort_unique(check.common_neighbours);
     return refuse(ContractionRefusal::topology);
@@ -348,7 +352,8 @@ bool clean_cell(const ImprovementMesh& m, const std::uint32_t c) {
 
 } // namespace
 
-bool remove_embedded_vertex(ImprovementMesh& m, const std::uint32_t p) {
+bool remove_embedded_vertex(ImprovementMesh& m, const std::uint32_t p,
+                            const TetImprovementParameters& parameters) {
   if (m.dirty[p] || !m.vertex_alive[p] || m.cells_of.size(p) > 8)
     return false;
   std::vector<std::uint32_t> neighbours;
@@ -363,7 +368,7 @@ bool remove_embedded_vertex(ImprovementMesh& m, const std::uint32_t p) {
   for (const auto w : neighbours) {
     if (m.dirty[w])
       continue;
-    const auto check = check_contraction(m, p, w, ContractionGoal::validity);
+    const auto check = check_contraction(m, p, w, ContractionGoal::validity, parameters);
     if (check.refusal == ContractionRefusal::none && check.new_min_quality > best) {
       best = check.new_min_quality;
       target = w;
@@ -440,7 +445,7 @@ contract_edges(ImprovementMesh& m, const TetImprovementParameters& parameters, c
       // this element again in the next round.
       sort_unique(blocking);
       for (const auto p : blocking)
-        if (remove_embedded_vertex(m, p)) {
+        if (remove_embedded_vertex(m, p, parameters)) {
           ++statistics.embedded_vertices_removed;
           ++changes;
           break;

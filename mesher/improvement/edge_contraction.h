@@ -6,7 +6,8 @@
 //  - a may move to b: an interface or boundary vertex only along an edge of its surface, a curve
 //    vertex only along its curve, a corner only along a curve onto another corner (so b has an
 //    equal or higher constraint on a feature a belongs to), and a box-face vertex only onto a
-//    vertex of the same faces; no interface loses its last facet, no material its last cell;
+//    vertex of the same faces; no interface loses its last facet, no material its last cell; a
+//    feature vertex only onto a vertex within max_feature_displacement of its input position;
 //  - the topology survives: the link condition holds for the tet complex (closed by a vertex at
 //    infinity over the boundary), for the complex of interface and boundary facets, and for the
 //    feature curves. This also excludes the seed's Fig. 10 case (a vertex inside a triangle or
@@ -30,6 +31,7 @@ enum class ContractionRefusal {
   corner,            // a is a corner and b no corner at the other end of a curve edge
   leaves_box_face,   // b is not on all of a's box faces
   not_along_feature, // ab is not an edge of a's surface or curve
+  too_far,           // b is farther from a's input position than features may move
   topology,          // a link condition fails
   feature_vanishes,  // the last facet of an interface or the last cell of a material would go
   inverts,           // a new cell would be inverted or flat
@@ -65,7 +67,8 @@ void contract(ImprovementMesh& mesh, std::uint32_t a, std::uint32_t b);
 // The seed's Fig. 10 case: a vertex with few cells that fill a triangle or tet of its
 // neighbours blocks the contraction of that triangle's or tet's edges. Removes it by contracting
 // it onto the neighbour that leaves the best tets (if any may take it); returns whether it did.
-bool remove_embedded_vertex(ImprovementMesh& mesh, std::uint32_t p);
+bool remove_embedded_vertex(ImprovementMesh& mesh, std::uint32_t p,
+                            const TetImprovementParameters& parameters = {});
 
 struct EdgeContractionStatistics {
   std::size_t contractions = 0;

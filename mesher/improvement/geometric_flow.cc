@@ -260,7 +260,8 @@ void restore_volumes(ImprovementMesh& m, const TetImprovementParameters& paramet
     std::vector<double> offset(m.keys.size(), 0);
     bool any = false;
     for (std::size_t k = 0; k < m.keys.size(); ++k)
-      if (weight[k] > 0 && std::abs(m.volume_drift[k]) > 1e-12 * weight[k] * m.length_scale) {
+      // Offsets below a thousandth of the length scale are not worth a pass.
+      if (weight[k] > 0 && std::abs(m.volume_drift[k]) > 1e-3 * weight[k] * m.length_scale) {
         offset[k] = -m.volume_drift[k] / weight[k];
         any = true;
       }

@@ -243,13 +243,17 @@ FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& 
   for (unsigned int round = 0; round < parameters.max_flip_rounds && !candidates.empty(); ++round) {
     std::sort(candidates.begin(), candidates.end());
     ++statistics.rounds;
-    std::vector<std::pair<double, std::uint32_t>> next;
+    std::vector<std::pair<double, std::uint32_t>> next, failed;
     std::size_t flips = 0;
     for (const auto& [quality, c] : candidates) {
       if (!m.cell_alive[c])
         continue;
-      if (!clean_cell(m, c) || !best_flip(m, c, parameters.edge_ratio_threshold, plan)) {
-        next.emplace_back(quality, c);
+      if (!clean_cell(m, c)) {
+        next.emplace_back(quality, c); // its neighbourhood changed this round: try again
+        continue;
+      }
+      if (!best_flip(m, c, parameters.edge_ratio_threshold, plan)) {
+        failed.emplace_back(quality, c);
         continue;
       }
       for (const auto r : plan.removed) {
@@ -269,13 +273,17 @@ FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& 
       ++flips;
       ++(plan.removed.size() == 2 ? statistics.face_flips : statistics.edge_removals);
     }
+    if (flips == 0)
+      break;
+    // A cell without an improving flip is tried again only if a flip changed its surroundings.
+    for (const auto& [quality, c] : failed)
+      if (!clean_cell(m, c))
+        next.emplace_back(quality, c);
     m.rebuild_cell_stars();
     candidates.clear();
     for (const auto& [quality, c] : next)
       if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
         candidates.emplace_back(m.cached_dihedral[c], c);
-    if (flips == 0)
-      break;
   }
   return statistics;
 }

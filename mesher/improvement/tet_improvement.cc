@@ -15,6 +15,8 @@
 #include <map>
 #include <sstream>
 
+#include <sys/resource.h>
+
 namespace labelmesh {
 
 namespace {
@@ -46,7 +48,8 @@ std::string vertex_classes_of(const ImprovementMesh& m, const std::uint32_t c) {
 }
 
 // Why the shortest edge of a cell cannot be contracted, from the direction that got furthest.
-std::string contraction_reason(const ImprovementMesh& m, const std::uint32_t c) {
+std::string contraction_reason(const ImprovementMesh& m, const std::uint32_t c,
+                               const TetImprovementParameters& p) {
   const auto& t = m.mesh.cells[c];
   const auto& x = m.mesh.vertices;
   std::pair<std::uint32_t, std::uint32_t> shortest(t[0], t[1]);
@@ -58,7 +61,8 @@ std::string contraction_reason(const ImprovementMesh& m, const std::uint32_t c) 
         shortest = {t[i], t[j]};
       }
   const auto [a, b] = shortest;
-  const auto ab = check_contraction(m, a, b).refusal, ba = check_contraction(m, b, a).refusal;
+  const auto ab = check_contraction(m, a, b, ContractionGoal::edge_ratio, p).refusal;
+  const auto ba = check_contraction(m, b, a, ContractionGoal::edge_ratio, p).refusal;
   const ContractionRefusal furthest = std::max(ab, ba);
   std::string ends = std::string(class_name(std::min(m.dimension[a], m.dimension[b]))) + "-" +
                      class_name(std::max(m.dimension[a], m.dimension[b]));
@@ -90,40 +94,46 @@ std::string shape_reason(const ImprovementMesh& m, const std::uint32_t c,
                                         : "no improving flip, " + moves;
 }
 
-double cell_min_dihedral(const ImprovementMesh& m, const std::uint32_t c) {
-  const auto& t = m.mesh.cells[c];
-  const auto& x = m.mesh.vertices;
-  return tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]).min_dihedral;
-}
-
 void analyse_misses(const ImprovementMesh& m, const TetImprovementParameters& p,
                     TetImprovementReport& report) {
   const QualitySnapshot& s = report.after;
+  const auto& x = m.mesh.vertices;
+  // Each target: the figure of a cell, whether larger is better, and the bound.
   struct Target {
     std::string name;
-    double achieved;
-    bool met;
-    std::function<bool(std::uint32_t)> misses;
-    bool shape;
+    double achieved, bound;
+    bool met, larger_is_better, shape;
+    std::function<double(std::uint32_t)> figure;
+    float cached_bound; // cells whose cached figures are clearly fine are skipped
+    const std::vector<float>* cache;
   };
-  const auto& x = m.mesh.vertices;
-  std::vector<Target> targets = {
-      {"min dihedral >= " + std::to_string(int(p.target_min_dihedral)), s.min_dihedral,
-       s.min_dihedral >= p.target_min_dihedral,
-       [&](std::uint32_t c) { return cell_min_dihedral(m, c) < p.target_min_dihedral; }, true},
-      {"1st percentile dihedral >= " + std::to_string(int(p.target_p01_dihedral)), s.p01_dihedral,
-       s.p01_dihedral >= p.target_p01_dihedral,
-       [&](std::uint32_t c) { return cell_min_dihedral(m, c) < p.target_p01_dihedral; }, true},
-      {"min Liu-Joe >= " + std::to_string(p.target_min_liu_joe).substr(0, 4), s.min_liu_joe,
-       s.min_liu_joe >= p.target_min_liu_joe,
-       [&](std::uint32_t c) { return m.cell_quality(c) < p.target_min_liu_joe; }, true},
-      {"max edge ratio <= " + std::to_string(p.edge_ratio_threshold).substr(0, 4), s.max_edge_ratio,
-       s.max_edge_ratio <= p.edge_ratio_threshold,
-       [&](std::uint32_t c) {
-         const auto& t = m.mesh.cells[c];
-         return edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]) > p.edge_ratio_threshold;
-       },
-       false}};
+  const auto dihedral = [&](const std::uint32_t c) {
+    const auto& t = m.mesh.cells[c];
+    return tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]).min_dihedral;
+  };
+  const auto liu_joe = [&](const std::uint32_t c) { return m.cell_quality(c); };
+  const auto ratio = [&](const std::uint32_t c) {
+    const auto& t = m.mesh.cells[c];
+    return edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+  };
+  const auto number = [](const double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  const std::vector<Target> targets = {
+      {"min dihedral >= " + number(p.target_min_dihedral), s.min_dihedral, p.target_min_dihedral,
+       s.min_dihedral >= p.target_min_dihedral, true, true, dihedral,
+       float(p.target_min_dihedral + 0.01), &m.cached_dihedral},
+      {"1st percentile dihedral >= " + number(p.target_p01_dihedral), s.p01_dihedral,
+       p.target_p01_dihedral, s.p01_dihedral >= p.target_p01_dihedral, true, true, dihedral,
+       float(p.target_p01_dihedral + 0.01), &m.cached_dihedral},
+      {"min Liu-Joe >= " + number(p.target_min_liu_joe), s.min_liu_joe, p.target_min_liu_joe,
+       s.min_liu_joe >= p.target_min_liu_joe, true, true, liu_joe,
+       float(p.target_min_liu_joe + 1e-4), &m.cached_liu_joe},
+      {"max edge ratio <= " + number(p.edge_ratio_threshold), s.max_edge_ratio,
+       p.edge_ratio_threshold, s.max_edge_ratio <= p.edge_ratio_threshold, false, false, ratio, 0,
+       nullptr}};
   report.targets_met = true;
   for (const auto& target : targets) {
     if (target.met)
@@ -133,14 +143,30 @@ void analyse_misses(const ImprovementMesh& m, const TetImprovementParameters& p,
     miss.target = target.name;
     miss.achieved = target.achieved;
     std::map<std::string, std::size_t> reasons, classes;
+    std::vector<std::pair<double, std::uint32_t>> missing; // (badness, cell)
     for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c) {
-      if (!m.cell_alive[c] || !target.misses(c))
+      if (!m.cell_alive[c] || (target.cache && (*target.cache)[c] >= target.cached_bound))
         continue;
-      ++miss.elements;
-      ++reasons[target.shape ? shape_reason(m, c, p.edge_ratio_threshold)
-                             : contraction_reason(m, c)];
-      ++classes[vertex_classes_of(m, c)];
+      const double f = target.figure(c);
+      if (target.larger_is_better ? f >= target.bound : f <= target.bound)
+        continue;
+      missing.emplace_back(target.larger_is_better ? f : -f, c);
     }
+    std::sort(missing.begin(), missing.end());
+    for (std::size_t i = 0; i < missing.size(); ++i) {
+      const auto c = missing[i].second;
+      const std::string reason =
+          target.shape ? shape_reason(m, c, p.edge_ratio_threshold) : contraction_reason(m, c, p);
+      ++reasons[reason];
+      ++classes[vertex_classes_of(m, c)];
+      if (i < 5) {
+        const auto& t = m.mesh.cells[c];
+        miss.worst.push_back({0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]), m.mesh.materials[c],
+                              target.larger_is_better ? missing[i].first : -missing[i].first,
+                              reason});
+      }
+    }
+    miss.elements = missing.size();
     miss.reasons = sorted_counts(reasons);
     miss.vertex_classes = sorted_counts(classes);
     report.misses.push_back(std::move(miss));
@@ -188,6 +214,14 @@ bool targets_hold(const QualitySnapshot& s, const TetImprovementParameters& p) {
          s.min_liu_joe >= p.target_min_liu_joe && s.max_edge_ratio <= p.edge_ratio_threshold;
 }
 
+// Processor time of the process so far (all threads).
+double cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
 std::string brief(const QualitySnapshot& s) {
   std::ostringstream o;
   o.imbue(std::locale::classic());
@@ -203,6 +237,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
                                       PhaseLog* log) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
+  const double cpu_start = cpu_seconds();
   TetImprovementReport report;
   report.parameters = p;
   report.vertices_before = mesh.n_vertices();
@@ -232,8 +267,10 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
     step.round = round;
     step.before = current;
     const auto step_start = clock::now();
+    const double step_cpu = cpu_seconds();
     body(step.counts);
     step.seconds = std::chrono::duration<double>(clock::now() - step_start).count();
+    step.cpu_seconds = cpu_seconds() - step_cpu;
     step.after = current = measure();
     if (log)
       log->note(name + ": " + brief(step.after));
@@ -290,6 +327,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
   work.compact();
   report.vertices_after = mesh.n_vertices();
   report.seconds = std::chrono::duration<double>(clock::now() - start).count();
+  report.cpu_seconds = cpu_seconds() - cpu_start;
   if (log)
     log->note("after: " + brief(report.after));
   return report;

@@ -81,8 +81,8 @@ std::string to_json(const TetImprovementReport& r) {
   for (std::size_t i = 0; i < r.steps.size(); ++i) {
     const auto& s = r.steps[i];
     o << (i ? ",\n" : "\n") << "      {\"name\": " << quoted(s.name) << ", \"round\": " << s.round
-      << ", \"seconds\": " << number(s.seconds) << ", \"counts\": " << to_json(s.counts)
-      << ",\n       \"before\": " << to_json(s.before)
+      << ", \"seconds\": " << number(s.seconds) << ", \"cpu_seconds\": " << number(s.cpu_seconds)
+      << ", \"counts\": " << to_json(s.counts) << ",\n       \"before\": " << to_json(s.before)
       << ",\n       \"after\": " << to_json(s.after) << "}";
   }
   o << "\n    ],\n    \"targets_met\": " << (r.targets_met ? "true" : "false")
@@ -92,9 +92,18 @@ std::string to_json(const TetImprovementReport& r) {
     o << (i ? ",\n" : "\n") << "      {\"target\": " << quoted(m.target)
       << ", \"achieved\": " << number(m.achieved) << ", \"elements\": " << m.elements
       << ",\n       \"reasons\": " << to_json(m.reasons)
-      << ",\n       \"vertex_classes\": " << to_json(m.vertex_classes) << "}";
+      << ",\n       \"vertex_classes\": " << to_json(m.vertex_classes) << ",\n       \"worst\": [";
+    for (std::size_t k = 0; k < m.worst.size(); ++k) {
+      const auto& e = m.worst[k];
+      o << (k ? ", " : "") << "{\"centroid\": [" << number(e.centroid[0]) << ", "
+        << number(e.centroid[1]) << ", " << number(e.centroid[2])
+        << "], \"material\": " << e.material << ", \"figure\": " << number(e.figure)
+        << ", \"reason\": " << quoted(e.reason) << "}";
+    }
+    o << "]}";
   }
-  o << "\n    ],\n    \"seconds\": " << number(r.seconds) << "\n  }";
+  o << "\n    ],\n    \"seconds\": " << number(r.seconds)
+    << ",\n    \"cpu_seconds\": " << number(r.cpu_seconds) << "\n  }";
   return o.str();
 }
 
@@ -107,7 +116,8 @@ std::string to_text(const TetImprovementReport& r) {
       << s.p01_dihedral << ", min Liu-Joe " << s.min_liu_joe << ", max edge ratio "
       << s.max_edge_ratio << "\n";
   };
-  o << "improvement (" << r.rounds << " rounds, " << r.seconds << " s):\n";
+  o << "improvement (" << r.rounds << " rounds, " << r.seconds << " s, " << r.cpu_seconds
+    << " s cpu):\n";
   line("before", r.before);
   line("after", r.after);
   for (const auto& m : r.misses) {

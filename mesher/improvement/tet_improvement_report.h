@@ -16,7 +16,8 @@ using Counts = std::vector<std::pair<std::string, std::size_t>>;
 struct TetImprovementStep {
   std::string name; // "edge contraction", "geometric flow", "sliver optimization"
   unsigned int round = 0;
-  double seconds = 0;
+  double seconds = 0;     // wall clock
+  double cpu_seconds = 0; // processor time of all threads (on a loaded machine the better gauge)
   QualitySnapshot before, after;
   Counts counts; // what the step did (contractions, moves, flips, ...)
 };
@@ -27,6 +28,14 @@ struct TetImprovementMiss {
   std::size_t elements = 0; // elements that miss it (for the percentile: those below it)
   Counts reasons;           // elements by the reason the improvement could not help them
   Counts vertex_classes;    // the same elements by the classes of their four vertices
+  // The worst few, to find them: centroid (world coordinates), material, figure, reason.
+  struct Element {
+    Point<3> centroid;
+    Label material;
+    double figure;
+    std::string reason;
+  };
+  std::vector<Element> worst;
 };
 
 struct TetImprovementReport {
@@ -40,7 +49,7 @@ struct TetImprovementReport {
   std::array<std::size_t, 4> vertex_classes{};
   bool targets_met = false;
   std::vector<TetImprovementMiss> misses;
-  double seconds = 0;
+  double seconds = 0, cpu_seconds = 0; // everything, measurements and classification included
 };
 
 // A JSON object (no trailing newline).

@@ -199,7 +199,8 @@ TEST(EdgeContraction, VertexInsideATet) {
   mesh.boundary_ids.assign(4, label_surface_boundary_id);
   ASSERT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
 
-  ImprovementMesh m(mesh, 0);
+  // A length scale so large that no feature displacement bound gets in the way.
+  ImprovementMesh m(mesh, 100);
   EXPECT_EQ(m.dimension[p], improvement::interior);
   // Contracting an edge of the outer tet would make two of the inner tets coincide.
   const auto check =
@@ -240,7 +241,7 @@ TEST(EdgeContraction, VertexInsideAnInterfaceTriangle) {
   }
   ASSERT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
 
-  ImprovementMesh m(mesh, 0);
+  ImprovementMesh m(mesh, 100);
   EXPECT_EQ(m.dimension[p], improvement::surface);
   EXPECT_EQ(m.dimension[0], improvement::curve); // the interface meets the boundary
   EXPECT_NE(improvement::check_contraction(m, 0, 1, improvement::ContractionGoal::validity).refusal,
