@@ -38,3 +38,6 @@ foreach(script ${CLI_TESTS})
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:labelmesh> ${LABELMESH_DATA_DIR})
   set_tests_properties(cli.${name} PROPERTIES TIMEOUT 900)
 endforeach()
+
+# fem/ (issue 5): Poisson and elasticity tests, serial and on 2 MPI ranks.
+add_subdirectory(fem)

@@ -1,0 +1,328 @@
+#include "fem/mesh.h"
+
+#include "mesher/dealii/to_dealii.h"
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/tet_improvement.h"
+#include "mesher/volume/read_label_volume.h"
+
+#include <deal.II/base/mpi.h>
+#include <deal.II/distributed/fully_distributed_tria.h>
+#include <deal.II/grid/grid_generator.h>
+#include <deal.II/grid/grid_tools.h>
+#include <deal.II/grid/tria_accessor.h>
+#include <deal.II/grid/tria_description.h>
+#include <deal.II/grid/tria_iterator.h>
+
+#include <filesystem>
+#include <thread>
+#include <iostream>
+#include <unordered_map>
+
+namespace labelmesh::fem {
+
+namespace {
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> out;
+  for (const auto& piece : dealii::Utilities::split_string_list(text, ','))
+    if (!piece.empty())
+      out.push_back(piece);
+  return out;
+}
+
+long to_integer(const std::string& text, const std::string& what) {
+  std::size_t used = 0;
+  long v = 0;
+  try {
+    v = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || used != text.size())
+    throw Error("Mesh: " + what + " '" + text + "' is not an integer");
+  return v;
+}
+
+} // namespace
+
+void MeshSettings::declare_parameters(dealii::ParameterHandler& prm,
+                                      const std::string& default_input,
+                                      const std::string& default_size) {
+  using namespace dealii::Patterns;
+  prm.enter_subsection("Mesh");
+  prm.declare_entry("Input", default_input, Anything(),
+                    "Label map to mesh (NIfTI, NRRD, MetaImage, MRC, TIFF, VTK)");
+  prm.declare_entry("Size", default_size, Double(0),
+                    "Target element size in world units, rounded to a power of two of voxels "
+                    "(0: the voxel size)");
+  prm.declare_entry("Labels", "", Anything(),
+                    "Labels to mesh, e.g. 1,2,5 (empty: all labels but the background 0)");
+  prm.declare_entry("Mesh background", "false", Bool(), "Also mesh the background label 0");
+  prm.declare_entry("Crop", "", Anything(),
+                    "Voxel index box i0,j0,k0,i1,j1,k1 (half open) to mesh (empty: the image)");
+  prm.declare_entry("Threads", "0", Integer(0), "Mesher threads (0: all cores)");
+  prm.declare_entry("Improve", "true", Bool(),
+                    "Run labelmesh's tetrahedral improvement stage after meshing (as the CLI)");
+  prm.leave_subsection();
+}
+
+void MeshSettings::parse_parameters(dealii::ParameterHandler& prm,
+                                    const std::string& search_root) {
+  prm.enter_subsection("Mesh");
+  input = prm.get("Input");
+  if (!input.empty() && !std::filesystem::path(input).is_absolute() &&
+      !std::filesystem::exists(input) && !search_root.empty())
+    input = (std::filesystem::path(search_root) / input).string();
+  size = prm.get_double("Size");
+  labels.clear();
+  for (const auto& l : split(prm.get("Labels")))
+    labels.insert(Label(to_integer(l, "label")));
+  mesh_background = prm.get_bool("Mesh background");
+  crop.clear();
+  for (const auto& c : split(prm.get("Crop"))) {
+    const long v = to_integer(c, "crop index");
+    if (v < 0)
+      throw Error("Mesh: crop index " + c + " is negative");
+    crop.push_back(std::size_t(v));
+  }
+  if (!crop.empty() && crop.size() != 6)
+    throw Error("Mesh: Crop needs 6 indices i0,j0,k0,i1,j1,k1");
+  threads = prm.get_integer("Threads");
+  improve = prm.get_bool("Improve");
+  prm.leave_subsection();
+}
+
+MeshingParameters MeshSettings::meshing_parameters() const {
+  MeshingParameters p;
+  p.size = size;
+  p.meshed_labels = labels;
+  p.mesh_background = mesh_background;
+  p.threads = threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads;
+  return p;
+}
+
+template <int dim>
+LabelVolume<dim> crop_volume(const LabelVolume<dim>& volume, const std::array<std::size_t, dim>& lo,
+                             const std::array<std::size_t, dim>& hi) {
+  LabelVolume<dim> out;
+  Point<dim> lo_index;
+  for (int d = 0; d < dim; ++d) {
+    if (lo[d] >= hi[d] || hi[d] > volume.size[d])
+      throw Error("crop box [" + std::to_string(lo[d]) + ", " + std::to_string(hi[d]) +
+                  ") is empty or leaves the image (axis " + std::to_string(d) + " has " +
+                  std::to_string(volume.size[d]) + " voxels)");
+    out.size[d] = hi[d] - lo[d];
+    lo_index[d] = double(lo[d]);
+  }
+  out.spacing = volume.spacing;
+  out.direction = volume.direction;
+  out.origin = volume.to_world(lo_index);
+  out.fraction_labels = volume.fraction_labels;
+  out.labels.resize(out.n_points());
+  out.fractions.assign(volume.fractions.size(), std::vector<float>(out.n_points()));
+  for (std::size_t p = 0; p < out.n_points(); ++p) {
+    std::array<std::ptrdiff_t, dim> i;
+    std::size_t rest = p;
+    for (int d = 0; d < dim; ++d) {
+      i[d] = std::ptrdiff_t(rest % out.size[d] + lo[d]);
+      rest /= out.size[d];
+    }
+    const std::size_t q = volume.linear_index(i);
+    out.labels[p] = volume.labels[q];
+    for (std::size_t m = 0; m < volume.fractions.size(); ++m)
+      out.fractions[m][p] = volume.fractions[m][q];
+  }
+  return out;
+}
+
+TetMesh mesh_label_map(const MeshSettings& settings, const bool verbose) {
+  LabelVolume<3> volume = read_label_volume<3>(settings.input);
+  if (!settings.crop.empty())
+    volume = crop_volume<3>(volume, {{settings.crop[0], settings.crop[1], settings.crop[2]}},
+                            {{settings.crop[3], settings.crop[4], settings.crop[5]}});
+  SimplexBuildStatistics statistics;
+  const MeshingParameters parameters = settings.meshing_parameters();
+  TetMesh mesh = mesh_tetrahedra(volume, parameters, nullptr, &statistics);
+  if (verbose)
+    std::cout << "  labelmesh: " << volume.size[0] << " x " << volume.size[1] << " x "
+              << volume.size[2] << " voxels -> " << mesh.n_cells() << " tetrahedra, "
+              << mesh.n_vertices() << " vertices, leaf size " << statistics.leaf_size
+              << std::endl;
+  if (settings.improve) {
+    TetImprovementParameters improvement;
+    improvement.threads = parameters.threads;
+    improvement.length_scale = statistics.leaf_size;
+    improve_tet_mesh(mesh, improvement);
+    if (verbose)
+      std::cout << "  improved: " << mesh.n_cells() << " tetrahedra, " << mesh.n_vertices()
+                << " vertices" << std::endl;
+  }
+  return mesh;
+}
+
+template <int dim>
+std::unique_ptr<dealii::Triangulation<dim>>
+make_triangulation(const MPI_Comm comm,
+                   const std::function<void(dealii::Triangulation<dim>&)>& generate) {
+  const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+  if (n_ranks == 1) {
+    auto tria = std::make_unique<dealii::Triangulation<dim>>();
+    generate(*tria);
+    return tria;
+  }
+  // One group of all ranks: only the group's root (rank 0) builds the serial mesh. An Error
+  // thrown there (bad input) must reach every rank, or the others would wait forever.
+  std::string error;
+  const auto description =
+      dealii::TriangulationDescription::Utilities::create_description_from_triangulation_in_groups<
+          dim, dim>(
+          [&](dealii::Triangulation<dim>& serial) {
+            try {
+              generate(serial);
+              if (serial.n_active_cells() == 0)
+                error = "the mesh has no cells";
+            } catch (const std::exception& e) {
+              error = e.what();
+            }
+            // deal.II cannot describe an empty triangulation: hand it one cube, and raise the
+            // error on every rank below.
+            if (!error.empty()) {
+              serial.clear();
+              dealii::GridGenerator::hyper_cube(serial);
+            }
+          },
+          [&](dealii::Triangulation<dim>& serial, const MPI_Comm, const unsigned int) {
+            if (error.empty())
+              dealii::GridTools::partition_triangulation(n_ranks, serial);
+          },
+          comm, int(n_ranks));
+  error = dealii::Utilities::MPI::broadcast(comm, error, 0);
+  if (!error.empty())
+    throw Error(error);
+  auto tria = std::make_unique<dealii::parallel::fullydistributed::Triangulation<dim>>(comm);
+  tria->create_triangulation(description);
+  return tria;
+}
+
+template <int dim>
+void voxel_hex_mesh(const LabelVolume<dim>& volume, const std::set<Label>& labels,
+                    dealii::Triangulation<dim>& tria) {
+  constexpr unsigned int n_corners = 1u << dim;
+  std::array<std::size_t, dim> corner_size;
+  for (int d = 0; d < dim; ++d)
+    corner_size[d] = volume.size[d] + 1;
+  const auto corner_index = [&](const std::array<std::size_t, dim>& c) {
+    std::size_t index = 0;
+    for (int d = dim - 1; d >= 0; --d)
+      index = index * corner_size[d] + c[d];
+    return index;
+  };
+  // A mirroring direction matrix would invert the lexicographic cells: swap along x then.
+  const bool mirrored = volume.direction.determinant() < 0;
+
+  std::unordered_map<std::size_t, unsigned int> vertex_of_corner;
+  std::vector<dealii::Point<dim>> vertices;
+  std::vector<dealii::CellData<dim>> cells;
+  std::vector<std::size_t> cell_voxel;
+  for (std::size_t p = 0; p < volume.n_points(); ++p) {
+    if (labels.count(volume.labels[p]) == 0)
+      continue;
+    std::array<std::size_t, dim> i;
+    std::size_t rest = p;
+    for (int d = 0; d < dim; ++d) {
+      i[d] = rest % volume.size[d];
+      rest /= volume.size[d];
+    }
+    dealii::CellData<dim> cell(n_corners);
+    for (unsigned int v = 0; v < n_corners; ++v) {
+      std::array<std::size_t, dim> c;
+      for (int d = 0; d < dim; ++d)
+        c[d] = i[d] + ((v >> d) & 1u);
+      if (mirrored)
+        c[0] = i[0] + 1 - ((v >> 0) & 1u);
+      const std::size_t key = corner_index(c);
+      auto [it, inserted] = vertex_of_corner.emplace(key, unsigned(vertices.size()));
+      if (inserted) {
+        Point<dim> index_coordinates;
+        for (int d = 0; d < dim; ++d)
+          index_coordinates[d] = double(c[d]) - 0.5;
+        const Point<dim> x = volume.to_world(index_coordinates);
+        dealii::Point<dim> q;
+        for (int d = 0; d < dim; ++d)
+          q[d] = x[d];
+        vertices.push_back(q);
+      }
+      cell.vertices[v] = it->second;
+    }
+    cell.material_id = dealii::types::material_id(volume.labels[p]);
+    cells.push_back(cell);
+    cell_voxel.push_back(p);
+  }
+  if (cells.empty())
+    throw Error("voxel_hex_mesh: no voxel carries one of the requested labels");
+  tria.clear();
+  tria.create_triangulation(vertices, cells, dealii::SubCellData());
+
+  // Boundary ids from the voxel neighbour across each face (face 2d + s is the -/+ side of axis
+  // d in the reference cell, which is index axis d, mirrored for x if the direction mirrors).
+  for (const auto& cell : tria.active_cell_iterators()) {
+    const std::size_t p = cell_voxel[cell->index()];
+    std::array<std::ptrdiff_t, dim> i;
+    std::size_t rest = p;
+    for (int d = 0; d < dim; ++d) {
+      i[d] = std::ptrdiff_t(rest % volume.size[d]);
+      rest /= volume.size[d];
+    }
+    for (const unsigned int f : cell->face_indices()) {
+      if (!cell->face(f)->at_boundary())
+        continue;
+      const int d = int(f / 2);
+      int side = int(f % 2);
+      if (mirrored && d == 0)
+        side = 1 - side;
+      auto n = i;
+      n[d] += side ? 1 : -1;
+      if (n[d] < 0 || n[d] >= std::ptrdiff_t(volume.size[d]))
+        cell->face(f)->set_boundary_id(dealii::types::boundary_id(2 * d + side));
+      else
+        cell->face(f)->set_boundary_id(label_surface_boundary_id);
+    }
+  }
+}
+
+template <int dim>
+std::set<dealii::types::material_id> material_ids(const dealii::Triangulation<dim>& tria) {
+  std::set<dealii::types::material_id> ids;
+  for (const auto& cell : tria.active_cell_iterators())
+    if (cell->is_locally_owned())
+      ids.insert(cell->material_id());
+  return dealii::Utilities::MPI::compute_set_union(ids, tria.get_communicator());
+}
+
+template <int dim>
+std::size_t n_global_cells(const dealii::Triangulation<dim>& tria) {
+  std::size_t n = 0;
+  for (const auto& cell : tria.active_cell_iterators())
+    if (cell->is_locally_owned())
+      ++n;
+  return dealii::Utilities::MPI::sum(n, tria.get_communicator());
+}
+
+template LabelVolume<2> crop_volume<2>(const LabelVolume<2>&, const std::array<std::size_t, 2>&,
+                                       const std::array<std::size_t, 2>&);
+template LabelVolume<3> crop_volume<3>(const LabelVolume<3>&, const std::array<std::size_t, 3>&,
+                                       const std::array<std::size_t, 3>&);
+template std::unique_ptr<dealii::Triangulation<2>>
+make_triangulation<2>(const MPI_Comm, const std::function<void(dealii::Triangulation<2>&)>&);
+template std::unique_ptr<dealii::Triangulation<3>>
+make_triangulation<3>(const MPI_Comm, const std::function<void(dealii::Triangulation<3>&)>&);
+template void voxel_hex_mesh<2>(const LabelVolume<2>&, const std::set<Label>&,
+                                dealii::Triangulation<2>&);
+template void voxel_hex_mesh<3>(const LabelVolume<3>&, const std::set<Label>&,
+                                dealii::Triangulation<3>&);
+template std::set<dealii::types::material_id> material_ids<2>(const dealii::Triangulation<2>&);
+template std::set<dealii::types::material_id> material_ids<3>(const dealii::Triangulation<3>&);
+template std::size_t n_global_cells<2>(const dealii::Triangulation<2>&);
+template std::size_t n_global_cells<3>(const dealii::Triangulation<3>&);
+
+} // namespace labelmesh::fem

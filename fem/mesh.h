@@ -1,0 +1,76 @@
+// Meshes for the finite element problems: the labelmesh pipeline from a .prm file, the
+// distribution of one serial mesh over MPI ranks, and the voxel staircase hex mesh of a label
+// map (the reference discretization of segmented images).
+#pragma once
+
+#include "mesher/core/meshing_parameters.h"
+#include "mesher/elements/simplex_mesh.h"
+#include "mesher/volume/label_volume.h"
+
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/grid/tria.h>
+
+#include <functional>
+#include <memory>
+#include <set>
+#include <string>
+
+namespace labelmesh::fem {
+
+// Subsection "Mesh" of a problem's .prm file: which image, which labels, what element size.
+struct MeshSettings {
+  std::string input;            // a label map (any format read_label_volume reads)
+  double size = 0;              // target edge length in world units (0: the voxel size)
+  std::set<Label> labels;       // empty: every label but the background 0
+  bool mesh_background = false; // also mesh label 0
+  // Voxel index box i0,j0,k0,i1,j1,k1 (half open) to cut out before meshing; empty: all.
+  std::vector<std::size_t> crop;
+  unsigned int threads = 0; // mesher threads, 0: all cores
+  // Run labelmesh's tetrahedral improvement stage (mesher/improvement/tet_improvement.h: edge
+  // contraction, geometric flow, sliver removal) after meshing, as the labelmesh CLI does.
+  bool improve = true;
+
+  static void declare_parameters(dealii::ParameterHandler& prm, const std::string& default_input,
+                                 const std::string& default_size);
+  // Relative input paths that do not exist from the working directory are taken relative to
+  // search_root (the source tree, so that the bundled maps are found from any build directory).
+  void parse_parameters(dealii::ParameterHandler& prm, const std::string& search_root = "");
+  MeshingParameters meshing_parameters() const;
+};
+
+// Reads settings.input, crops, meshes and improves it with labelmesh (verbose prints a summary).
+TetMesh mesh_label_map(const MeshSettings& settings, bool verbose = false);
+
+// The voxel box [lo, hi) of volume as a volume of its own (same geometry, fractions kept).
+template <int dim>
+LabelVolume<dim> crop_volume(const LabelVolume<dim>& volume, const std::array<std::size_t, dim>& lo,
+                             const std::array<std::size_t, dim>& hi);
+
+// The mesh a problem runs on. With one rank: the serial Triangulation that generate fills. With
+// several: a parallel::fullydistributed::Triangulation; generate runs on rank 0 only (the whole
+// mesh exists on that rank alone, briefly), METIS partitions it, and every rank receives its
+// cells and one layer of ghosts through TriangulationDescription::Utilities::
+// create_description_from_triangulation_in_groups. Simplices and hexes alike; no refinement.
+template <int dim>
+std::unique_ptr<dealii::Triangulation<dim>>
+make_triangulation(const MPI_Comm comm,
+                   const std::function<void(dealii::Triangulation<dim>&)>& generate);
+
+// Every voxel whose label is in labels becomes one hexahedron (a cube between voxel corners,
+// in world coordinates) with material id = label: the "staircase" mesh that voxel-based FE codes
+// use. Boundary ids as to_dealii: 0..2*dim-1 on the image box faces (x-, x+, y-, ...),
+// label_surface_boundary_id (6) against voxels of other labels.
+template <int dim>
+void voxel_hex_mesh(const LabelVolume<dim>& volume, const std::set<Label>& labels,
+                    dealii::Triangulation<dim>& tria);
+
+// All material ids of tria's locally owned cells, united over tria's ranks.
+template <int dim>
+std::set<dealii::types::material_id> material_ids(const dealii::Triangulation<dim>& tria);
+
+// Number of active cells over all ranks.
+template <int dim>
+std::size_t n_global_cells(const dealii::Triangulation<dim>& tria);
+
+} // namespace labelmesh::fem

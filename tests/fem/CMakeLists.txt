@@ -1,0 +1,27 @@
+# fem tests: parameters, exactness of Poisson and elasticity on two-material bars, the
+# nested-spheres convergence study (serial, gtest), and serial-vs-2-rank agreement (mpirun -np 2).
+set(FEM_TEST_DEFINITIONS LABELMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(fem_tests main.cc poisson_test.cc elasticity_test.cc convergence_test.cc)
+target_link_libraries(fem_tests labelmesh_fem labelmesh_dealii labelmesh_io labelmesh_core
+  GTest::gtest)
+target_compile_definitions(fem_tests PRIVATE ${FEM_TEST_DEFINITIONS})
+deal_ii_setup_target(fem_tests)
+gtest_discover_tests(fem_tests TEST_PREFIX fem. DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+
+add_executable(fem_mpi_tests main.cc mpi_test.cc)
+target_link_libraries(fem_mpi_tests labelmesh_fem labelmesh_dealii labelmesh_io labelmesh_core
+  GTest::gtest)
+target_compile_definitions(fem_mpi_tests PRIVATE ${FEM_TEST_DEFINITIONS})
+deal_ii_setup_target(fem_mpi_tests)
+
+find_program(LABELMESH_MPIRUN NAMES mpirun mpiexec)
+if(LABELMESH_MPIRUN)
+  foreach(name PoissonSoftSpheresP1Amg PoissonSoftSpheresP2Mumps PoissonStaircaseQ1Amg
+      ElasticityBarExactAndEqualToSerial MeshingErrorOnRankZeroReachesEveryRank)
+    add_test(NAME fem.mpi.TwoRanks.${name}
+      COMMAND ${LABELMESH_MPIRUN} -np 2 --allow-run-as-root --oversubscribe
+        $<TARGET_FILE:fem_mpi_tests> --gtest_filter=TwoRanks.${name})
+    set_tests_properties(fem.mpi.TwoRanks.${name} PROPERTIES TIMEOUT 900 PROCESSORS 2)
+  endforeach()
+endif()

@@ -1,0 +1,164 @@
+// The same problems on 2 MPI ranks (parallel::fullydistributed::Triangulation built on rank 0,
+// METIS partition) and serially (rank 0, MPI_COMM_SELF): the solutions must agree to 1e-10
+// relative at every DoF (matched by support point). Run by ctest with mpirun -np 2.
+#include "fem/elasticity.h"
+#include "fem/mesh.h"
+#include "fem/nested_spheres.h"
+#include "fem/poisson.h"
+#include "tests/fem/fem_test_meshes.h"
+
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/distributed/fully_distributed_tria.h>
+#include <deal.II/grid/tria.h>
+#include <deal.II/grid/tria_accessor.h>
+#include <deal.II/grid/tria_iterator.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace labelmesh;
+using namespace labelmesh::fem;
+
+namespace {
+
+const MPI_Comm world = MPI_COMM_WORLD;
+bool root() { return dealii::Utilities::MPI::this_mpi_process(world) == 0; }
+
+// max |a - b| / max |b| over DoFs matched by (component, support point); on rank 0.
+double relative_difference(const std::vector<NodalValue<3>>& a,
+                           const std::vector<NodalValue<3>>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  if (a.size() != b.size())
+    return 1;
+  double diff = 0, scale = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].component, b[i].component);
+    EXPECT_LT(a[i].point.distance(b[i].point), 1e-12) << "DoF " << i << " at " << a[i].point;
+    diff = std::max(diff, std::abs(a[i].value - b[i].value));
+    scale = std::max(scale, std::abs(b[i].value));
+  }
+  return diff / scale;
+}
+
+// Every rank owns a part, and the parts add up to the serial mesh.
+void expect_partitioned(const dealii::Triangulation<3>& tria, const std::size_t serial_cells) {
+  EXPECT_NE(dynamic_cast<const dealii::parallel::fullydistributed::Triangulation<3>*>(&tria),
+            nullptr);
+  std::size_t owned = 0;
+  for (const auto& cell : tria.active_cell_iterators())
+    owned += cell->is_locally_owned();
+  EXPECT_GT(dealii::Utilities::MPI::min(owned, world), 0u);
+  EXPECT_EQ(dealii::Utilities::MPI::sum(owned, world), serial_cells);
+}
+
+void spheres_on_two_ranks(const unsigned int n, const ImageForm form, const MeshKind kind,
+                          const unsigned int degree, const SolverSettings& solver) {
+  ASSERT_EQ(dealii::Utilities::MPI::n_mpi_processes(world), 2u) << "run with mpirun -np 2";
+  NestedSpheres problem;
+  problem.k_shell = 10;
+  const auto tria = nested_spheres_triangulation(n, form, kind, world);
+  PoissonSettings<3> settings;
+  settings.degree = degree;
+  settings.conductivity = MaterialTable("Conductivity", {{1, problem.k_core}, {2, problem.k_shell}});
+  settings.source = std::make_shared<dealii::Functions::ConstantFunction<3>>(1.0);
+  const auto outer = std::make_shared<dealii::ScalarFunctionFromFunctionObject<3>>(
+      [problem](const dealii::Point<3>& x) { return problem.value(x.norm(), 2); });
+  settings.dirichlet[6] = outer;
+  settings.solver = solver;
+
+  Poisson<3> parallel(*tria, settings);
+  const SolveReport report = parallel.run();
+  const ErrorNorms parallel_error = parallel.error(problem.exact());
+  const auto parallel_values = parallel.gather_nodal_values();
+
+  std::size_t serial_cells = 0;
+  if (root()) {
+    const auto serial_tria = nested_spheres_triangulation(n, form, kind, MPI_COMM_SELF);
+    serial_cells = serial_tria->n_active_cells();
+    Poisson<3> serial(*serial_tria, settings);
+    const SolveReport serial_report = serial.run();
+    const ErrorNorms serial_error = serial.error(problem.exact());
+    const double d = relative_difference(parallel_values, serial.gather_nodal_values());
+    std::cout << to_string(form) << " " << to_string(kind) << " n=" << n << " degree " << degree
+              << ", " << report.method << ": " << serial.n_dofs() << " DoFs, 2 ranks "
+              << report.iterations << " its / serial " << serial_report.iterations
+              << " its, max relative difference " << d << ", L2 error " << parallel_error.l2
+              << " / " << serial_error.l2 << std::endl;
+    EXPECT_LE(d, 1e-10);
+    EXPECT_NEAR(parallel_error.l2, serial_error.l2, 1e-10 * serial_error.l2);
+    EXPECT_NEAR(parallel_error.h1_seminorm, serial_error.h1_seminorm,
+                1e-10 * serial_error.h1_seminorm);
+  }
+  expect_partitioned(*tria, dealii::Utilities::MPI::broadcast(world, serial_cells, 0));
+}
+
+SolverSettings solver(const SolverKind kind, const double tolerance) {
+  SolverSettings s;
+  s.kind = kind;
+  s.tolerance = tolerance;
+  return s;
+}
+
+} // namespace
+
+TEST(TwoRanks, PoissonSoftSpheresP1Amg) {
+  spheres_on_two_ranks(32, ImageForm::soft, MeshKind::labelmesh, 1,
+                       solver(SolverKind::cg_amg, 1e-13));
+}
+
+TEST(TwoRanks, PoissonSoftSpheresP2Mumps) {
+  spheres_on_two_ranks(16, ImageForm::soft, MeshKind::labelmesh, 2, solver(SolverKind::mumps, 0));
+}
+
+TEST(TwoRanks, PoissonStaircaseQ1Amg) {
+  spheres_on_two_ranks(32, ImageForm::binary, MeshKind::staircase, 1,
+                       solver(SolverKind::cg_amg, 1e-13));
+}
+
+TEST(TwoRanks, ElasticityBarExactAndEqualToSerial) {
+  const auto generate = [](dealii::Triangulation<3>& t) {
+    test_meshes::mesh_volume(test_meshes::two_halves(8, 4, 4, 0.125), false, t);
+  };
+  dealii::ParameterHandler prm;
+  ElasticitySettings<3>::declare_parameters(prm);
+  parse_parameter_string(prm, "subsection Elasticity\n"
+                              "  set Young's modulus = 1: 1, 2: 2\n"
+                              "  set Poisson's ratio = 1: 0.2, 2: 0.4\n"
+                              "  set Displacement = 0: 0, *, *; 2: *, 0, *; 4: *, *, 0\n"
+                              "  set Traction = 1: 0.3, 0, 0\n"
+                              "end\nsubsection Solver\n  set Tolerance = 1e-13\nend\n");
+  ElasticitySettings<3> settings;
+  settings.parse_parameters(prm);
+  const auto tria = make_triangulation<3>(world, generate);
+  Elasticity<3> parallel(*tria, settings);
+  parallel.run();
+  const auto values = parallel.gather_nodal_values();
+  if (root()) {
+    dealii::Triangulation<3> serial_tria;
+    generate(serial_tria);
+    Elasticity<3> serial(serial_tria, settings);
+    serial.run();
+    EXPECT_LE(relative_difference(values, serial.gather_nodal_values()), 1e-10);
+    double error = 0;
+    for (const auto& v : values) {
+      const double exact = v.component == 0
+                               ? (v.point[0] < 0 ? 0.3 * (v.point[0] + 0.5) : 0.15 + 0.15 * v.point[0])
+                               : -0.2 * 0.3 * (v.point[v.component] + 0.25);
+      error = std::max(error, std::abs(v.value - exact));
+    }
+    EXPECT_LT(error, 1e-10);
+  }
+}
+
+TEST(TwoRanks, MeshingErrorOnRankZeroReachesEveryRank) {
+  try {
+    make_triangulation<3>(world, [](dealii::Triangulation<3>&) {
+      throw Error("cannot read 'missing.nii.gz'");
+    });
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "cannot read 'missing.nii.gz'");
+  }
+}
