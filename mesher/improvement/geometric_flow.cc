@@ -9,21 +9,21 @@
 namespace labelmesh::improvement {
 
 bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
-              const double feature_cap) {
+              const double feature_cap, const ImprovementMesh::StarSummary* summary) {
   if (!(d.squaredNorm() > 0) || !d.allFinite())
     return false;
   const Point<3> x = m.mesh.vertices[v];
-  const auto before = m.cached_star_shape(v);
+  const auto before = summary ? *summary : m.star_summary(v);
   // A tiny margin below the cached (float) values keeps round-off from refusing good moves.
   const ShapeBounds bounds(std::min(before.min_liu_joe, floor.liu_joe) - 1e-6,
                            std::min(before.min_dihedral, floor.dihedral) - 1e-4,
-                           std::max(m.star_max_edge_ratio(v), floor.edge_ratio));
+                           std::max(before.max_edge_ratio, floor.edge_ratio));
   double t = 1;
   for (int attempt = 0; attempt < 3; ++attempt, t *= 0.5) {
     const Point<3> y = x + t * d;
     if (!m.within_feature_cap(v, y, feature_cap))
       continue;
-    if (m.star_within(v, y, bounds)) {
+    if (m.star_within(v, y, bounds, before.worst_cell)) {
       m.record_move(v, y - x);
       m.mesh.vertices[v] = y;
       m.refresh_star(v);
@@ -35,25 +35,18 @@ bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, cons
 
 namespace {
 
-// A surface vertex's neighbours on its surface and its share of the surface area.
+// A surface vertex's neighbours on its surface.
 struct SurfaceStencil {
   std::vector<std::uint32_t> neighbours;
-  double area = 0;
 };
 
 void surface_stencil(const ImprovementMesh& m, const std::uint32_t v, SurfaceStencil& s) {
   s.neighbours.clear();
-  s.area = 0;
-  const auto& x = m.mesh.vertices;
-  for (auto f = m.facets_of.begin(v); f != m.facets_of.end(v); ++f) {
-    if (!m.facet_alive[*f])
-      continue;
-    const auto& t = m.facets[*f];
-    s.area += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]).norm() / 6.0;
-    for (const auto w : t)
-      if (w != v)
-        s.neighbours.push_back(w);
-  }
+  for (auto f = m.facets_of.begin(v); f != m.facets_of.end(v); ++f)
+    if (m.facet_alive[*f])
+      for (const auto w : m.facets[*f])
+        if (w != v)
+          s.neighbours.push_back(w);
   std::sort(s.neighbours.begin(), s.neighbours.end());
   s.neighbours.erase(std::unique(s.neighbours.begin(), s.neighbours.end()), s.neighbours.end());
 }
@@ -62,17 +55,6 @@ void surface_stencil(const ImprovementMesh& m, const std::uint32_t v, SurfaceSte
 Point<3> clamp_to(const Point<3>& d, const double length) {
   const double norm = d.norm();
   return norm > length ? Point<3>(d * (length / norm)) : d;
-}
-
-double shortest_incident_edge(const ImprovementMesh& m, const std::uint32_t v) {
-  double shortest = std::numeric_limits<double>::infinity();
-  const auto& x = m.mesh.vertices;
-  for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
-    if (m.cell_alive[*c])
-      for (const auto w : m.mesh.cells[*c])
-        if (w != v)
-          shortest = std::min(shortest, (x[w] - x[v]).squaredNorm());
-  return std::sqrt(shortest);
 }
 
 } // namespace
@@ -186,11 +168,11 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     // displace is recorded in the drift.
     for (std::size_t i = 0; i < n_moving; ++i) {
       const auto v = surfaces[i];
-      const double shortest = shortest_incident_edge(m, v);
-      if (!(displacement[i].norm() > 1e-3 * shortest))
+      const auto summary = m.star_summary(v);
+      if (!(displacement[i].norm() > 1e-3 * summary.shortest_edge))
         continue;
-      const Point<3> d = clamp_to(displacement[i], 0.25 * shortest);
-      if (try_move(m, v, d, floor, cap))
+      const Point<3> d = clamp_to(displacement[i], 0.25 * summary.shortest_edge);
+      if (try_move(m, v, d, floor, cap, &summary))
         ++statistics.surface_moves;
       else
         ++statistics.refused_moves;
@@ -202,7 +184,8 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
       const Point<3> t = m.curve_tangent(v);
       const Point<3> mid = 0.5 * (x[p[0]] + x[p[1]]);
       const Point<3> d = m.keep_on_box_faces(v, mu * (mid - x[v]).dot(t) * t);
-      if (try_move(m, v, clamp_to(d, 0.25 * shortest_incident_edge(m, v)), floor, cap))
+      const auto summary = m.star_summary(v);
+      if (try_move(m, v, clamp_to(d, 0.25 * summary.shortest_edge), floor, cap, &summary))
         ++statistics.curve_moves;
       else
         ++statistics.refused_moves;

@@ -372,7 +372,7 @@ void ImprovementMesh::record_move(const std::uint32_t v, const Point<3>& d) {
 }
 
 bool ImprovementMesh::star_within(const std::uint32_t v, const Point<3>& at,
-                                  const ShapeBounds& bounds) const {
+                                  const ShapeBounds& bounds, std::uint32_t first) const {
   const auto& x = mesh.vertices;
   const auto within = [&](const std::uint32_t c) {
     const auto& t = mesh.cells[c];
@@ -380,32 +380,53 @@ bool ImprovementMesh::star_within(const std::uint32_t v, const Point<3>& at,
                       t[3] == v ? at : x[t[3]], bounds);
   };
   // The cell that was worst is the likeliest to fail: test it first.
-  std::uint32_t worst = std::numeric_limits<std::uint32_t>::max();
-  if (cached_dihedral.size() == mesh.n_cells()) {
+  if (first == no_cell && cached_dihedral.size() == mesh.n_cells()) {
     float lowest = std::numeric_limits<float>::infinity();
     for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
       if (cell_alive[*c] && cached_dihedral[*c] < lowest) {
         lowest = cached_dihedral[*c];
-        worst = *c;
+        first = *c;
       }
-    if (worst != std::numeric_limits<std::uint32_t>::max() && !within(worst))
-      return false;
   }
+  if (first != no_cell && !within(first))
+    return false;
   for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
-    if (cell_alive[*c] && *c != worst && !within(*c))
+    if (cell_alive[*c] && *c != first && !within(*c))
       return false;
   return true;
 }
 
-double ImprovementMesh::star_max_edge_ratio(const std::uint32_t v) const {
-  double largest = 1;
+ImprovementMesh::StarSummary ImprovementMesh::star_summary(const std::uint32_t v) const {
+  constexpr double infinity = std::numeric_limits<double>::infinity();
+  StarSummary s{infinity, infinity, 1, infinity, no_cell};
   const auto& x = mesh.vertices;
-  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
-    if (cell_alive[*c]) {
-      const auto& t = mesh.cells[*c];
-      largest = std::max(largest, edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]));
+  const bool cached = cached_dihedral.size() == mesh.n_cells();
+  double shortest2 = infinity, ratio2 = 1;
+  for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c) {
+    if (!cell_alive[*c])
+      continue;
+    const auto& t = mesh.cells[*c];
+    if (cached) {
+      s.min_liu_joe = std::min<double>(s.min_liu_joe, cached_liu_joe[*c]);
+      if (cached_dihedral[*c] < s.min_dihedral) {
+        s.min_dihedral = cached_dihedral[*c];
+        s.worst_cell = *c;
+      }
     }
-  return largest;
+    double lo = infinity, hi = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        const double l2 = (x[t[i]] - x[t[j]]).squaredNorm();
+        lo = std::min(lo, l2);
+        hi = std::max(hi, l2);
+        if (t[i] == v || t[j] == v)
+          shortest2 = std::min(shortest2, l2);
+      }
+    ratio2 = std::max(ratio2, lo > 0 ? hi / lo : infinity);
+  }
+  s.max_edge_ratio = std::sqrt(ratio2);
+  s.shortest_edge = std::sqrt(shortest2);
+  return s;
 }
 
 void ImprovementMesh::refresh_cell(const std::uint32_t c) {

@@ -24,6 +24,7 @@
 #include "mesher/improvement/vertex_star.h"
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <utility>
 #include <vector>
@@ -122,9 +123,18 @@ public:
   StarShape star_shape(std::uint32_t v, const Point<3>& x) const;
   StarShape star_shape(std::uint32_t v) const { return star_shape(v, mesh.vertices[v]); }
   // Whether every alive cell around v, with v at x, is within the bounds (stops at the first
-  // that is not).
-  bool star_within(std::uint32_t v, const Point<3>& x, const ShapeBounds& bounds) const;
-  double star_max_edge_ratio(std::uint32_t v) const;
+  // that is not; tests `first`, or else the cell with the smallest cached dihedral angle, first).
+  static constexpr std::uint32_t no_cell = std::numeric_limits<std::uint32_t>::max();
+  bool star_within(std::uint32_t v, const Point<3>& x, const ShapeBounds& bounds,
+                   std::uint32_t first = no_cell) const;
+  // One pass over the alive cells around v: the cached worst figures and the cell with the
+  // smallest dihedral angle, the largest edge ratio, and the shortest edge at v.
+  struct StarSummary {
+    double min_liu_joe, min_dihedral, max_edge_ratio, shortest_edge;
+    std::uint32_t worst_cell;
+  };
+  StarSummary star_summary(std::uint32_t v) const;
+  double star_max_edge_ratio(std::uint32_t v) const { return star_summary(v).max_edge_ratio; }
   double cell_quality(std::uint32_t c) const;
   double cell_min_dihedral(std::uint32_t c) const;
 
