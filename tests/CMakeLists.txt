@@ -39,5 +39,17 @@ foreach(script ${CLI_TESTS})
   set_tests_properties(cli.${name} PROPERTIES TIMEOUT 900)
 endforeach()
 
+# Hex and quad meshes on p4est (parallel::distributed::Triangulation) across 2 MPI ranks: the
+# HexP4est tests of dealii_tests are collective.
+if(TARGET dealii_tests)
+  find_program(LABELMESH_MPIEXEC NAMES mpirun mpiexec)
+  if(LABELMESH_MPIEXEC)
+    add_test(NAME dealii_tests.HexP4est.two_ranks
+      COMMAND ${LABELMESH_MPIEXEC} -np 2 --allow-run-as-root --oversubscribe
+        $<TARGET_FILE:dealii_tests> --gtest_filter=HexP4est.*)
+    set_tests_properties(dealii_tests.HexP4est.two_ranks PROPERTIES TIMEOUT 900)
+  endif()
+endif()
+
 # fem/ (issue 5): Poisson and elasticity tests, serial and on 2 MPI ranks.
 add_subdirectory(fem)

@@ -3,13 +3,17 @@
 // the interface surfaces. Run `labelmesh --help` for the options; a deal.II ParameterHandler file
 // (--parameters, see parameters/*.prm) sets the same options, and flags override it.
 #include "mesher/elements/conformity.h"
+#include "mesher/elements/hex_builder.h"
+#include "mesher/elements/hex_conformity.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/hex_improvement.h"
 #include "mesher/improvement/tet_improvement.h"
 
 #include "mesher/output/atomic_file.h"
 #include "mesher/output/surface_writer.h"
 #include "mesher/output/write_mesh.h"
+#include "mesher/quality/hex_quality.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/report/cross_section.h"
 #include "mesher/report/mesh_report.h"
@@ -39,7 +43,8 @@ materials) into one conforming mesh whose cell material ids are the image's labe
 
   IMAGE                 label map: NIfTI, NRRD, MetaImage, MRC, TIFF, VTK (read with ITK)
   -o, --output MESH     .vtu (VTK), .msh (Gmsh 4.1), .mesh (Medit), .inp (Abaqus)
-  --elements TYPE       tet (3D) or tri (2D); default: by the image's dimension
+  --elements TYPE       tet (3D) or tri (2D); default: by the image's dimension; hex (3D) or
+                        quad (2D): one hexahedron per grid point, pillowed and optimized
   --size S              target edge length in world units (default: the voxel size)
   --labels L1,L2,...    mesh only these labels (others still bound the mesh)
   --merge A:B,...       relabel A as B before meshing
@@ -246,7 +251,8 @@ void declare(dealii::ParameterHandler& prm) {
   prm.declare_entry("Fraction labels", "", Anything(), "The label of each fraction channel");
   prm.leave_subsection();
   prm.enter_subsection("Mesh");
-  prm.declare_entry("Elements", "auto", Anything(), "tet, tri (or auto: by image dimension)");
+  prm.declare_entry("Elements", "auto", Anything(),
+                    "tet, tri, hex, quad (or auto: tet / tri by image dimension)");
   prm.declare_entry("Size", "0", Anything(), "Target edge length in world units (0: voxel size)");
   prm.declare_entry("Indicator smoothing passes", "1", Anything(),
                     "Binomial smoothing passes of the material indicators for Hermite data");
@@ -430,8 +436,6 @@ Options parse_command_line(int argc, char** argv) {
   if (!is_supported_mesh_extension(o.output))
     bad_option("unknown output format '" + file_extension(o.output) +
                "' (use .vtu, .msh, .mesh or .inp)");
-  if (o.elements == "hex" || o.elements == "quad")
-    bad_option("--elements " + o.elements + " is not available yet: labelmesh makes tet and tri");
   return o;
 }
 
@@ -574,6 +578,83 @@ int run(const Options& o) {
   return 0;
 }
 
+// Hexahedra (quadrilaterals): one per meshed grid point, then pillowing, geometric flow and the
+// Ceres Jacobian optimization unless --no-improve.
+template <int dim>
+int run_cubes(const Options& o) {
+  PhaseLog log(!o.quiet);
+  log.begin("read");
+  const LabelVolume<dim> volume =
+      o.fraction_files.empty() && o.fraction_labels.empty()
+          ? read_label_volume<dim>(o.input, o.read)
+          : read_fraction_volume<dim>(o.fraction_files.empty() ? std::vector<std::string>{o.input}
+                                                               : o.fraction_files,
+                                      o.fraction_labels, o.read);
+  MeshReport<dim> report;
+  report.input = o.input.empty() ? o.fraction_files.front() : o.input;
+  report.output = o.output;
+  report.volume = &volume;
+  report.parameters = &o.mesh;
+  CubeMesh<dim> mesh = mesh_cubes<dim>(volume, o.mesh, &log, &report.build);
+  std::optional<hex::ImprovementReport> improvement;
+  if (o.improve) {
+    log.begin("hex improvement");
+    hex::HexImprovementParameters parameters;
+    parameters.threads = o.mesh.threads;
+    improvement = hex::improve_cubes(mesh, parameters);
+    report.sections.emplace_back("hex_improvement", improvement->to_json());
+  }
+  report.cube_mesh = &mesh;
+  log.begin("statistics and quality");
+  report.statistics = compute_statistics(mesh);
+  report.quality = summarize_quality(mesh);
+  if (o.check) {
+    log.begin("conformity check");
+    report.conformity = check_conformity(mesh);
+    if (!report.conformity->ok())
+      throw Error("internal error: the mesh is not conforming (" + report.conformity->summary() +
+                  "); please report this input");
+  }
+  log.begin("write");
+  OutputFiles outputs;
+  write_mesh(mesh, o.output);
+  outputs.written(o.output);
+  if (!o.interfaces.empty()) {
+    // The interface quads as triangles (segments in 2D).
+    SimplexMesh<dim> surfaces;
+    surfaces.vertices = mesh.vertices;
+    for (std::size_t f = 0; f < mesh.interface_facets.size(); ++f) {
+      const auto& q = mesh.interface_facets[f];
+      if constexpr (dim == 3) {
+        surfaces.interface_facets.push_back({q[0], q[1], q[2]});
+        surfaces.interface_facets.push_back({q[0], q[2], q[3]});
+        surfaces.interface_materials.push_back(mesh.interface_materials[f]);
+        surfaces.interface_materials.push_back(mesh.interface_materials[f]);
+      } else {
+        surfaces.interface_facets.push_back({q[0], q[1]});
+        surfaces.interface_materials.push_back(mesh.interface_materials[f]);
+      }
+    }
+    write_interfaces(surfaces, o.interfaces, outputs);
+  }
+  log.end();
+  report.phases = &log;
+  if (!o.report.empty()) {
+    write_cube_histogram_svg(report.quality, svg_name(o.report));
+    outputs.written(svg_name(o.report));
+    AtomicFile file(o.report);
+    file.stream() << to_json(report);
+    file.commit();
+  }
+  outputs.keep();
+  if (!o.quiet) {
+    std::cout << to_text(report);
+    if (improvement)
+      std::cout << "hex improvement (time, quality after each step):\n" << improvement->to_text();
+  }
+  return 0;
+}
+
 bool image_dimension_hint_2d(const Options& o) {
   return (o.fraction_files.empty() ? image_dimension(o.input)
                                    : image_dimension(o.fraction_files.front())) == 2;
@@ -606,6 +687,13 @@ int main_mesh(int argc, char** argv) {
     bad_option("--elements tri needs a 2D image (or a 3D image with one slice)");
   if (elements == "tet" && mesh_dim != 3)
     bad_option("--elements tet needs a 3D image; this one is 2D (use --elements tri)");
+  if (elements == "hex" || elements == "quad") {
+    if (elements == "quad" && mesh_dim != 2)
+      bad_option("--elements quad needs a 2D image (use --elements hex)");
+    if (elements == "hex" && mesh_dim != 3)
+      bad_option("--elements hex needs a 3D image; this one is 2D (use --elements quad)");
+    return elements == "quad" ? run_cubes<2>(o) : run_cubes<3>(o);
+  }
   return elements == "tri" ? run<2>(o) : run<3>(o);
 }
 

@@ -1,5 +1,10 @@
 #include "mesher/dealii/to_dealii.h"
 
+#include "mesher/elements/hex_pinches.h"
+#include "mesher/quality/hex_quality.h"
+
+#include <deal.II/distributed/tria.h>
+#include <deal.II/grid/grid_tools.h>
 #include <deal.II/grid/reference_cell.h>
 #include <deal.II/grid/tria_accessor.h>
 #include <deal.II/grid/tria_description.h>
@@ -246,6 +251,160 @@ SimplexMesh<dim> from_dealii(const dealii::Triangulation<dim>& tria) {
   return mesh;
 }
 
+template <int dim>
+void to_dealii(const CubeMesh<dim>& input, dealii::Triangulation<dim>& tria) {
+  constexpr int nv = CubeMesh<dim>::vertices_per_cell, nf = CubeMesh<dim>::vertices_per_facet;
+  // p4est's 2:1 balance aborts on coarse meshes whose cells touch only at a vertex: split those.
+  CubeMesh<dim> split;
+  const bool distributed =
+      dynamic_cast<dealii::parallel::distributed::Triangulation<dim>*>(&tria) != nullptr;
+  if (distributed) {
+    split = input;
+    split_pinched_vertices(split);
+  }
+  const CubeMesh<dim>& mesh = distributed ? split : input;
+  const std::size_t n_vertices = mesh.n_vertices(), n_cells = mesh.n_cells();
+  if (n_cells == 0)
+    throw Error("cannot hand an empty mesh to deal.II");
+  if (mesh.materials.size() != n_cells)
+    throw Error("mesh has " + std::to_string(n_cells) + " cells but " +
+                std::to_string(mesh.materials.size()) + " materials");
+  if (mesh.boundary_ids.size() != mesh.boundary_facets.size())
+    throw Error("mesh has " + std::to_string(mesh.boundary_facets.size()) +
+                " boundary facets but " + std::to_string(mesh.boundary_ids.size()) +
+                " boundary ids");
+  if (n_vertices > std::numeric_limits<unsigned int>::max())
+    throw Error("mesh has too many vertices for deal.II");
+
+  std::vector<dealii::Point<dim>> vertices(n_vertices);
+  for (std::size_t v = 0; v < n_vertices; ++v)
+    for (int d = 0; d < dim; ++d)
+      vertices[v][d] = mesh.vertices[v][d];
+
+  std::vector<dealii::CellData<dim>> cells(n_cells, dealii::CellData<dim>(nv));
+  for (std::size_t c = 0; c < n_cells; ++c) {
+    const Label label = mesh.materials[c];
+    if (label < 0 || static_cast<std::uint64_t>(label) >= dealii::numbers::invalid_material_id)
+      throw Error("label " + std::to_string(label) + " cannot be a deal.II material_id (0 .. " +
+                  std::to_string(dealii::numbers::invalid_material_id - 1) + ")");
+    for (int i = 0; i < nv; ++i) {
+      const std::uint32_t v = mesh.cells[c][i];
+      if (v >= n_vertices)
+        throw Error("cell " + std::to_string(c) + " has vertex index " + std::to_string(v) +
+                    " but the mesh has " + std::to_string(n_vertices) + " vertices");
+      cells[c].vertices[i] = v;
+    }
+    // The corner Jacobians deal.II's distorted-cell check computes, and the centre's.
+    const double jacobian = cube_min_jacobian<dim>(cell_points(mesh, c));
+    if (!(jacobian > 0.))
+      throw Error("cell " + std::to_string(c) + " (material " + std::to_string(label) +
+                  ") has a corner Jacobian " + number(jacobian) + " <= 0: inverted or flat");
+    cells[c].material_id = static_cast<dealii::types::material_id>(label);
+  }
+  dealii::GridTools::consistently_order_cells(cells);
+
+  std::unordered_map<Key<nf>, std::size_t, KeyHash<nf>> facet_of;
+  facet_of.reserve(mesh.boundary_facets.size());
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f) {
+    Key<nf> key = mesh.boundary_facets[f];
+    for (const std::uint32_t v : key)
+      if (v >= n_vertices)
+        throw Error("boundary facet " + std::to_string(f) + " has vertex index " +
+                    std::to_string(v) + " but the mesh has " + std::to_string(n_vertices) +
+                    " vertices");
+    if (mesh.boundary_ids[f] == dealii::numbers::internal_face_boundary_id)
+      throw Error("boundary id " + std::to_string(mesh.boundary_ids[f]) +
+                  " is reserved by deal.II for interior faces");
+    std::sort(key.begin(), key.end());
+    if (!facet_of.emplace(key, f).second)
+      throw Error("boundary facet " + list<nf>(mesh.boundary_facets[f]) + " is listed twice");
+  }
+
+  tria.clear();
+  try {
+    tria.create_triangulation(vertices, cells, dealii::SubCellData());
+  } catch (const std::exception& e) {
+    throw Error("deal.II cannot build a triangulation from the mesh: " + one_line(e.what()));
+  }
+  std::vector<dealii::CellData<dim>>().swap(cells);
+  std::vector<dealii::Point<dim>>().swap(vertices);
+
+  // Level 0 holds every coarse cell, also on a distributed triangulation (where some are
+  // artificial), so every rank sets every boundary id.
+  std::size_t n_matched = 0;
+  for (const auto& cell : tria.cell_iterators_on_level(0))
+    for (const unsigned int f : cell->face_indices()) {
+      const auto face = cell->face(f);
+      if (!face->at_boundary())
+        continue;
+      Key<nf> key;
+      for (int i = 0; i < nf; ++i)
+        key[i] = face->vertex_index(i);
+      std::sort(key.begin(), key.end());
+      const auto it = facet_of.find(key);
+      if (it == facet_of.end())
+        throw Error("boundary face " + list<nf>(key) + " of cell " + std::to_string(cell->index()) +
+                    " (material " + std::to_string(cell->material_id()) +
+                    ") is not in the mesh's boundary facets: the mesh is not closed");
+      face->set_boundary_id(mesh.boundary_ids[it->second]);
+      ++n_matched;
+    }
+  if (n_matched != mesh.boundary_facets.size())
+    throw Error(std::to_string(mesh.boundary_facets.size() -
+                               std::min(n_matched, mesh.boundary_facets.size())) +
+                " listed boundary facets are not boundary faces of the cells");
+}
+
+template <int dim>
+CubeMesh<dim> cube_mesh_from_dealii(const dealii::Triangulation<dim>& tria) {
+  constexpr int nv = CubeMesh<dim>::vertices_per_cell, nf = CubeMesh<dim>::vertices_per_facet;
+  CubeMesh<dim> mesh;
+  const auto& vertices = tria.get_vertices();
+  constexpr std::uint32_t unused = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> new_index(vertices.size(), unused);
+  for (const auto& cell : tria.active_cell_iterators()) {
+    if (cell->reference_cell() != dealii::ReferenceCells::get_hypercube<dim>())
+      throw Error("deal.II cell " + std::to_string(cell->index()) + " is not a " +
+                  (dim == 3 ? "hexahedron" : "quadrilateral"));
+    for (const unsigned int v : cell->vertex_indices())
+      new_index[cell->vertex_index(v)] = 0;
+  }
+  for (std::size_t v = 0; v < vertices.size(); ++v)
+    if (new_index[v] != unused) {
+      new_index[v] = static_cast<std::uint32_t>(mesh.vertices.size());
+      Point<dim> p;
+      for (int d = 0; d < dim; ++d)
+        p[d] = vertices[v][d];
+      mesh.vertices.push_back(p);
+    }
+  for (const auto& cell : tria.active_cell_iterators()) {
+    typename CubeMesh<dim>::Cell c;
+    for (int i = 0; i < nv; ++i)
+      c[i] = new_index[cell->vertex_index(i)];
+    if (cell->material_id() > static_cast<unsigned int>(std::numeric_limits<Label>::max()))
+      throw Error("deal.II material_id " + std::to_string(cell->material_id()) +
+                  " is no labelmesh label");
+    mesh.cells.push_back(c);
+    mesh.materials.push_back(static_cast<Label>(cell->material_id()));
+    for (const unsigned int f : cell->face_indices()) {
+      const auto face = cell->face(f);
+      if (!face->at_boundary())
+        continue;
+      // Face f of a deal.II hypercube is face f of cube_faces(), whose cyclic order is outward.
+      typename CubeMesh<dim>::Facet facet;
+      for (int i = 0; i < nf; ++i)
+        facet[i] = c[cube_faces<dim>()[f][i]];
+      mesh.boundary_facets.push_back(facet);
+      mesh.boundary_ids.push_back(face->boundary_id());
+    }
+  }
+  return mesh;
+}
+
+template void to_dealii(const CubeMesh<2>&, dealii::Triangulation<2>&);
+template void to_dealii(const CubeMesh<3>&, dealii::Triangulation<3>&);
+template CubeMesh<2> cube_mesh_from_dealii(const dealii::Triangulation<2>&);
+template CubeMesh<3> cube_mesh_from_dealii(const dealii::Triangulation<3>&);
 template void to_dealii(const SimplexMesh<2>&, dealii::Triangulation<2>&);
 template void to_dealii(const SimplexMesh<3>&, dealii::Triangulation<3>&);
 template SimplexMesh<2> from_dealii(const dealii::Triangulation<2>&);

@@ -44,16 +44,37 @@ constexpr std::array<std::array<int, 3>, 4> abaqus_faces<3>() {
   return {{{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}}};
 }
 
-// For every boundary facet the (element, face) pair that owns it.
+// Abaqus face k of a CPS4 / C3D8 element, by 0-based positions in Abaqus' node order.
 template <int dim>
-std::vector<std::pair<std::uint32_t, int>> boundary_faces(const SimplexMesh<dim>& mesh,
+constexpr std::array<std::array<int, (1 << (dim - 1))>, 2 * dim> abaqus_cube_faces() {
+  if constexpr (dim == 2)
+    return {{{0, 1}, {1, 2}, {2, 3}, {3, 0}}};
+  else
+    return {{{0, 1, 2, 3}, {4, 7, 6, 5}, {0, 4, 5, 1}, {1, 5, 6, 2}, {2, 6, 7, 3}, {3, 7, 4, 0}}};
+}
+
+template <typename Mesh, int dim>
+constexpr auto abaqus_faces_of() {
+  if constexpr (internal::OutputCell<Mesh>::cube)
+    return abaqus_cube_faces<dim>();
+  else
+    return abaqus_faces<dim>();
+}
+
+// For every boundary facet the (element, face) pair that owns it.
+template <int dim, typename Mesh>
+std::vector<std::pair<std::uint32_t, int>> boundary_faces(const Mesh& mesh,
                                                           const std::string& filename) {
-  using Facet = std::array<std::uint32_t, dim>;
-  std::unordered_map<Facet, std::uint32_t, FacetHash<dim>> facet_index;
+  using Kind = internal::OutputCell<Mesh>;
+  constexpr int nf = Kind::n_facet_vertices;
+  constexpr auto faces = abaqus_faces_of<Mesh, dim>();
+  constexpr auto order = Kind::order();
+  using Facet = std::array<std::uint32_t, nf>;
+  std::unordered_map<Facet, std::uint32_t, FacetHash<nf>> facet_index;
   facet_index.reserve(mesh.boundary_facets.size());
   std::vector<bool> on_boundary(mesh.n_vertices(), false);
   for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f) {
-    facet_index.emplace(sorted<dim>(mesh.boundary_facets[f]), static_cast<std::uint32_t>(f));
+    facet_index.emplace(sorted<nf>(mesh.boundary_facets[f]), static_cast<std::uint32_t>(f));
     for (const std::uint32_t v : mesh.boundary_facets[f])
       on_boundary[v] = true;
   }
@@ -62,16 +83,16 @@ std::vector<std::pair<std::uint32_t, int>> boundary_faces(const SimplexMesh<dim>
   std::vector<std::pair<std::uint32_t, int>> owner(mesh.boundary_facets.size(), {none, 0});
   for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
     const auto& cell = mesh.cells[c];
-    for (int k = 0; k < dim + 1; ++k) {
+    for (int k = 0; k < static_cast<int>(faces.size()); ++k) {
       Facet facet;
       bool candidate = true;
-      for (int i = 0; i < dim; ++i) {
-        facet[i] = cell[abaqus_faces<dim>()[k][i]];
+      for (int i = 0; i < nf; ++i) {
+        facet[i] = cell[order[faces[k][i]]];
         candidate = candidate && on_boundary[facet[i]];
       }
       if (!candidate)
         continue;
-      const auto it = facet_index.find(sorted<dim>(facet));
+      const auto it = facet_index.find(sorted<nf>(facet));
       if (it != facet_index.end())
         owner[it->second] = {static_cast<std::uint32_t>(c), k + 1};
     }
@@ -83,12 +104,11 @@ std::vector<std::pair<std::uint32_t, int>> boundary_faces(const SimplexMesh<dim>
   return owner;
 }
 
-} // namespace
-
-template <int dim>
-void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim, typename Mesh>
+void write_abaqus_cells(const Mesh& mesh, const std::string& filename) {
+  using Kind = internal::OutputCell<Mesh>;
   internal::check_mesh_for_output(mesh, filename);
-  const auto owners = boundary_faces(mesh, filename);
+  const auto owners = boundary_faces<dim>(mesh, filename);
 
   // Cells by material, in cell order within a material (one counting pass, not one per label).
   std::map<Label, std::vector<std::uint32_t>> cells_of;
@@ -110,7 +130,10 @@ void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
   AtomicFile file(filename);
   {
     internal::TextBuffer out(file.stream());
-    out << "*HEADING\nlabelmesh " << (dim == 2 ? "triangle" : "tetrahedron") << " mesh\n";
+    out << "*HEADING\nlabelmesh "
+        << (Kind::cube ? (dim == 2 ? "quadrilateral" : "hexahedron")
+                       : (dim == 2 ? "triangle" : "tetrahedron"))
+        << " mesh\n";
     out << "*NODE\n";
     for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
       out << v + 1;
@@ -119,12 +142,13 @@ void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
       out << '\n';
     }
     for (const auto& [label, cells] : cells_of) {
-      out << "*ELEMENT, TYPE=" << (dim == 2 ? "CPS3" : "C3D4")
+      out << "*ELEMENT, TYPE="
+          << (Kind::cube ? (dim == 2 ? "CPS4" : "C3D8") : (dim == 2 ? "CPS3" : "C3D4"))
           << ", ELSET=" << set_name("MAT_", label) << '\n';
       for (const std::uint32_t c : cells) {
         out << std::size_t(c) + 1;
-        for (const std::uint32_t v : mesh.cells[c])
-          out << ", " << std::size_t(v) + 1;
+        for (const int k : Kind::order())
+          out << ", " << std::size_t(mesh.cells[c][k]) + 1;
         out << '\n';
       }
     }
@@ -149,6 +173,20 @@ void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
   file.commit();
 }
 
+} // namespace
+
+template <int dim>
+void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename) {
+  write_abaqus_cells<dim>(mesh, filename);
+}
+
+template <int dim>
+void write_abaqus(const CubeMesh<dim>& mesh, const std::string& filename) {
+  write_abaqus_cells<dim>(mesh, filename);
+}
+
+template void write_abaqus<2>(const CubeMesh<2>&, const std::string&);
+template void write_abaqus<3>(const CubeMesh<3>&, const std::string&);
 template void write_abaqus<2>(const SimplexMesh<2>&, const std::string&);
 template void write_abaqus<3>(const SimplexMesh<3>&, const std::string&);
 

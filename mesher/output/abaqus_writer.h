@@ -1,6 +1,7 @@
 // Abaqus input file (.inp) output: the mesh part of a model, for Abaqus, CalculiX and meshio.
 #pragma once
 
+#include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/simplex_mesh.h"
 
 #include <string>
@@ -14,5 +15,9 @@ namespace labelmesh {
 // vertex v is node v + 1 and cell c is element c + 1.
 template <int dim>
 void write_abaqus(const SimplexMesh<dim>& mesh, const std::string& filename);
+
+// The same for CPS4 quads and C3D8 hexes, vertices in Abaqus' order, faces S1 .. S4 / S6.
+template <int dim>
+void write_abaqus(const CubeMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

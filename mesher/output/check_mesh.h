@@ -3,14 +3,37 @@
 #pragma once
 
 #include "mesher/core/types.h"
+#include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/simplex_mesh.h"
 
 #include <string>
 
 namespace labelmesh::internal {
 
+// Cell kinds the writers handle: simplices, and quads / hexes (CubeMesh) whose lexicographic
+// vertices are written in the formats' cyclic order (order[i] is the local vertex written i-th).
+template <typename Mesh>
+struct OutputCell;
 template <int dim>
-void check_mesh_for_output(const SimplexMesh<dim>& mesh, const std::string& filename) {
+struct OutputCell<SimplexMesh<dim>> {
+  static constexpr bool cube = false;
+  static constexpr int n_vertices = dim + 1, n_facet_vertices = dim;
+  static constexpr std::array<int, dim + 1> order() {
+    std::array<int, dim + 1> o{};
+    for (int i = 0; i <= dim; ++i)
+      o[i] = i;
+    return o;
+  }
+};
+template <int dim>
+struct OutputCell<CubeMesh<dim>> {
+  static constexpr bool cube = true;
+  static constexpr int n_vertices = 1 << dim, n_facet_vertices = 1 << (dim - 1);
+  static constexpr std::array<int, (1 << dim)> order() { return cube_cyclic_order<dim>(); }
+};
+
+template <typename Mesh>
+void check_mesh_for_output(const Mesh& mesh, const std::string& filename) {
   const auto fail = [&](const std::string& what) {
     throw Error("cannot write " + filename + ": " + what);
   };

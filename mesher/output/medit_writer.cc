@@ -21,10 +21,23 @@ void write_section(internal::TextBuffer& out, const char* keyword, const Simplic
   }
 }
 
-} // namespace
+// Quads and hexes: local vertex order[i] written i-th.
+template <typename Cells, typename Refs, std::size_t n>
+void write_section(internal::TextBuffer& out, const char* keyword, const Cells& cells,
+                   const Refs& refs, const std::array<int, n>& order) {
+  if (cells.empty())
+    return;
+  out << '\n' << keyword << '\n' << cells.size() << '\n';
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    for (const int k : order)
+      out << std::size_t(cells[i][k]) + 1 << ' ';
+    out << refs[i] << '\n';
+  }
+}
 
-template <int dim>
-void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim, typename Mesh>
+void write_medit_cells(const Mesh& mesh, const std::string& filename) {
+  using Kind = internal::OutputCell<Mesh>;
   internal::check_mesh_for_output(mesh, filename);
   AtomicFile file(filename);
   {
@@ -36,7 +49,15 @@ void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename) {
         out << p[d] << ' ';
       out << "0\n";
     }
-    if (dim == 2) {
+    if constexpr (Kind::cube) {
+      if (dim == 2) {
+        write_section(out, "Quadrilaterals", mesh.cells, mesh.materials, Kind::order());
+        write_section(out, "Edges", mesh.boundary_facets, mesh.boundary_ids);
+      } else {
+        write_section(out, "Hexahedra", mesh.cells, mesh.materials, Kind::order());
+        write_section(out, "Quadrilaterals", mesh.boundary_facets, mesh.boundary_ids);
+      }
+    } else if (dim == 2) {
       write_section(out, "Triangles", mesh.cells, mesh.materials);
       write_section(out, "Edges", mesh.boundary_facets, mesh.boundary_ids);
     } else {
@@ -48,6 +69,20 @@ void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename) {
   file.commit();
 }
 
+} // namespace
+
+template <int dim>
+void write_medit(const SimplexMesh<dim>& mesh, const std::string& filename) {
+  write_medit_cells<dim>(mesh, filename);
+}
+
+template <int dim>
+void write_medit(const CubeMesh<dim>& mesh, const std::string& filename) {
+  write_medit_cells<dim>(mesh, filename);
+}
+
+template void write_medit<2>(const CubeMesh<2>&, const std::string&);
+template void write_medit<3>(const CubeMesh<3>&, const std::string&);
 template void write_medit<2>(const SimplexMesh<2>&, const std::string&);
 template void write_medit<3>(const SimplexMesh<3>&, const std::string&);
 

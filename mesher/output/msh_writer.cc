@@ -67,18 +67,19 @@ void write_physical_tag(internal::TextBuffer& out, std::int64_t id) {
     out << " 0";
 }
 
-} // namespace
-
-template <int dim>
-void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim, typename Mesh>
+void write_msh_cells(const Mesh& mesh, const std::string& filename) {
+  using Kind = internal::OutputCell<Mesh>;
   internal::check_mesh_for_output(mesh, filename);
   for (const Label label : mesh.materials)
     if (label < 0)
       throw Error("cannot write " + filename + ": material label " + std::to_string(label) +
                   " is negative, and gmsh physical tags must be positive");
 
-  constexpr int cell_type = dim == 2 ? 2 : 4;  // 3-node triangle, 4-node tetrahedron
-  constexpr int facet_type = dim == 2 ? 1 : 2; // 2-node line, 3-node triangle
+  // 3-node triangle, 4-node tetrahedron; 4-node quadrangle, 8-node hexahedron
+  constexpr int cell_type = Kind::cube ? (dim == 2 ? 3 : 5) : (dim == 2 ? 2 : 4);
+  // 2-node line, 3-node triangle; 2-node line, 4-node quadrangle
+  constexpr int facet_type = Kind::cube ? (dim == 2 ? 1 : 3) : (dim == 2 ? 1 : 2);
   const auto materials = group_by_id<dim>(mesh.materials, mesh.cells, mesh.vertices);
   const auto boundaries = group_by_id<dim>(mesh.boundary_ids, mesh.boundary_facets, mesh.vertices);
 
@@ -145,8 +146,8 @@ void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename) {
       out << dim << ' ' << i + 1 << ' ' << cell_type << ' ' << materials[i].members.size() << '\n';
       for (const std::uint32_t c : materials[i].members) {
         out << std::size_t(c) + 1;
-        for (const std::uint32_t v : mesh.cells[c])
-          out << ' ' << std::size_t(v) + 1;
+        for (const int k : Kind::order())
+          out << ' ' << std::size_t(mesh.cells[c][k]) + 1;
         out << '\n';
       }
     }
@@ -165,6 +166,20 @@ void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename) {
   file.commit();
 }
 
+} // namespace
+
+template <int dim>
+void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename) {
+  write_msh_cells<dim>(mesh, filename);
+}
+
+template <int dim>
+void write_msh(const CubeMesh<dim>& mesh, const std::string& filename) {
+  write_msh_cells<dim>(mesh, filename);
+}
+
+template void write_msh<2>(const CubeMesh<2>&, const std::string&);
+template void write_msh<3>(const CubeMesh<3>&, const std::string&);
 template void write_msh<2>(const SimplexMesh<2>&, const std::string&);
 template void write_msh<3>(const SimplexMesh<3>&, const std::string&);
 

@@ -1,6 +1,7 @@
 // Gmsh MSH 4.1 ASCII output, readable by gmsh and by deal.II's GridIn::read_msh(std::istream&).
 #pragma once
 
+#include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/simplex_mesh.h"
 
 #include <string>
@@ -15,5 +16,10 @@ namespace labelmesh {
 // label, which no physical tag can carry.
 template <int dim>
 void write_msh(const SimplexMesh<dim>& mesh, const std::string& filename);
+
+// The same for quads (element type 3, boundary lines 1) and hexes (type 5, boundary quads 3),
+// vertices in gmsh's order.
+template <int dim>
+void write_msh(const CubeMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

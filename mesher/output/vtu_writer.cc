@@ -15,13 +15,13 @@ bool host_is_little_endian() {
   return *reinterpret_cast<const unsigned char*>(&one) == 1;
 }
 
-} // namespace
-
-template <int dim>
-void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename) {
+template <int dim, typename Mesh>
+void write_vtu_cells(const Mesh& mesh, const std::string& filename) {
   internal::check_mesh_for_output(mesh, filename);
-  constexpr int nv = dim + 1;
-  constexpr int vtk_type = dim == 2 ? 5 : 10; // VTK_TRIANGLE, VTK_TETRA
+  using Kind = internal::OutputCell<Mesh>;
+  constexpr int nv = Kind::n_vertices;
+  // VTK_TRIANGLE, VTK_TETRA; VTK_QUAD, VTK_HEXAHEDRON
+  constexpr int vtk_type = Kind::cube ? (dim == 2 ? 9 : 12) : (dim == 2 ? 5 : 10);
   static_assert(sizeof(std::array<std::uint32_t, nv>) == nv * sizeof(std::uint32_t));
 
   const std::uint64_t n_points = mesh.n_vertices();
@@ -81,7 +81,12 @@ void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename) {
 
     // Vertex indices are below 2^31 (checked above), so the uint32 cells are valid Int32 data.
     out.write_binary(connectivity_bytes);
-    out.write(mesh.cells.data(), connectivity_bytes);
+    if constexpr (Kind::cube) {
+      for (const auto& cell : mesh.cells)
+        for (const int k : Kind::order())
+          out.write_binary(cell[k]);
+    } else
+      out.write(mesh.cells.data(), connectivity_bytes);
 
     out.write_binary(offsets_bytes);
     for (std::int64_t c = 1; c <= static_cast<std::int64_t>(n_cells); ++c)
@@ -100,6 +105,20 @@ void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename) {
   file.commit();
 }
 
+} // namespace
+
+template <int dim>
+void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename) {
+  write_vtu_cells<dim>(mesh, filename);
+}
+
+template <int dim>
+void write_vtu(const CubeMesh<dim>& mesh, const std::string& filename) {
+  write_vtu_cells<dim>(mesh, filename);
+}
+
+template void write_vtu<2>(const CubeMesh<2>&, const std::string&);
+template void write_vtu<3>(const CubeMesh<3>&, const std::string&);
 template void write_vtu<2>(const SimplexMesh<2>&, const std::string&);
 template void write_vtu<3>(const SimplexMesh<3>&, const std::string&);
 

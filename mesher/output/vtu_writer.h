@@ -1,6 +1,7 @@
 // VTK XML UnstructuredGrid (.vtu) output for ParaView and VisIt.
 #pragma once
 
+#include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/simplex_mesh.h"
 
 #include <string>
@@ -13,5 +14,9 @@ namespace labelmesh {
 // and lower-dimensional cells would overlay the cell faces in every view.
 template <int dim>
 void write_vtu(const SimplexMesh<dim>& mesh, const std::string& filename);
+
+// The same for quads (VTK_QUAD) and hexes (VTK_HEXAHEDRON), vertices in VTK's cyclic order.
+template <int dim>
+void write_vtu(const CubeMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

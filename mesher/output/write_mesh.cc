@@ -27,8 +27,10 @@ bool is_supported_mesh_extension(const std::string& filename_or_extension) {
   return extension == ".vtu" || extension == ".msh" || extension == ".mesh" || extension == ".inp";
 }
 
-template <int dim>
-void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename) {
+namespace {
+
+template <typename Mesh>
+void write_any_mesh(const Mesh& mesh, const std::string& filename) {
   const std::string extension = file_extension(filename);
   if (extension == ".vtu")
     write_vtu(mesh, filename);
@@ -42,6 +44,20 @@ void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename) {
     throw Error("unknown output format '" + extension + "' (use .vtu, .msh, .mesh or .inp)");
 }
 
+} // namespace
+
+template <int dim>
+void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename) {
+  write_any_mesh(mesh, filename);
+}
+
+template <int dim>
+void write_mesh(const CubeMesh<dim>& mesh, const std::string& filename) {
+  write_any_mesh(mesh, filename);
+}
+
+template void write_mesh<2>(const CubeMesh<2>&, const std::string&);
+template void write_mesh<3>(const CubeMesh<3>&, const std::string&);
 template void write_mesh<2>(const SimplexMesh<2>&, const std::string&);
 template void write_mesh<3>(const SimplexMesh<3>&, const std::string&);
 

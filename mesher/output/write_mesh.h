@@ -1,6 +1,7 @@
 // Mesh output by file name extension: the one entry point the command-line tool uses.
 #pragma once
 
+#include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/simplex_mesh.h"
 
 #include <string>
@@ -20,5 +21,9 @@ bool is_supported_mesh_extension(const std::string& filename_or_extension);
 // .mesh or .inp)").
 template <int dim>
 void write_mesh(const SimplexMesh<dim>& mesh, const std::string& filename);
+
+// The same for quad and hex meshes, in every format's own vertex order.
+template <int dim>
+void write_mesh(const CubeMesh<dim>& mesh, const std::string& filename);
 
 } // namespace labelmesh

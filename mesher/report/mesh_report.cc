@@ -37,6 +37,33 @@ double voxel_measure(const LabelVolume<dim>& v) {
   return m;
 }
 
+struct MeshCounts {
+  std::size_t vertices = 0, cells = 0, boundary_facets = 0, interface_facets = 0;
+  const char* cell_type = "";
+  const char* plural = "";
+};
+
+template <int dim>
+MeshCounts counts_of(const MeshReport<dim>& r) {
+  MeshCounts c;
+  const auto fill = [&](const auto& m) {
+    c.vertices = m.n_vertices();
+    c.cells = m.n_cells();
+    c.boundary_facets = m.boundary_facets.size();
+    c.interface_facets = m.interface_facets.size();
+  };
+  if (r.cube_mesh) {
+    fill(*r.cube_mesh);
+    c.cell_type = dim == 3 ? "hexahedron" : "quadrilateral";
+    c.plural = dim == 3 ? "hexahedra" : "quadrilaterals";
+  } else {
+    fill(*r.mesh);
+    c.cell_type = dim == 3 ? "tetrahedron" : "triangle";
+    c.plural = dim == 3 ? "tetrahedra" : "triangles";
+  }
+  return c;
+}
+
 } // namespace
 
 template <int dim>
@@ -91,11 +118,11 @@ std::string to_json(const MeshReport<dim>& r) {
     << ", \"minimizers_pulled_to_centre\": " << b.n_centred_minimizers
     << ", \"repair_rounds\": " << b.repair_rounds << "},\n";
 
-  const auto& m = *r.mesh;
-  o << "  \"mesh\": {\"vertices\": " << m.n_vertices() << ", \"cells\": " << m.n_cells()
-    << ", \"cell_type\": " << (dim == 3 ? "\"tetrahedron\"" : "\"triangle\"")
-    << ", \"boundary_facets\": " << m.boundary_facets.size()
-    << ", \"interface_facets\": " << m.interface_facets.size()
+  const MeshCounts m = counts_of(r);
+  o << "  \"mesh\": {\"vertices\": " << m.vertices << ", \"cells\": " << m.cells
+    << ", \"cell_type\": \"" << m.cell_type << "\""
+    << ", \"boundary_facets\": " << m.boundary_facets
+    << ", \"interface_facets\": " << m.interface_facets
     << ", \"total_volume\": " << number(r.statistics.total_volume)
     << ", \"boundary_area\": " << number(r.statistics.boundary_area) << "},\n";
 
@@ -135,6 +162,8 @@ std::string to_json(const MeshReport<dim>& r) {
   }
   if (r.improvement)
     o << ",\n  \"improvement\": " << to_json(*r.improvement);
+  for (const auto& [name, json] : r.sections)
+    o << ",\n  " << quoted(name) << ": " << json;
   o << ",\n  \"phases\": [";
   first = true;
   double total = 0;
@@ -156,13 +185,13 @@ std::string to_text(const MeshReport<dim>& r) {
   std::ostringstream o;
   o.imbue(std::locale::classic());
   o << std::setprecision(4);
-  const auto& m = *r.mesh;
-  o << m.n_cells() << (dim == 3 ? " tetrahedra, " : " triangles, ") << m.n_vertices()
-    << " vertices, " << r.statistics.materials.size() << " materials, leaf size "
-    << r.build.leaf_size << "\n";
+  const MeshCounts m = counts_of(r);
+  o << m.cells << " " << m.plural << ", " << m.vertices << " vertices, "
+    << r.statistics.materials.size() << " materials, leaf size " << r.build.leaf_size << "\n";
   for (const auto& f : r.quality.figures)
     if (f.name == "min_dihedral" || f.name == "min_angle" || f.name == "liu_joe" ||
-        f.name == "mean_ratio" || f.name == "edge_ratio")
+        f.name == "mean_ratio" || f.name == "edge_ratio" ||
+        (r.cube_mesh && (f.name == "scaled_jacobian" || f.name == "condition")))
       o << "  " << f.name << ": min " << f.min << ", 1st percentile " << f.p01 << ", max " << f.max
         << "\n";
   const auto counts = count_voxels(*r.volume);

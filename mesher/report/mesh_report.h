@@ -4,6 +4,7 @@
 
 #include "mesher/core/meshing_parameters.h"
 #include "mesher/elements/conformity.h"
+#include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
 #include "mesher/improvement/tet_improvement_report.h"
@@ -23,6 +24,10 @@ struct MeshReport {
   const LabelVolume<dim>* volume = nullptr;
   const MeshingParameters* parameters = nullptr;
   const SimplexMesh<dim>* mesh = nullptr;
+  // Set instead of mesh for a quad / hex mesh.
+  const CubeMesh<dim>* cube_mesh = nullptr;
+  // Further top-level JSON members as (name, JSON value), e.g. the hex improvement steps.
+  std::vector<std::pair<std::string, std::string>> sections;
   SimplexBuildStatistics build;
   MeshStatistics statistics;
   QualitySummary quality;

@@ -1,0 +1,443 @@
+#include "mesher/improvement/hex_optimization.h"
+
+#include "mesher/improvement/hex_flow.h"
+#include "mesher/improvement/hex_topology.h"
+#include "mesher/quality/hex_quality.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <limits>
+#include <numeric>
+
+namespace labelmesh::hex {
+
+namespace {
+
+// The residuals of one cell at its corners and centre: shortfall of the scaled Jacobian below the
+// target, 1 - inverse condition number, and the Oddy metric mapped to [0, 1).
+template <int dim>
+struct CellResiduals {
+  static constexpr int n_points = (1 << dim) + 1;
+  static constexpr int n_residuals = 3 * n_points;
+  double target, condition_weight, oddy_weight;
+
+  template <typename T>
+  bool evaluate(const T* const* x, T* r) const {
+    CubePoints<dim, T> p;
+    for (int k = 0; k < (1 << dim); ++k)
+      for (int d = 0; d < dim; ++d)
+        p[k][d] = x[k][d];
+    for (int at = 0; at < n_points; ++at) {
+      const Eigen::Matrix<T, dim, dim> j = cube_jacobian<dim, T>(p, at);
+      const T sj = scaled_jacobian_of<T, dim>(j);
+      r[3 * at] = sj < T(target) ? T(target) - sj : T(0);
+      const T inverse = inverse_condition_of<T, dim>(j);
+      r[3 * at + 1] = T(condition_weight) * (T(1) - inverse);
+      if (inverse > T(1e-3)) {
+        const T oddy = oddy_of<T, dim>(j);
+        r[3 * at + 2] = T(oddy_weight) * oddy / (T(1) + oddy);
+      } else
+        r[3 * at + 2] = T(oddy_weight);
+    }
+    return true;
+  }
+};
+
+struct HexCost : CellResiduals<3> {
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, const T* e, const T* f,
+                  const T* g, const T* h, T* r) const {
+    const T* x[8] = {a, b, c, d, e, f, g, h};
+    return evaluate(x, r);
+  }
+};
+
+struct QuadCost : CellResiduals<2> {
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, T* r) const {
+    const T* x[4] = {a, b, c, d};
+    return evaluate(x, r);
+  }
+};
+
+template <int dim>
+struct Anchor {
+  Point<dim> start;
+  double weight; // already divided by the length scale
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int d = 0; d < dim; ++d)
+      r[d] = T(weight) * (x[d] - T(start[d]));
+    return true;
+  }
+};
+
+// x + B delta: the moves of a vertex restricted to a linear subspace (tangent plane, curve line).
+class Subspace : public ceres::Manifold {
+public:
+  Subspace(int ambient, std::vector<double> basis) // column-major ambient x tangent
+      : ambient_(ambient), tangent_(static_cast<int>(basis.size()) / ambient),
+        basis_(std::move(basis)) {}
+  int AmbientSize() const override { return ambient_; }
+  int TangentSize() const override { return tangent_; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    for (int i = 0; i < ambient_; ++i) {
+      x_plus_delta[i] = x[i];
+      for (int k = 0; k < tangent_; ++k)
+        x_plus_delta[i] += basis_[k * ambient_ + i] * delta[k];
+    }
+    return true;
+  }
+  bool PlusJacobian(const double*, double* jacobian) const override {
+    for (int i = 0; i < ambient_; ++i)
+      for (int k = 0; k < tangent_; ++k)
+        jacobian[i * tangent_ + k] = basis_[k * ambient_ + i];
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    for (int k = 0; k < tangent_; ++k) {
+      y_minus_x[k] = 0;
+      for (int i = 0; i < ambient_; ++i)
+        y_minus_x[k] += basis_[k * ambient_ + i] * (y[i] - x[i]);
+    }
+    return true;
+  }
+  bool MinusJacobian(const double*, double* jacobian) const override {
+    for (int k = 0; k < tangent_; ++k)
+      for (int i = 0; i < ambient_; ++i)
+        jacobian[k * ambient_ + i] = basis_[k * ambient_ + i];
+    return true;
+  }
+
+private:
+  int ambient_, tangent_;
+  std::vector<double> basis_;
+};
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x)
+      x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void join(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b)
+      parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+template <int dim>
+class Optimizer {
+public:
+  static constexpr int nv = 1 << dim;
+
+  Optimizer(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters)
+      : mesh_(mesh), parameters_(parameters), topology_(mesh), features_(classify_vertices(mesh)),
+        normals_(box_plane_normals(mesh)) {
+    feature_facets(mesh, facets_, keys_, n_keys_);
+    facet_offsets_.assign(mesh.n_vertices() + 1, 0);
+    for (const auto& f : facets_)
+      for (const auto v : f)
+        ++facet_offsets_[v + 1];
+    for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
+      facet_offsets_[v + 1] += facet_offsets_[v];
+    vertex_facets_.resize(facet_offsets_.back());
+    std::vector<std::uint32_t> fill(facet_offsets_.begin(), facet_offsets_.end() - 1);
+    for (std::size_t f = 0; f < facets_.size(); ++f)
+      for (const auto v : facets_[f])
+        vertex_facets_[fill[v]++] = static_cast<std::uint32_t>(f);
+    // Length scale: the mean edge length.
+    double sum = 0;
+    std::size_t count = 0;
+    for (const auto& cell : mesh.cells)
+      for (int k = 0; k < nv; ++k)
+        for (int d = 0; d < dim; ++d)
+          if (!(k & (1 << d))) {
+            sum += (mesh.vertices[cell[k | (1 << d)]] - mesh.vertices[cell[k]]).norm();
+            ++count;
+          }
+    length_ = count ? sum / count : 1;
+  }
+
+  OptimizationStatistics run() {
+    OptimizationStatistics s;
+    double previous_worst = -std::numeric_limits<double>::infinity();
+    unsigned int stalled = 0;
+    for (unsigned int round = 0; round < parameters_.optimization_rounds; ++round) {
+      std::vector<double> sj(mesh_.n_cells());
+      double worst = std::numeric_limits<double>::infinity();
+      for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
+        sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
+        worst = std::min(worst, sj[c]);
+      }
+      if (worst >= parameters_.target_scaled_jacobian)
+        break;
+      if (worst <= previous_worst + 1e-4 && ++stalled >= 2)
+        break;
+      previous_worst = std::max(previous_worst, worst);
+      ++s.rounds;
+      // The target of this round lies a step above the worst cell: the shortfalls of the worst
+      // cells dominate, so the minimum rises (rather than the sum over many mediocre cells).
+      target_ = std::min(parameters_.target_scaled_jacobian, worst + parameters_.target_step);
+      solve_round(sj, s);
+    }
+    return s;
+  }
+
+private:
+  // The basis of the moves allowed to vertex v (column-major dim x k), k = 0 for a fixed vertex.
+  std::vector<double> move_basis(std::uint32_t v) const {
+    std::vector<Point<dim>> constraints;
+    const Feature feature = features_.feature[v];
+    if (feature == Feature::corner)
+      return {};
+    if (feature == Feature::surface) {
+      Point<dim> n = Point<dim>::Zero();
+      double area = 0;
+      for (auto i = facet_offsets_[v]; i < facet_offsets_[v + 1]; ++i) {
+        const Point<dim> a = facet_vector_area(mesh_, facets_[vertex_facets_[i]]);
+        n += a;
+        area += a.norm();
+      }
+      if (!(n.norm() > 0.2 * area))
+        return {}; // no clear tangent plane
+      constraints.push_back(n.normalized());
+    }
+    for (int k = 0; k < 2 * dim; ++k)
+      if (features_.box_mask[v] & (1u << k))
+        constraints.push_back(normals_[k]);
+    std::vector<Point<dim>> allowed;
+    if (feature == Feature::curve) {
+      const auto [a, b] = features_.curve_neighbours[v];
+      Point<dim> t = mesh_.vertices[b] - mesh_.vertices[a];
+      if (!(t.norm() > 0))
+        return {};
+      allowed.push_back(t.normalized());
+    } else
+      for (int d = 0; d < dim; ++d)
+        allowed.push_back(Point<dim>::Unit(d));
+    // Orthonormal constraint directions, then the allowed directions without them.
+    std::vector<Point<dim>> ortho;
+    for (auto c : constraints) {
+      for (const auto& o : ortho)
+        c -= c.dot(o) * o;
+      if (c.norm() > 1e-6)
+        ortho.push_back(c.normalized());
+    }
+    std::vector<Point<dim>> basis;
+    for (auto a : allowed) {
+      for (const auto& o : ortho)
+        a -= a.dot(o) * o;
+      for (const auto& b : basis)
+        a -= a.dot(b) * b;
+      if (a.norm() > 0.3) // a curve nearly normal to its box plane does not move
+        basis.push_back(a.normalized());
+    }
+    std::vector<double> out;
+    for (const auto& b : basis)
+      for (int d = 0; d < dim; ++d)
+        out.push_back(b[d]);
+    return out;
+  }
+
+  void solve_round(const std::vector<double>& sj, OptimizationStatistics& s) {
+    const std::size_t n_vertices = mesh_.n_vertices();
+    std::vector<char> is_free(n_vertices, 0), bad(mesh_.n_cells(), 0);
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c)
+      bad[c] = sj[c] < target_;
+    std::vector<std::uint32_t> candidates;
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c)
+      if (bad[c])
+        for (const auto v : mesh_.cells[c]) {
+          if (parameters_.grow_patches)
+            for (auto it = topology_.cells_begin(v); it != topology_.cells_end(v); ++it)
+              for (const auto w : mesh_.cells[*it])
+                candidates.push_back(w);
+          else
+            candidates.push_back(v);
+        }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    std::vector<std::vector<double>> bases(n_vertices);
+    std::vector<std::uint32_t> free_vertices;
+    for (const auto v : candidates) {
+      bases[v] = move_basis(v);
+      if (!bases[v].empty()) {
+        is_free[v] = 1;
+        free_vertices.push_back(v);
+      }
+    }
+    if (free_vertices.empty())
+      return;
+    // Residual cells: all cells touching a free vertex.
+    std::vector<std::uint32_t> cells;
+    for (const auto v : free_vertices)
+      for (auto it = topology_.cells_begin(v); it != topology_.cells_end(v); ++it)
+        cells.push_back(*it);
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    s.free_vertices += free_vertices.size();
+    s.residual_cells += cells.size();
+
+    std::vector<std::array<double, dim>> x(n_vertices);
+    const std::vector<Point<dim>> start = mesh_.vertices;
+    for (const auto c : cells)
+      for (const auto v : mesh_.cells[c])
+        for (int d = 0; d < dim; ++d)
+          x[v][d] = mesh_.vertices[v][d];
+
+    ceres::Problem problem;
+    for (const auto c : cells) {
+      std::array<double*, nv> blocks;
+      for (int k = 0; k < nv; ++k)
+        blocks[k] = x[mesh_.cells[c][k]].data();
+      ceres::CostFunction* cost;
+      if constexpr (dim == 3) {
+        auto* functor = new HexCost;
+        functor->target = target_;
+        functor->condition_weight = parameters_.condition_weight;
+        functor->oddy_weight = parameters_.oddy_weight;
+        cost =
+            new ceres::AutoDiffCostFunction<HexCost, HexCost::n_residuals, 3, 3, 3, 3, 3, 3, 3, 3>(
+                functor);
+      } else {
+        auto* functor = new QuadCost;
+        functor->target = target_;
+        functor->condition_weight = parameters_.condition_weight;
+        functor->oddy_weight = parameters_.oddy_weight;
+        cost =
+            new ceres::AutoDiffCostFunction<QuadCost, QuadCost::n_residuals, 2, 2, 2, 2>(functor);
+      }
+      problem.AddResidualBlock(cost, nullptr, std::vector<double*>(blocks.begin(), blocks.end()));
+    }
+    for (const auto c : cells)
+      for (const auto v : mesh_.cells[c]) {
+        double* block = x[v].data();
+        if (!is_free[v])
+          problem.SetParameterBlockConstant(block);
+      }
+    for (const auto v : free_vertices) {
+      double* block = x[v].data();
+      if (static_cast<int>(bases[v].size()) < dim * dim)
+        problem.SetManifold(block, new Subspace(dim, bases[v]));
+      auto* anchor = new Anchor<dim>{start[v], parameters_.displacement_weight / length_};
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Anchor<dim>, dim, dim>(anchor),
+                               nullptr, block);
+    }
+    ceres::Solver::Options options;
+    // Conjugate gradients on the normal equations: the problem is large and sparse but well
+    // conditioned near a valid mesh, and a factorization (and its OpenMP threads) costs more.
+    options.linear_solver_type = ceres::CGNR;
+    options.preconditioner_type = ceres::JACOBI;
+    options.max_linear_solver_iterations = 100;
+    options.max_num_iterations = static_cast<int>(parameters_.max_solver_iterations);
+    options.num_threads = static_cast<int>(std::max(1u, parameters_.threads));
+    options.logging_type = ceres::SILENT;
+    options.minimizer_progress_to_stdout = false;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    if (std::getenv("LABELMESH_HEX_DEBUG"))
+      std::cerr << "hex optimization: target " << target_ << ", " << free_vertices.size()
+                << " free vertices, " << cells.size() << " cells: " << summary.BriefReport()
+                << "\n";
+
+    // Patches: free vertices joined through their cells; each keeps its solution (or a part of
+    // it) only if it leaves all its cells valid and its worst scaled Jacobian no lower.
+    UnionFind patches(n_vertices);
+    for (const auto c : cells) {
+      std::uint32_t first = no_cell;
+      for (const auto v : mesh_.cells[c])
+        if (is_free[v]) {
+          if (first == no_cell)
+            first = v;
+          else
+            patches.join(first, v);
+        }
+    }
+    std::vector<std::vector<std::uint32_t>> patch_cells(n_vertices), patch_vertices(n_vertices);
+    for (const auto v : free_vertices)
+      patch_vertices[patches.find(v)].push_back(v);
+    for (const auto c : cells)
+      for (const auto v : mesh_.cells[c])
+        if (is_free[v]) {
+          patch_cells[patches.find(v)].push_back(c);
+          break;
+        }
+    for (const auto root : free_vertices) {
+      if (patches.find(root) != root)
+        continue;
+      const auto& pv = patch_vertices[root];
+      const auto& pc = patch_cells[root];
+      double before = std::numeric_limits<double>::infinity();
+      for (const auto c : pc)
+        before = std::min(before, sj[c]);
+      // Take the solution, then put back the free vertices of every cell that is invalid or
+      // below the patch's old worst, until none is left (a put-back cell is its old self again).
+      for (const auto v : pv)
+        for (int d = 0; d < dim; ++d)
+          mesh_.vertices[v][d] = x[v][d];
+      std::size_t put_back = 0;
+      for (bool changed = true; changed;) {
+        changed = false;
+        for (const auto c : pc) {
+          const auto q = cell_points(mesh_, c);
+          // A cell may not drop below its own old value, or below the target if it was above.
+          if (cube_min_jacobian<dim>(q) > 0 &&
+              cube_min_scaled_jacobian<dim>(q) >= std::min(sj[c], target_) - 1e-12)
+            continue;
+          for (const auto v : mesh_.cells[c])
+            if (is_free[v] && mesh_.vertices[v] != start[v]) {
+              mesh_.vertices[v] = start[v];
+              ++put_back;
+              changed = true;
+            }
+        }
+      }
+      if (std::getenv("LABELMESH_HEX_DEBUG"))
+        std::cerr << "  patch of " << pv.size() << " vertices, " << pc.size()
+                  << " cells: " << put_back << " vertices put back\n";
+      if (put_back == 0)
+        ++s.patches_kept;
+      else if (put_back < pv.size())
+        ++s.patches_reduced;
+      else
+        ++s.patches_reverted;
+    }
+  }
+
+  CubeMesh<dim>& mesh_;
+  const HexImprovementParameters& parameters_;
+  CubeTopology<dim> topology_;
+  VertexFeatures<dim> features_;
+  std::array<Point<dim>, 2 * dim> normals_;
+  std::vector<typename CubeMesh<dim>::Facet> facets_;
+  std::vector<std::uint32_t> keys_;
+  std::size_t n_keys_ = 0;
+  std::vector<std::uint32_t> facet_offsets_, vertex_facets_;
+  double length_ = 1;
+  double target_ = 0;
+};
+
+} // namespace
+
+template <int dim>
+OptimizationStatistics optimize_jacobians(CubeMesh<dim>& mesh,
+                                          const HexImprovementParameters& parameters) {
+  Optimizer<dim> optimizer(mesh, parameters);
+  return optimizer.run();
+}
+
+template OptimizationStatistics optimize_jacobians<2>(CubeMesh<2>&,
+                                                      const HexImprovementParameters&);
+template OptimizationStatistics optimize_jacobians<3>(CubeMesh<3>&,
+                                                      const HexImprovementParameters&);
+
+} // namespace labelmesh::hex

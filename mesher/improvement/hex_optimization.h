@@ -1,0 +1,38 @@
+// Jacobian optimization of quad / hex meshes with Ceres (seed paper, 5.2: "optimization
+// techniques" after pillowing and geometric flow).
+//
+// Each round takes the cells whose smallest scaled Jacobian is below the target and frees their
+// vertices (with grow_patches also those of the cells around them): interior vertices in all
+// directions, surface vertices (interfaces, label surface, box faces) in their tangent plane, curve
+// vertices along their curve, box face vertices within their face planes; corners stay. Ceres
+// (Levenberg-Marquardt, conjugate gradients on the normal equations) minimizes, over every cell
+// touching a free vertex and at its 2^dim corners and centre,
+//   (target - scaled Jacobian)_+^2 + condition_weight^2 (1 - 1/condition)^2
+//     + oddy_weight^2 (oddy / (1 + oddy))^2,
+// plus displacement_weight^2 |x - x_start|^2 / h^2 per free vertex (h the mean edge length), which
+// raises the worst scaled Jacobians first and improves condition number and Oddy metric around
+// them; each round's target lies target_step above the current worst cell. Then every cell of a
+// patch (free vertices joined through cells) that would be invalid, worse than before, or (if it
+// was above the target) below the target puts its free vertices back, repeatedly, so no corner
+// Jacobian becomes <= 0 and no patch's worst scaled Jacobian drops. Tangent planes and curve
+// directions are renewed every round.
+#pragma once
+
+#include "mesher/elements/cube_mesh.h"
+#include "mesher/improvement/hex_improvement_parameters.h"
+
+namespace labelmesh::hex {
+
+struct OptimizationStatistics {
+  unsigned int rounds = 0;
+  std::size_t free_vertices = 0;  // summed over rounds
+  std::size_t residual_cells = 0; // summed over rounds
+  // Patches that kept all of the solution, kept part of it, or put all their vertices back.
+  std::size_t patches_kept = 0, patches_reduced = 0, patches_reverted = 0;
+};
+
+template <int dim>
+OptimizationStatistics optimize_jacobians(CubeMesh<dim>& mesh,
+                                          const HexImprovementParameters& parameters);
+
+} // namespace labelmesh::hex

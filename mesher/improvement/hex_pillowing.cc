@@ -1,0 +1,469 @@
+#include "mesher/improvement/hex_pillowing.h"
+
+#include "mesher/elements/hex_conformity.h"
+#include "mesher/improvement/hex_topology.h"
+#include "mesher/quality/hex_quality.h"
+
+#include <algorithm>
+#include <numeric>
+#include <sstream>
+
+namespace labelmesh::hex {
+
+namespace {
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x)
+      x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void join(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b)
+      parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+template <int dim>
+constexpr bool face_has_slot(int f, int k) {
+  for (const int s : cube_faces<dim>()[f])
+    if (s == k)
+      return true;
+  return false;
+}
+
+// Which cell faces are material boundary: against another material, or on the label surface.
+template <int dim>
+std::vector<char> material_boundary_faces(const CubeMesh<dim>& mesh,
+                                          const CubeTopology<dim>& topology) {
+  constexpr int nf = 2 * dim;
+  std::vector<typename CubeMesh<dim>::Facet> surface;
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
+    if (mesh.boundary_ids[f] >= 2 * dim)
+      surface.push_back(canonical_facet(mesh.boundary_facets[f]));
+  std::sort(surface.begin(), surface.end());
+  std::vector<char> mb(mesh.n_cells() * nf, 0);
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    for (int f = 0; f < nf; ++f) {
+      const auto n = topology.across(c, f);
+      if (n != no_cell)
+        mb[c * nf + f] = mesh.materials[n] != mesh.materials[c];
+      else {
+        typename CubeMesh<dim>::Facet facet;
+        for (int v = 0; v < CubeMesh<dim>::vertices_per_facet; ++v)
+          facet[v] = mesh.cells[c][cube_faces<dim>()[f][v]];
+        mb[c * nf + f] = std::binary_search(surface.begin(), surface.end(), canonical_facet(facet));
+      }
+    }
+  return mb;
+}
+
+template <int dim>
+BoundaryDefects defects(const CubeMesh<dim>& mesh, const CubeTopology<dim>& topology,
+                        const std::vector<char>& mb, std::vector<char>* bad_cells) {
+  constexpr int nf = 2 * dim;
+  BoundaryDefects d;
+  if (bad_cells)
+    bad_cells->assign(mesh.n_cells(), 0);
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+    int count = 0;
+    bool adjacent = false;
+    for (int f = 0; f < nf; ++f)
+      if (mb[c * nf + f]) {
+        ++count;
+        for (int g = 0; g < f; ++g)
+          if (mb[c * nf + g] && g / 2 != f / 2)
+            adjacent = true;
+      }
+    bool doublet = false;
+    for (int f = 0; f < nf; ++f)
+      for (int g = 0; g < f; ++g) {
+        const auto n = topology.across(c, f);
+        if (n != no_cell && n == topology.across(c, g)) {
+          doublet = true;
+          if (c < n)
+            ++d.doublets;
+        }
+      }
+    d.cells_with_two_boundary_faces += count >= 2;
+    d.cells_with_two_adjacent_boundary_faces += adjacent;
+    if (bad_cells)
+      (*bad_cells)[c] = count >= 2 || doublet;
+  }
+  return d;
+}
+
+template <int dim>
+class Pillower {
+public:
+  static constexpr int nv = 1 << dim, nf = 2 * dim;
+  using Cell = typename CubeMesh<dim>::Cell;
+
+  Pillower(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters)
+      : mesh_(mesh), parameters_(parameters), topology_(mesh), box_mask_(box_face_masks(mesh)),
+        mb_(material_boundary_faces(mesh, topology_)) {
+    plane_normal_ = box_plane_normals(mesh);
+  }
+
+  PillowStatistics run() {
+    PillowStatistics s;
+    std::vector<char> bad;
+    s.before = defects(mesh_, topology_, mb_, &bad);
+    // Regions: face-connected cells of one material.
+    UnionFind regions(mesh_.n_cells());
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c)
+      for (int f = 0; f < nf; ++f) {
+        const auto n = topology_.across(c, f);
+        if (n != no_cell && mesh_.materials[n] == mesh_.materials[c])
+          regions.join(static_cast<std::uint32_t>(c), n);
+      }
+    region_.resize(mesh_.n_cells());
+    std::vector<char> is_root(mesh_.n_cells(), 0);
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
+      region_[c] = regions.find(static_cast<std::uint32_t>(c));
+      is_root[region_[c]] = 1;
+    }
+    s.regions = static_cast<std::size_t>(std::count(is_root.begin(), is_root.end(), 1));
+    pillowed_.assign(mesh_.n_cells(), 0); // per region root
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c)
+      if (bad[c])
+        pillowed_[region_[c]] = 1;
+    s.regions_needing = static_cast<std::size_t>(std::count(pillowed_.begin(), pillowed_.end(), 1));
+
+    const CubeMesh<dim> original = mesh_;
+    std::vector<char> failed_nonmanifold(mesh_.n_cells(), 0), failed_invalid(mesh_.n_cells(), 0);
+    for (;;) {
+      mesh_ = original;
+      std::vector<std::uint32_t> failed_regions;
+      const bool ok = attempt(failed_regions, failed_nonmanifold, failed_invalid);
+      if (ok)
+        break;
+      for (const auto r : failed_regions)
+        pillowed_[r] = 0;
+    }
+    s.regions_pillowed =
+        static_cast<std::size_t>(std::count(pillowed_.begin(), pillowed_.end(), 1));
+    s.regions_skipped_nonmanifold = static_cast<std::size_t>(
+        std::count(failed_nonmanifold.begin(), failed_nonmanifold.end(), 1));
+    s.regions_skipped_invalid =
+        static_cast<std::size_t>(std::count(failed_invalid.begin(), failed_invalid.end(), 1));
+    s.new_cells = mesh_.n_cells() - original.n_cells();
+    s.new_vertices = mesh_.n_vertices() - original.n_vertices();
+    rebuild_facets(mesh_, box_mask_);
+    const CubeTopology<dim> after(mesh_);
+    s.after = defects(mesh_, after, material_boundary_faces(mesh_, after), nullptr);
+    return s;
+  }
+
+private:
+  struct Copy {
+    std::uint32_t original;
+    Point<dim> direction; // full displacement at alpha = 1
+    double alpha;
+  };
+
+  bool attempt(std::vector<std::uint32_t>& failed_regions, std::vector<char>& failed_nonmanifold,
+               std::vector<char>& failed_invalid) {
+    const std::size_t n_cells = mesh_.n_cells();
+    std::vector<std::uint32_t> replacement(n_cells * nv);
+    for (std::size_t c = 0; c < n_cells; ++c)
+      for (int k = 0; k < nv; ++k)
+        replacement[c * nv + k] = mesh_.cells[c][k];
+    std::vector<Copy> copies;
+    const std::uint32_t first_copy = static_cast<std::uint32_t>(mesh_.n_vertices());
+
+    // Copies of the boundary vertices, per connected group of a pillowed region's cells.
+    std::vector<std::pair<std::uint32_t, int>> group; // (cell, slot)
+    for (std::size_t v = 0; v < mesh_.n_vertices(); ++v) {
+      group.clear();
+      for (auto it = topology_.cells_begin(v); it != topology_.cells_end(v); ++it)
+        if (pillowed_[region_[*it]])
+          for (int k = 0; k < nv; ++k)
+            if (mesh_.cells[*it][k] == v)
+              group.emplace_back(*it, k);
+      std::sort(group.begin(), group.end(), [&](const auto& a, const auto& b) {
+        return region_[a.first] < region_[b.first] ||
+               (region_[a.first] == region_[b.first] && a.first < b.first);
+      });
+      for (std::size_t i = 0; i < group.size();) {
+        std::size_t j = i;
+        while (j < group.size() && region_[group[j].first] == region_[group[i].first])
+          ++j;
+        make_copies(static_cast<std::uint32_t>(v), group, i, j, replacement, copies);
+        i = j;
+      }
+    }
+    if (copies.empty())
+      return true;
+
+    // New cells on the material boundary faces of pillowed regions; pillowed cells take copies.
+    std::vector<Cell> new_cells;
+    std::vector<Label> new_materials;
+    std::vector<std::uint32_t> new_region;
+    for (std::size_t c = 0; c < n_cells; ++c) {
+      if (!pillowed_[region_[c]])
+        continue;
+      for (int f = 0; f < nf; ++f) {
+        if (!mb_[c * nf + f])
+          continue;
+        const auto& face = cube_faces<dim>()[f];
+        Cell cell;
+        if constexpr (dim == 2) {
+          // (a, b) has the cell on its left: a b a' b' is right-handed.
+          cell = {mesh_.cells[c][face[0]], mesh_.cells[c][face[1]], replacement[c * nv + face[0]],
+                  replacement[c * nv + face[1]]};
+        } else {
+          // (a, b, c, d) is outward: the copies lie below, a' b' d' c' a b d c is right-handed.
+          const auto o = [&](int i) { return mesh_.cells[c][face[i]]; };
+          const auto r = [&](int i) { return replacement[c * nv + face[i]]; };
+          cell = {r(0), r(1), r(3), r(2), o(0), o(1), o(3), o(2)};
+        }
+        new_cells.push_back(cell);
+        new_materials.push_back(mesh_.materials[c]);
+        new_region.push_back(region_[c]);
+      }
+    }
+    for (std::size_t c = 0; c < n_cells; ++c)
+      for (int k = 0; k < nv; ++k)
+        mesh_.cells[c][k] = replacement[c * nv + k];
+    std::vector<std::uint32_t> cell_region(region_);
+    mesh_.cells.insert(mesh_.cells.end(), new_cells.begin(), new_cells.end());
+    mesh_.materials.insert(mesh_.materials.end(), new_materials.begin(), new_materials.end());
+    cell_region.insert(cell_region.end(), new_region.begin(), new_region.end());
+    mesh_.vertices.resize(first_copy + copies.size());
+
+    // The cells that contain copies, and which cells each copy is in.
+    std::vector<std::uint32_t> affected;
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c)
+      for (const auto v : mesh_.cells[c])
+        if (v >= first_copy) {
+          affected.push_back(static_cast<std::uint32_t>(c));
+          break;
+        }
+    // Halve the offsets of the copies of inverted cells until none is left.
+    std::vector<char> region_failed(n_cells, 0);
+    for (int round = 0;; ++round) {
+      for (std::size_t i = 0; i < copies.size(); ++i)
+        mesh_.vertices[first_copy + i] =
+            mesh_.vertices[copies[i].original] + copies[i].alpha * copies[i].direction;
+      std::vector<std::uint32_t> bad;
+      for (const auto c : affected)
+        if (!(cube_min_jacobian<dim>(cell_points(mesh_, c)) > 0))
+          bad.push_back(c);
+      if (bad.empty())
+        break;
+      if (round == 8) {
+        for (const auto c : bad)
+          if (!region_failed[cell_region[c]]) {
+            region_failed[cell_region[c]] = 1;
+            failed_invalid[cell_region[c]] = 1;
+            failed_regions.push_back(cell_region[c]);
+          }
+        break;
+      }
+      for (const auto c : bad)
+        for (const auto v : mesh_.cells[c])
+          if (v >= first_copy)
+            copies[v - first_copy].alpha *= 0.5;
+    }
+    // Conformity: a face may belong to at most two cells, in opposite directions.
+    struct Entry {
+      typename CubeMesh<dim>::Facet key;
+      std::uint32_t cell;
+      bool forward;
+      bool operator<(const Entry& o) const { return key < o.key; }
+    };
+    std::vector<Entry> entries;
+    entries.reserve(affected.size() * nf);
+    std::vector<char> is_affected(mesh_.n_cells(), 0);
+    for (const auto c : affected)
+      is_affected[c] = 1;
+    // Faces of affected cells can only be shared with affected cells or with their old neighbours,
+    // which keep the original vertices; checking the affected cells' faces among themselves and
+    // against all cells' faces is what matters: collect all.
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c)
+      for (int f = 0; f < nf; ++f) {
+        typename CubeMesh<dim>::Facet facet;
+        for (int v = 0; v < CubeMesh<dim>::vertices_per_facet; ++v)
+          facet[v] = mesh_.cells[c][cube_faces<dim>()[f][v]];
+        Entry e;
+        e.key = canonical_facet(facet, &e.forward);
+        e.cell = static_cast<std::uint32_t>(c);
+        entries.push_back(e);
+      }
+    std::sort(entries.begin(), entries.end());
+    for (std::size_t i = 0; i < entries.size();) {
+      std::size_t j = i + 1;
+      while (j < entries.size() && entries[j].key == entries[i].key)
+        ++j;
+      const bool broken = j - i > 2 || (j - i == 2 && entries[i].forward == entries[i + 1].forward);
+      if (broken)
+        for (std::size_t k = i; k < j; ++k) {
+          const auto r = cell_region[entries[k].cell];
+          if (pillowed_[r] && !region_failed[r]) {
+            region_failed[r] = 1;
+            failed_nonmanifold[r] = 1;
+            failed_regions.push_back(r);
+          }
+        }
+      i = j;
+    }
+    if (!failed_regions.empty())
+      return false;
+    for (std::size_t i = 0; i < copies.size(); ++i)
+      box_mask_.push_back(box_mask_[copies[i].original]);
+    return true;
+  }
+
+  // The copies of vertex v for the cells group[i, j) of one region around it.
+  void make_copies(std::uint32_t v, const std::vector<std::pair<std::uint32_t, int>>& group,
+                   std::size_t i, std::size_t j, std::vector<std::uint32_t>& replacement,
+                   std::vector<Copy>& copies) {
+    bool on_boundary = false;
+    for (std::size_t g = i; g < j && !on_boundary; ++g)
+      for (int f = 0; f < nf; ++f)
+        if (mb_[group[g].first * nf + f] && face_has_slot<dim>(f, group[g].second))
+          on_boundary = true;
+    if (!on_boundary)
+      return;
+    // Groups connected through faces containing v.
+    const std::size_t n = j - i;
+    UnionFind components(n);
+    for (std::size_t a = i; a < j; ++a)
+      for (int f = 0; f < nf; ++f) {
+        if (!face_has_slot<dim>(f, group[a].second))
+          continue;
+        const auto other = topology_.across(group[a].first, f);
+        for (std::size_t b = i; b < j; ++b)
+          if (group[b].first == other)
+            components.join(static_cast<std::uint32_t>(a - i), static_cast<std::uint32_t>(b - i));
+      }
+    const Point<dim>& x = mesh_.vertices[v];
+    for (std::size_t root = 0; root < n; ++root) {
+      if (components.find(static_cast<std::uint32_t>(root)) != root)
+        continue;
+      // The corner normals at v of the region's boundary faces in this group: a copy a' makes
+      // the new cells valid for small offsets iff (a' - v) . n < 0 for all of them.
+      Point<dim> centroid = Point<dim>::Zero();
+      std::vector<Point<dim>> corner_normals;
+      int count = 0;
+      for (std::size_t a = 0; a < n; ++a) {
+        if (components.find(static_cast<std::uint32_t>(a)) != root)
+          continue;
+        const auto c = group[i + a].first;
+        Point<dim> cc = Point<dim>::Zero();
+        for (const auto w : mesh_.cells[c])
+          cc += mesh_.vertices[w] / nv;
+        centroid += cc;
+        ++count;
+        for (int f = 0; f < nf; ++f) {
+          if (!mb_[c * nf + f] || !face_has_slot<dim>(f, group[i + a].second))
+            continue;
+          const auto& face = cube_faces<dim>()[f];
+          const int m = static_cast<int>(face.size());
+          int at = 0;
+          while (face[at] != group[i + a].second)
+            ++at;
+          Point<dim> normal;
+          if constexpr (dim == 2) {
+            // Outward normal of the segment, turned clockwise from its direction.
+            const Point<2> t =
+                mesh_.vertices[mesh_.cells[c][face[1]]] - mesh_.vertices[mesh_.cells[c][face[0]]];
+            normal = Point<2>(t[1], -t[0]);
+          } else {
+            const Point<3> next = mesh_.vertices[mesh_.cells[c][face[(at + 1) % m]]] - x;
+            const Point<3> prev = mesh_.vertices[mesh_.cells[c][face[(at + m - 1) % m]]] - x;
+            normal = next.cross(prev);
+          }
+          if (normal.norm() > 0)
+            corner_normals.push_back(normal.normalized());
+        }
+      }
+      if (corner_normals.empty())
+        continue;
+      centroid /= count;
+      const double length = (centroid - x).norm();
+      // Candidate directions, kept in the box planes; the one most inward for all faces wins.
+      std::vector<Point<dim>> candidates = {centroid - x};
+      Point<dim> sum = Point<dim>::Zero();
+      for (const auto& nn : corner_normals) {
+        sum -= nn;
+        candidates.push_back(-nn);
+      }
+      candidates.push_back(sum);
+      Point<dim> direction = Point<dim>::Zero();
+      double best = -2;
+      for (auto d : candidates) {
+        d = project_to_planes<dim>(d, box_mask_[v], plane_normal_);
+        if (!(d.norm() > 1e-12))
+          continue;
+        d.normalize();
+        double score = 2;
+        for (const auto& nn : corner_normals)
+          score = std::min(score, -nn.dot(d));
+        if (score > best) {
+          best = score;
+          direction = d;
+        }
+      }
+      direction *= length;
+      const std::uint32_t id = static_cast<std::uint32_t>(mesh_.n_vertices() + copies.size());
+      copies.push_back({v, direction, parameters_.pillow_offset});
+      for (std::size_t a = 0; a < n; ++a)
+        if (components.find(static_cast<std::uint32_t>(a)) == root)
+          replacement[group[i + a].first * nv + group[i + a].second] = id;
+    }
+  }
+
+  CubeMesh<dim>& mesh_;
+  const HexImprovementParameters& parameters_;
+  CubeTopology<dim> topology_;
+  std::vector<std::uint8_t> box_mask_;
+  std::vector<char> mb_;
+  std::array<Point<dim>, 2 * dim> plane_normal_;
+  std::vector<std::uint32_t> region_;
+  std::vector<char> pillowed_;
+};
+
+} // namespace
+
+template <int dim>
+BoundaryDefects count_boundary_defects(const CubeMesh<dim>& mesh) {
+  const CubeTopology<dim> topology(mesh);
+  return defects(mesh, topology, material_boundary_faces(mesh, topology), nullptr);
+}
+
+template <int dim>
+PillowStatistics pillow(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters) {
+  Pillower<dim> pillower(mesh, parameters);
+  return pillower.run();
+}
+
+std::string PillowStatistics::to_json() const {
+  std::ostringstream o;
+  const auto d = [&](const BoundaryDefects& b) {
+    std::ostringstream s;
+    s << "{\"cells_with_two_boundary_faces\": " << b.cells_with_two_boundary_faces
+      << ", \"cells_with_two_adjacent_boundary_faces\": "
+      << b.cells_with_two_adjacent_boundary_faces << ", \"doublets\": " << b.doublets << "}";
+    return s.str();
+  };
+  o << "{\"regions\": " << regions << ", \"regions_needing\": " << regions_needing
+    << ", \"regions_pillowed\": " << regions_pillowed
+    << ", \"regions_skipped_nonmanifold\": " << regions_skipped_nonmanifold
+    << ", \"regions_skipped_invalid\": " << regions_skipped_invalid
+    << ", \"new_cells\": " << new_cells << ", \"new_vertices\": " << new_vertices
+    << ", \"before\": " << d(before) << ", \"after\": " << d(after) << "}";
+  return o.str();
+}
+
+template BoundaryDefects count_boundary_defects<2>(const CubeMesh<2>&);
+template BoundaryDefects count_boundary_defects<3>(const CubeMesh<3>&);
+template PillowStatistics pillow<2>(CubeMesh<2>&, const HexImprovementParameters&);
+template PillowStatistics pillow<3>(CubeMesh<3>&, const HexImprovementParameters&);
+
+} // namespace labelmesh::hex

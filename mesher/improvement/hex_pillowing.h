@@ -1,0 +1,47 @@
+// Pillowing with automatic shrink sets (seed paper, 5.2, Fig. 12).
+//
+// Every material region (a face-connected set of cells of one material) is a shrink set; its
+// material boundary is the set of its cell faces against another material or against the
+// unmeshed label surface (box faces are not material boundary: the sheet ends on them). A region
+// that has a cell with two faces on its material boundary, or a doublet (two cells sharing two
+// faces), is pillowed: each of its boundary vertices gets a copy for every group of the region's
+// cells around it that are connected through faces containing it (so a region touching itself at
+// a vertex gets one copy per side), the region's cells take the copies, and every boundary face
+// becomes the base of a new cell whose other face is made of the copies. A boundary shared by two
+// pillowed regions thus gets two sheets, one shared with an unpillowed region one. Copies start a
+// fraction of the way towards the region's interior (staying in their box face planes) and are
+// moved back towards the boundary where a cell would be inverted.
+//
+// Where the copies cannot make a conforming mesh (a region touching itself along an edge whose
+// two ends are each one connected group: the four new cells at that edge would share one face) or
+// a valid one, that region is left as it is, and the statistics say so.
+#pragma once
+
+#include "mesher/elements/cube_mesh.h"
+#include "mesher/improvement/hex_improvement_parameters.h"
+
+#include <string>
+
+namespace labelmesh::hex {
+
+struct BoundaryDefects {
+  std::size_t cells_with_two_boundary_faces = 0; // on their own material's boundary
+  std::size_t cells_with_two_adjacent_boundary_faces = 0;
+  std::size_t doublets = 0; // pairs of cells sharing two or more faces
+};
+
+template <int dim>
+BoundaryDefects count_boundary_defects(const CubeMesh<dim>& mesh);
+
+struct PillowStatistics {
+  BoundaryDefects before, after;
+  std::size_t regions = 0, regions_needing = 0, regions_pillowed = 0;
+  std::size_t regions_skipped_nonmanifold = 0, regions_skipped_invalid = 0;
+  std::size_t new_cells = 0, new_vertices = 0;
+  std::string to_json() const;
+};
+
+template <int dim>
+PillowStatistics pillow(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters);
+
+} // namespace labelmesh::hex

@@ -1,0 +1,132 @@
+// Shape figures of quadrilaterals and hexahedra (seed paper, 5.2), as used by the validity repair,
+// the quality report, the improvement steps and the tests.
+//
+// A cell's trilinear (bilinear) map from the reference cube has the Jacobian matrix J(xi); at a
+// corner its columns are the cell's edge vectors from that corner along +xi_d, at the centre the
+// averages of the parallel edges (Verdict's "principal axes"). At each of the 2^dim corners and
+// the centre:
+//   jacobian         det J (deal.II checks exactly these corner values for distorted cells)
+//   scaled jacobian  det J / prod |J e_d|: 1 for a box, 0 flat, negative inverted (Verdict)
+//   condition        |J|_F |J^-1|_F / dim: 1 for a cube, grows with distortion (the seed's
+//                    (1/3)|J||J^-1|); for det J <= 0 it is reported as huge (1e30, as Verdict)
+//   oddy             (|J^T J|_F^2 - |J|_F^4 / dim) / det(J)^(4/dim): 0 for a cube (Oddy et al.)
+// The templates take any scalar type, so the optimizer can differentiate them automatically.
+#pragma once
+
+#include "mesher/elements/cube_mesh.h"
+#include "mesher/quality/quality_summary.h"
+
+#include <cmath>
+
+namespace labelmesh {
+
+inline constexpr double cube_metric_huge = 1e30;
+
+template <int dim, typename T>
+using CubePoints = std::array<Eigen::Matrix<T, dim, 1>, (1 << dim)>;
+
+// J at corner `at` (0 .. 2^dim - 1, lexicographic) or at the centre (at == 2^dim).
+template <int dim, typename T>
+Eigen::Matrix<T, dim, dim> cube_jacobian(const CubePoints<dim, T>& x, int at) {
+  Eigen::Matrix<T, dim, dim> j;
+  constexpr int n = 1 << dim;
+  for (int d = 0; d < dim; ++d) {
+    const int bit = 1 << d;
+    if (at < n)
+      j.col(d) = x[at | bit] - x[at & ~bit];
+    else {
+      Eigen::Matrix<T, dim, 1> sum = x[bit] - x[0];
+      for (int k = 1; k < n; ++k)
+        if (!(k & bit) && k != 0)
+          sum += x[k | bit] - x[k];
+      j.col(d) = sum * T(2.0 / n);
+    }
+  }
+  return j;
+}
+
+template <typename T, int dim>
+T determinant_of(const Eigen::Matrix<T, dim, dim>& j) {
+  if constexpr (dim == 2)
+    return j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
+  else
+    return j.col(0).dot(j.col(1).cross(j.col(2)));
+}
+
+// |adj J|_F^2 (|J^-1|_F = |adj J|_F / |det J|).
+template <typename T, int dim>
+T adjugate_norm2(const Eigen::Matrix<T, dim, dim>& j) {
+  if constexpr (dim == 2)
+    return j.squaredNorm();
+  else
+    return j.col(1).cross(j.col(2)).squaredNorm() + j.col(2).cross(j.col(0)).squaredNorm() +
+           j.col(0).cross(j.col(1)).squaredNorm();
+}
+
+template <typename T, int dim>
+T scaled_jacobian_of(const Eigen::Matrix<T, dim, dim>& j) {
+  using std::sqrt;
+  T lengths = T(1);
+  for (int d = 0; d < dim; ++d)
+    lengths *= sqrt(j.col(d).squaredNorm());
+  return determinant_of<T, dim>(j) / lengths;
+}
+
+// Inverse condition number dim det J / (|J| |adj J|): 1 for a cube, 0 flat, negative inverted;
+// smooth and bounded, which is what an optimizer wants.
+template <typename T, int dim>
+T inverse_condition_of(const Eigen::Matrix<T, dim, dim>& j) {
+  using std::sqrt;
+  return T(dim) * determinant_of<T, dim>(j) / sqrt(j.squaredNorm() * adjugate_norm2<T, dim>(j));
+}
+
+template <typename T, int dim>
+T oddy_of(const Eigen::Matrix<T, dim, dim>& j) {
+  using std::pow;
+  const T det = determinant_of<T, dim>(j);
+  const Eigen::Matrix<T, dim, dim> g = j.transpose() * j;
+  const T f2 = j.squaredNorm();
+  return (g.squaredNorm() - f2 * f2 / T(dim)) / pow(det, T(4.0 / dim));
+}
+
+struct CornerQuality {
+  double jacobian, scaled_jacobian, condition, oddy;
+};
+
+template <int dim>
+struct CubeQuality {
+  std::array<CornerQuality, (1 << dim) + 1> at; // the corners, then the centre
+  double volume;                                // area in 2D
+  double min_jacobian, min_scaled_jacobian, max_condition, max_oddy;
+};
+
+template <int dim>
+CubeQuality<dim> cube_quality(const CubePoints<dim, double>& x);
+
+// The cheap figures the repair and the optimizer steer by.
+template <int dim>
+double cube_min_jacobian(const CubePoints<dim, double>& x);
+template <int dim>
+double cube_min_scaled_jacobian(const CubePoints<dim, double>& x);
+
+// Exact measure of the trilinear (bilinear) cell (2^dim-point Gauss rule).
+template <int dim>
+double cube_measure(const CubePoints<dim, double>& x);
+
+template <int dim>
+CubePoints<dim, double> cell_points(const CubeMesh<dim>& mesh, std::size_t c) {
+  CubePoints<dim, double> x;
+  for (int k = 0; k < (1 << dim); ++k)
+    x[k] = mesh.vertices[mesh.cells[c][k]];
+  return x;
+}
+
+// Mesh-wide figures: volume (area), min_jacobian, scaled_jacobian (the cell's smallest), condition
+// and oddy (the cell's largest). n_inverted counts cells with a corner or centre Jacobian <= 0.
+template <int dim>
+QualitySummary summarize_quality(const CubeMesh<dim>& mesh);
+
+// SVG histograms of the scaled Jacobian and the condition number (counts on a log scale).
+void write_cube_histogram_svg(const QualitySummary& summary, const std::string& filename);
+
+} // namespace labelmesh

@@ -1,0 +1,356 @@
+// Quad and hex meshes in deal.II: accepted with check_for_distorted_cells = true on every phantom
+// and bundled map, material and boundary ids on every cell and boundary face; the written .msh
+// files read back by deal.II and by gmsh with identical cells and ids (the other formats are read
+// back in tests/unit/hex_output_test.cc); and the
+// meshes on p4est (parallel::distributed::Triangulation), refined with hanging nodes. The HexP4est
+// tests are collective: ctest also runs them on 2 MPI ranks.
+#include "mesher/dealii/to_dealii.h"
+#include "mesher/elements/hex_builder.h"
+#include "mesher/elements/hex_conformity.h"
+#include "mesher/output/write_mesh.h"
+#include "mesher/quality/hex_quality.h"
+#include "mesher/volume/phantoms.h"
+#include "mesher/volume/read_label_volume.h"
+
+#include <deal.II/base/mpi.h>
+#include <deal.II/distributed/tria.h>
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/grid/grid_in.h>
+#include <deal.II/grid/tria.h>
+#include <deal.II/grid/tria_accessor.h>
+#include <deal.II/grid/tria_iterator.h>
+#include <deal.II/lac/affine_constraints.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace labelmesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+public:
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "labelmesh-hex-XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr)
+      throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+private:
+  fs::path path_;
+};
+
+// A cell or face by its sorted vertex coordinates, independent of any numbering.
+using Key = std::vector<std::array<double, 3>>;
+
+template <int dim, typename List>
+Key key_of(const CubeMesh<dim>& mesh, const List& vertices) {
+  Key key;
+  for (const std::uint32_t v : vertices) {
+    std::array<double, 3> x{};
+    for (int d = 0; d < dim; ++d)
+      x[d] = mesh.vertices[v][d];
+    key.push_back(x);
+  }
+  std::sort(key.begin(), key.end());
+  return key;
+}
+
+template <typename Accessor>
+Key key_of(const Accessor& object) {
+  Key key;
+  for (unsigned int v = 0; v < object->n_vertices(); ++v) {
+    std::array<double, 3> x{};
+    for (unsigned int d = 0; d < Accessor::AccessorType::space_dimension; ++d)
+      x[d] = object->vertex(v)[d];
+    key.push_back(x);
+  }
+  std::sort(key.begin(), key.end());
+  return key;
+}
+
+// tria holds exactly mesh's cells (by vertex positions) with its materials, every boundary face
+// carries the id of the facet with the same vertices, and every corner Jacobian of deal.II's own
+// vertex order is positive.
+template <int dim>
+void expect_same_mesh(const CubeMesh<dim>& mesh, const dealii::Triangulation<dim>& tria) {
+  ASSERT_EQ(tria.n_active_cells(), mesh.n_cells());
+  std::map<Key, Label> material;
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    material[key_of(mesh, mesh.cells[c])] = mesh.materials[c];
+  std::map<Key, BoundaryId> boundary;
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
+    boundary[key_of(mesh, mesh.boundary_facets[f])] = mesh.boundary_ids[f];
+  std::size_t n_boundary_faces = 0, wrong_cells = 0, wrong_faces = 0, non_positive = 0;
+  for (const auto& cell : tria.active_cell_iterators()) {
+    const auto found = material.find(key_of(cell));
+    if (found == material.end() ||
+        cell->material_id() != static_cast<dealii::types::material_id>(found->second))
+      ++wrong_cells;
+    CubePoints<dim, double> x;
+    for (unsigned int v = 0; v < cell->n_vertices(); ++v)
+      for (int d = 0; d < dim; ++d)
+        x[v][d] = cell->vertex(v)[d];
+    non_positive += !(cube_min_jacobian<dim>(x) > 0);
+    for (const unsigned int f : cell->face_indices())
+      if (cell->face(f)->at_boundary()) {
+        ++n_boundary_faces;
+        const auto face = boundary.find(key_of(cell->face(f)));
+        if (face == boundary.end() || cell->face(f)->boundary_id() != face->second)
+          ++wrong_faces;
+      }
+  }
+  EXPECT_EQ(wrong_cells, 0u);
+  EXPECT_EQ(wrong_faces, 0u);
+  EXPECT_EQ(non_positive, 0u);
+  EXPECT_EQ(n_boundary_faces, mesh.boundary_facets.size());
+}
+
+template <int dim>
+void expect_accepted(const CubeMesh<dim>& mesh) {
+  ASSERT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
+  dealii::Triangulation<dim> tria(dealii::Triangulation<dim>::none,
+                                  /*check_for_distorted_cells=*/true);
+  ASSERT_NO_THROW(to_dealii(mesh, tria));
+  expect_same_mesh(mesh, tria);
+  double total = 0;
+  for (const auto& cell : tria.active_cell_iterators())
+    total += cell->measure();
+  EXPECT_NEAR(total, compute_statistics(mesh).total_volume, 1e-9 * std::abs(total));
+  // The round trip gives the same cells.
+  const auto back = cube_mesh_from_dealii(tria);
+  EXPECT_EQ(back.n_cells(), mesh.n_cells());
+  EXPECT_EQ(back.boundary_facets.size(), mesh.boundary_facets.size());
+  const auto report = check_conformity(back); // without interfaces: those are not listed
+  EXPECT_EQ(report.non_positive_cells + report.open_facets + report.over_shared_facets +
+                report.misoriented_boundary_facets + report.unmatched_boundary_facets,
+            0u)
+      << report.summary();
+}
+
+MeshingParameters with_background() {
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  return parameters;
+}
+
+TEST(HexDealII, PhantomsAreAcceptedWithDistortionCheck) {
+  expect_accepted(mesh_hexahedra(phantoms::nested_spheres<3>(24), {}));
+  expect_accepted(mesh_hexahedra(phantoms::nested_spheres<3>(24), with_background()));
+  expect_accepted(mesh_hexahedra(phantoms::four_materials_along_line(24), with_background()));
+  expect_accepted(mesh_hexahedra(phantoms::voronoi_polycrystal(24, 10, 3), {}));
+  expect_accepted(mesh_hexahedra(phantoms::thin_sheets(24), {}));
+  expect_accepted(mesh_hexahedra(phantoms::islands(24, 5), {}));
+  expect_accepted(mesh_hexahedra(phantoms::touching_box(24), {}));
+  expect_accepted(mesh_hexahedra(phantoms::random_noise<3>(12, 4, 1), with_background()));
+  auto mirrored = phantoms::nested_spheres<3>(16);
+  mirrored.direction(0, 0) = -1;
+  expect_accepted(mesh_hexahedra(mirrored, {}));
+}
+
+TEST(HexDealII, QuadPhantomsAreAcceptedWithDistortionCheck) {
+  expect_accepted(mesh_quadrilaterals(phantoms::nested_spheres<2>(48), {}));
+  expect_accepted(mesh_quadrilaterals(phantoms::four_materials_at_point(32), with_background()));
+  expect_accepted(mesh_quadrilaterals(phantoms::random_noise<2>(24, 5, 2), with_background()));
+}
+
+TEST(HexDealII, RealMapsAtFourVoxels) {
+  for (const char* file : {"brodmann/brodmann.nii.gz", "mni152_pveseg/mni152_pveseg.nii.gz",
+                           "frogtissue/frogtissue.mhd"}) {
+    SCOPED_TRACE(file);
+    const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + file);
+    MeshingParameters parameters;
+    parameters.threads = 2;
+    parameters.size = 4 * std::cbrt(volume.spacing[0] * volume.spacing[1] * volume.spacing[2]);
+    expect_accepted(mesh_hexahedra(volume, parameters));
+  }
+}
+
+template <int dim>
+void check_readback(const CubeMesh<dim>& mesh) {
+  TempDir dir;
+  write_mesh(mesh, dir.file("mesh.msh"));
+  {
+    SCOPED_TRACE("msh through deal.II");
+    dealii::Triangulation<dim> tria(dealii::Triangulation<dim>::none, true);
+    dealii::GridIn<dim> in(tria);
+    std::ifstream file(dir.file("mesh.msh"));
+    in.read_msh(file);
+    expect_same_mesh(mesh, tria);
+  }
+  if (std::system("command -v gmsh > /dev/null 2>&1") == 0) {
+    SCOPED_TRACE("msh through gmsh");
+    // gmsh re-saves it (only the elements of physical groups, i.e. label and id > 0) as MSH 2.2,
+    // which deal.II reads back: the same cells and ids.
+    const std::string command = "timeout 300 gmsh -nopopup " + dir.file("mesh.msh") +
+                                " -save -format msh22 -o " + dir.file("gmsh.msh") + " > " +
+                                dir.file("gmsh.log") + " 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    std::ifstream file(dir.file("gmsh.msh"));
+    std::string line;
+    std::map<int, std::multiset<int>> tags; // element type -> physical tags
+    while (std::getline(file, line) && line != "$Elements") {
+    }
+    std::size_t n = 0;
+    file >> n;
+    std::getline(file, line);
+    for (std::size_t e = 0; e < n && std::getline(file, line); ++e) {
+      std::istringstream fields(line);
+      int tag, type, n_tags, physical = -1;
+      fields >> tag >> type >> n_tags >> physical;
+      tags[type].insert(physical);
+    }
+    std::multiset<int> cells, facets;
+    for (const Label l : mesh.materials)
+      if (l > 0)
+        cells.insert(l);
+    for (const BoundaryId id : mesh.boundary_ids)
+      if (id > 0)
+        facets.insert(static_cast<int>(id));
+    EXPECT_EQ(tags[dim == 3 ? 5 : 3], cells);
+    EXPECT_EQ(tags[dim == 3 ? 3 : 1], facets);
+  }
+}
+
+TEST(HexDealII, WrittenFilesReadBack) {
+  check_readback(mesh_hexahedra(phantoms::four_materials_along_line(12), with_background()));
+  check_readback(mesh_hexahedra(phantoms::nested_spheres<3>(16), {}));
+  check_readback(mesh_quadrilaterals(phantoms::four_materials_at_point(16), with_background()));
+}
+
+TEST(HexDealII, RejectsInvertedCells) {
+  auto mesh = mesh_hexahedra(phantoms::nested_spheres<3>(12), {});
+  std::swap(mesh.cells[3][0], mesh.cells[3][1]);
+  dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
+  EXPECT_THROW(to_dealii(mesh, tria), Error);
+}
+
+// Collective: every rank builds the same mesh and hands all of it to p4est.
+template <int dim>
+void check_p4est(const CubeMesh<dim>& mesh) {
+  const MPI_Comm comm = MPI_COMM_WORLD;
+  dealii::parallel::distributed::Triangulation<dim> tria(comm);
+  ASSERT_NO_THROW(to_dealii(mesh, tria));
+  EXPECT_EQ(tria.n_global_active_cells(), mesh.n_cells());
+  const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+  if (n_ranks > 1) {
+    EXPECT_LT(tria.n_locally_owned_active_cells(), mesh.n_cells());
+  }
+  // Refine the cells left of the median cell centre: hanging nodes between them and the rest.
+  std::vector<double> xs;
+  for (const auto& cell : mesh.cells) {
+    double x = 0;
+    for (const auto v : cell)
+      x += mesh.vertices[v][0] / cell.size();
+    xs.push_back(x);
+  }
+  std::nth_element(xs.begin(), xs.begin() + xs.size() / 2, xs.end());
+  const double median = xs[xs.size() / 2];
+  for (const auto& cell : tria.active_cell_iterators())
+    if (cell->is_locally_owned() && cell->center()[0] < median)
+      cell->set_refine_flag();
+  unsigned long n_refined = 0;
+  for (const auto& cell : tria.active_cell_iterators())
+    n_refined += cell->is_locally_owned() && cell->refine_flag_set();
+  n_refined = dealii::Utilities::MPI::sum(n_refined, comm);
+  tria.execute_coarsening_and_refinement();
+  EXPECT_GT(tria.n_global_active_cells(), mesh.n_cells());
+  const bool hanging =
+      dealii::Utilities::MPI::max(static_cast<int>(tria.has_hanging_nodes()), comm) > 0;
+  EXPECT_TRUE(hanging);
+  // Children keep their parents' material and a positive measure; a Q1 space gets hanging node
+  // constraints.
+  double volume = 0;
+  for (const auto& cell : tria.active_cell_iterators())
+    if (cell->is_locally_owned()) {
+      EXPECT_GT(cell->measure(), 0);
+      volume += cell->measure();
+    }
+  volume = dealii::Utilities::MPI::sum(volume, comm);
+  EXPECT_NEAR(volume, compute_statistics(mesh).total_volume,
+              1e-9 * compute_statistics(mesh).total_volume);
+  dealii::DoFHandler<dim> dofs(tria);
+  dofs.distribute_dofs(dealii::FE_Q<dim>(1));
+  dealii::IndexSet relevant;
+  dealii::DoFTools::extract_locally_relevant_dofs(dofs, relevant);
+  dealii::AffineConstraints<double> constraints(relevant);
+  dealii::DoFTools::make_hanging_node_constraints(dofs, constraints);
+  constraints.close();
+  const auto n_constraints =
+      dealii::Utilities::MPI::sum(static_cast<unsigned long>(constraints.n_constraints()), comm);
+  EXPECT_GT(n_constraints, 0u) << n_refined << " of " << mesh.n_cells() << " cells refined";
+}
+
+TEST(HexP4est, PhantomsOnDistributedTriangulation) {
+  {
+    SCOPED_TRACE("nested spheres");
+    check_p4est(mesh_hexahedra(phantoms::nested_spheres<3>(24), {}));
+  }
+  {
+    SCOPED_TRACE("voronoi");
+    check_p4est(mesh_hexahedra(phantoms::voronoi_polycrystal(24, 8, 2), {}));
+  }
+  {
+    SCOPED_TRACE("four materials");
+    check_p4est(mesh_hexahedra(phantoms::four_materials_along_line(16), with_background()));
+  }
+  // Pinches (cells touching only at a vertex or an edge) everywhere:
+  {
+    SCOPED_TRACE("thin sheets");
+    check_p4est(mesh_hexahedra(phantoms::thin_sheets(24), {}));
+  }
+  {
+    SCOPED_TRACE("islands");
+    check_p4est(mesh_hexahedra(phantoms::islands(24, 5), {}));
+  }
+  {
+    SCOPED_TRACE("touching box");
+    check_p4est(mesh_hexahedra(phantoms::touching_box(24), {}));
+  }
+  {
+    SCOPED_TRACE("random noise");
+    check_p4est(mesh_hexahedra(phantoms::random_noise<3>(12, 4, 1), {}));
+  }
+  {
+    SCOPED_TRACE("random noise 2D");
+    check_p4est(mesh_quadrilaterals(phantoms::random_noise<2>(24, 4, 3), {}));
+  }
+  {
+    SCOPED_TRACE("quadrants 2D");
+    check_p4est(mesh_quadrilaterals(phantoms::four_materials_at_point(32), with_background()));
+  }
+  {
+    SCOPED_TRACE("discs 2D");
+    check_p4est(mesh_quadrilaterals(phantoms::nested_spheres<2>(40), {}));
+  }
+}
+
+TEST(HexP4est, RealMapsOnDistributedTriangulation) {
+  for (const char* file : {"brodmann/brodmann.nii.gz", "mni152_pveseg/mni152_pveseg.nii.gz",
+                           "frogtissue/frogtissue.mhd"}) {
+    SCOPED_TRACE(file);
+    const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + file);
+    MeshingParameters parameters;
+    parameters.threads = 1;
+    parameters.size = 4 * std::cbrt(volume.spacing[0] * volume.spacing[1] * volume.spacing[2]);
+    check_p4est(mesh_hexahedra(volume, parameters));
+  }
+}
+
+} // namespace
+} // namespace labelmesh
