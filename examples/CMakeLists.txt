@@ -1,1 +1,13 @@
-# examples: see issue 5
+# Tutorial programs (deal.II step-NN style): each reads parameters/<name>.prm by default (or the
+# .prm file given as its argument) and writes VTU/PVTU output into the working directory.
+#   poisson      the Brodmann atlas, -div(k grad u) = f with k per Brodmann area
+#   elasticity   the frog tissue map, a heterogeneous block under load, von Mises stress
+#   convergence  nested spheres from soft and binary images: labelmesh vs. voxel staircase
+foreach(example poisson elasticity convergence)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cc)
+    add_executable(${example} ${example}.cc)
+    target_link_libraries(${example} labelmesh_fem labelmesh_dealii labelmesh_io labelmesh_core)
+    target_compile_definitions(${example} PRIVATE LABELMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    deal_ii_setup_target(${example})
+  endif()
+endforeach()

@@ -8,9 +8,14 @@
 // to be resolved to O(h^2). A binary label map cannot do that: it says on which side of the
 // interface each voxel centre lies, so any mesh of it places the interface to O(h) only, and the
 // L2 error is capped near O(h). A soft segmentation (per-voxel volume fractions, as partial
-// volume estimates or probabilistic segmentations give) carries sub-voxel information; labelmesh
-// puts the interface where the two leading fractions cross, and the question is whether that is
-// good enough for optimal rates.
+// volume estimates or probabilistic segmentations give) carries sub-voxel information. labelmesh
+// reads it the way volume-of-fluid codes do (PLIC, mesher/hermite/fraction_plane.h): in a voxel
+// with a partial fraction the interface is the plane, normal to the fraction gradient, that cuts
+// off exactly that fraction, and the mesh interface crosses each voxel-centre edge where those
+// planes do. That is exact for planes and second order for curved interfaces; the plain linear
+// interpolation of fractions between voxel centres is not (it is off by up to a tenth of a voxel
+// even for a flat interface, and its H1 error drifts towards O(h^1/2)). The question is whether
+// it is good enough for optimal rates.
 //
 // The benchmark
 // -------------
@@ -36,8 +41,13 @@
 // For each resolution n^3 (h = 1/n) and each form of the image (soft fractions, binary labels):
 //  * labelmesh tetrahedra (MeshingParameters defaults) with P1 and P2 (FE_SimplexP, MappingFE,
 //    QGaussSimplex), and
+//  * labelmesh hexahedra (one per grid point, pillowed, smoothed and Jacobian-optimized) with Q1
+//    and Q2 (FE_Q, QGauss), and
 //  * the voxel "staircase" mesh of the same image, one hexahedron per voxel of labels 1 and 2
-//    (fem/mesh.h: voxel_hex_mesh), with Q1 and Q2 (FE_Q, QGauss): what voxel-based FE codes do.
+//    (fem/mesh.h: voxel_hex_mesh), with Q1 and Q2: what voxel-based FE codes do.
+// For reference, measured on this machine on exactly this problem from the binary maps (issue 5):
+// CGAL Mesh_3 tetrahedra (P1, 2-voxel cells) reach L2 rates between 1.0 and 1.9, scattered by
+// where voxel centres fall, and H1 rates of 0.5 - 0.9; the staircase about 1.0 and 0.5.
 // Each series is printed as a deal.II ConvergenceTable; the rate columns are log2 of the error
 // ratio between successive rows (h halves from row to row). Since the methods spend very
 // different numbers of unknowns at one h, a last table interpolates every series (log-log) at
@@ -47,7 +57,7 @@
 // Running it
 // ----------
 //   build/examples/convergence [parameters/convergence.prm]      (about a minute, 16^3 to 64^3)
-//   build/examples/convergence parameters/convergence_full.prm   (16^3 to 128^3, several minutes)
+//   build/examples/convergence parameters/convergence_full.prm   (16^3 to 128^3, about 15 min)
 //   mpirun -np 2 build/examples/convergence                      (same numbers, two ranks)
 // It writes convergence.vtu (or .pvtu) with the finest soft-segmentation P1 solution, its per-cell
 // L2 and H1 errors and the Kelly indicators: colour by h1_error in ParaView to see where the
@@ -133,6 +143,12 @@ int main(int argc, char** argv) {
     prm.declare_entry("Degrees", "1, 2", dealii::Patterns::Anything(), "Element degrees");
     prm.declare_entry("Maximum resolution for degree 2", "32", dealii::Patterns::Integer(1),
                       "Skip degree 2 above this resolution (its cost grows 8x per level)");
+    prm.declare_entry("Labelmesh hexahedra", "true", dealii::Patterns::Bool(),
+                      "Also solve with Q elements on labelmesh's hexahedral meshes");
+    prm.declare_entry("Maximum resolution for labelmesh hexahedra", "32",
+                      dealii::Patterns::Integer(1),
+                      "Skip labelmesh hexahedra above this resolution (their pillowing and "
+                      "Jacobian optimization take most of the study's time)");
     prm.declare_entry("Staircase", "true", dealii::Patterns::Bool(),
                       "Also solve on the voxel staircase hex mesh of each image");
     prm.declare_entry("Improve labelmesh meshes", "false", dealii::Patterns::Bool(),
@@ -141,7 +157,8 @@ int main(int argc, char** argv) {
                       "Base name of the VTU output (empty: none)");
     prm.leave_subsection();
     SolverSettings::declare_parameters(prm);
-    parse_parameter_file(prm, argc > 1 ? argv[1] : LABELMESH_SOURCE_DIR "/parameters/convergence.prm");
+    parse_parameter_file(prm,
+                         argc > 1 ? argv[1] : LABELMESH_SOURCE_DIR "/parameters/convergence.prm");
 
     prm.enter_subsection("Convergence");
     std::vector<unsigned int> resolutions;
@@ -158,6 +175,8 @@ int main(int argc, char** argv) {
       degrees.push_back(unsigned(std::stoul(s)));
     const unsigned int max_n_degree2 = prm.get_integer("Maximum resolution for degree 2");
     const bool staircase = prm.get_bool("Staircase");
+    const bool labelmesh_hexes = prm.get_bool("Labelmesh hexahedra");
+    const unsigned int max_n_hexes = prm.get_integer("Maximum resolution for labelmesh hexahedra");
     const std::string output = prm.get("Output");
     const bool improve = prm.get_bool("Improve labelmesh meshes");
     prm.leave_subsection();
@@ -168,10 +187,14 @@ int main(int argc, char** argv) {
     std::map<Series, std::vector<Row>> table;
     dealii::Timer total;
     for (const ImageForm form : forms)
-      for (const MeshKind kind : {MeshKind::labelmesh, MeshKind::staircase}) {
-        if (kind == MeshKind::staircase && !staircase)
+      for (const MeshKind kind :
+           {MeshKind::labelmesh, MeshKind::labelmesh_hex, MeshKind::staircase}) {
+        if ((kind == MeshKind::staircase && !staircase) ||
+            (kind == MeshKind::labelmesh_hex && !labelmesh_hexes))
           continue;
         for (const unsigned int n : resolutions) {
+          if (kind == MeshKind::labelmesh_hex && n > max_n_hexes)
+            continue;
           dealii::Timer timer;
           const auto tria = nested_spheres_triangulation(n, form, kind, comm, {}, improve);
           const double mesh_seconds = timer.wall_time();
@@ -189,11 +212,11 @@ int main(int argc, char** argv) {
                   solve_nested_spheres(*tria, problem, degree, solver, write ? output : "");
               table[{form, kind, degree, ratio}].push_back({n, r});
               if (root)
-                std::cout << std::setw(6) << to_string(form) << " " << std::setw(9)
+                std::cout << std::setw(6) << to_string(form) << " " << std::setw(13)
                           << to_string(kind) << " n=" << std::setw(3) << n << " degree " << degree
-                          << " k2/k1=" << std::setw(4) << ratio << ": " << std::setw(8)
-                          << r.n_dofs << " DoFs, L2 " << std::scientific << std::setprecision(3)
-                          << r.l2 << ", H1 " << r.h1 << std::defaultfloat << "  (mesh "
+                          << " k2/k1=" << std::setw(4) << ratio << ": " << std::setw(8) << r.n_dofs
+                          << " DoFs, L2 " << std::scientific << std::setprecision(3) << r.l2
+                          << ", H1 " << r.h1 << std::defaultfloat << "  (mesh "
                           << std::setprecision(2) << mesh_seconds << " s, solve "
                           << r.solve.iterations << " its, " << r.seconds << " s)"
                           << std::setprecision(6) << std::endl;
@@ -213,7 +236,7 @@ int main(int argc, char** argv) {
           t.add_value("DoFs", row.result.n_dofs);
           t.add_value("L2", row.result.l2);
           t.add_value("H1", row.result.h1);
-          if (series.mesh == MeshKind::labelmesh) {
+          if (series.mesh != MeshKind::staircase) {
             t.add_value("L2@iface", row.result.l2_share_interface);
             t.add_value("H1@iface", row.result.h1_share_interface);
           }
@@ -225,7 +248,7 @@ int main(int argc, char** argv) {
         t.set_precision("H1", 3);
         t.evaluate_convergence_rates("L2", dealii::ConvergenceTable::reduction_rate_log2);
         t.evaluate_convergence_rates("H1", dealii::ConvergenceTable::reduction_rate_log2);
-        if (series.mesh == MeshKind::labelmesh) {
+        if (series.mesh != MeshKind::staircase) {
           t.set_precision("L2@iface", 2);
           t.set_precision("H1@iface", 2);
         }
@@ -233,7 +256,9 @@ int main(int argc, char** argv) {
         t.write_text(std::cout, dealii::TableHandler::org_mode_table);
       }
       std::cout << "\n(L2@iface, H1@iface: share of the squared error in the cells touching the "
-                   "core/shell interface)\n";
+                   "core/shell interface)\n"
+                << "Reference, binary images (measured for issue 5): CGAL Mesh_3 P1 L2 rates "
+                   "1.0 - 1.9, H1 0.5 - 0.9; staircase Q1 about 1.0 and 0.5.\n";
 
       // Errors at equal numbers of DoFs.
       for (const ImageForm form : forms)

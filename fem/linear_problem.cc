@@ -289,9 +289,9 @@ std::string LinearProblem<dim>::write_output(DataOut<dim>& data_out,
   output_cell_data_.push_back(std::move(material));
   output_cell_data_.push_back(std::move(subdomain));
 
-  // Quadratic hexes are drawn with 2 subdivisions per cell; simplices are written as one patch
-  // per cell (their vertex values), which is exact for P1.
-  data_out.build_patches(*mapping_, simplex_ ? 1 : degree_);
+  // Degree 2: hexes are drawn with 2 subdivisions per cell, tetrahedra as VTK quadratic
+  // tetrahedra (10 nodes), so ParaView sees the whole P2/Q2 field.
+  data_out.build_patches(*mapping_, degree_);
 
   const std::string piece =
       n_ranks == 1 ? basename + ".vtu" : basename + "." + Utilities::int_to_string(rank) + ".vtu";

@@ -3,7 +3,9 @@
 #include "fem/mesh.h"
 #include "fem/poisson.h"
 #include "mesher/dealii/to_dealii.h"
+#include "mesher/elements/hex_builder.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/hex_improvement.h"
 #include "mesher/improvement/tet_improvement.h"
 #include "mesher/volume/phantoms.h"
 
@@ -38,10 +40,19 @@ PiecewiseSolution<3> NestedSpheres::exact() const {
   return s;
 }
 
-std::string to_string(const ImageForm form) { return form == ImageForm::soft ? "soft" : "binary"; }
+std::string to_string(const ImageForm form) {
+  return form == ImageForm::soft ? "soft" : "binary";
+}
 
 std::string to_string(const MeshKind kind) {
-  return kind == MeshKind::labelmesh ? "labelmesh" : "staircase";
+  switch (kind) {
+  case MeshKind::labelmesh:
+    return "labelmesh";
+  case MeshKind::labelmesh_hex:
+    return "labelmesh-hex";
+  default:
+    return "staircase";
+  }
 }
 
 std::unique_ptr<dealii::Triangulation<3>>
@@ -49,8 +60,8 @@ nested_spheres_triangulation(const unsigned int n, const ImageForm form, const M
                              const MPI_Comm comm, const NestedSpheres& geometry,
                              const bool improve) {
   return make_triangulation<3>(comm, [&](dealii::Triangulation<3>& tria) {
-    const LabelVolume<3> volume = phantoms::nested_spheres<3>(
-        n, geometry.r_core, geometry.r_shell, form == ImageForm::soft);
+    const LabelVolume<3> volume =
+        phantoms::nested_spheres<3>(n, geometry.r_core, geometry.r_shell, form == ImageForm::soft);
     if (kind == MeshKind::labelmesh) {
       MeshingParameters parameters; // the defaults: labels 1 and 2, fractions used as given
       parameters.threads = std::max(1u, std::thread::hardware_concurrency());
@@ -62,14 +73,22 @@ nested_spheres_triangulation(const unsigned int n, const ImageForm form, const M
         improve_tet_mesh(mesh, improvement);
       }
       to_dealii(mesh, tria);
+    } else if (kind == MeshKind::labelmesh_hex) {
+      MeshingParameters parameters;
+      parameters.threads = std::max(1u, std::thread::hardware_concurrency());
+      HexMesh mesh = mesh_hexahedra(volume, parameters);
+      hex::HexImprovementParameters improvement;
+      improvement.threads = parameters.threads;
+      hex::improve_cubes(mesh, improvement);
+      to_dealii(mesh, tria);
     } else
       voxel_hex_mesh<3>(volume, {1, 2}, tria);
   });
 }
 
-SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria, const NestedSpheres& problem,
-                                  const unsigned int degree, const SolverSettings& solver,
-                                  const std::string& output) {
+SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria,
+                                  const NestedSpheres& problem, const unsigned int degree,
+                                  const SolverSettings& solver, const std::string& output) {
   dealii::Timer timer;
   PoissonSettings<3> settings;
   settings.degree = degree;
@@ -134,9 +153,11 @@ SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria, const Ne
     }
   const MPI_Comm comm = tria.get_communicator();
   result.l2_share_interface = dealii::Utilities::MPI::sum(l2_interface, comm) / (e.l2 * e.l2);
-  result.h1_share_interface = dealii::Utilities::MPI::sum(h1_interface, comm) / (e.h1_seminorm * e.h1_seminorm);
+  result.h1_share_interface =
+      dealii::Utilities::MPI::sum(h1_interface, comm) / (e.h1_seminorm * e.h1_seminorm);
   result.l2_share_boundary = dealii::Utilities::MPI::sum(l2_boundary, comm) / (e.l2 * e.l2);
-  result.h1_share_boundary = dealii::Utilities::MPI::sum(h1_boundary, comm) / (e.h1_seminorm * e.h1_seminorm);
+  result.h1_share_boundary =
+      dealii::Utilities::MPI::sum(h1_boundary, comm) / (e.h1_seminorm * e.h1_seminorm);
   result.seconds = timer.wall_time();
   if (!output.empty()) {
     dealii::Vector<float> l2(e.l2_squared_per_cell), h1(e.h1_squared_per_cell);
@@ -144,7 +165,8 @@ SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria, const Ne
       x = std::sqrt(x);
     for (auto& x : h1)
       x = std::sqrt(x);
-    poisson.write_vtu(output, {{"l2_error", l2}, {"h1_error", h1}, {"kelly", poisson.kelly_indicators()}});
+    poisson.write_vtu(output,
+                      {{"l2_error", l2}, {"h1_error", h1}, {"kelly", poisson.kelly_indicators()}});
   }
   return result;
 }

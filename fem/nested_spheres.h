@@ -40,8 +40,9 @@ struct NestedSpheres {
 
 enum class ImageForm { soft, binary };
 enum class MeshKind {
-  labelmesh, // tetrahedra from mesh_tetrahedra with default MeshingParameters
-  staircase  // one hexahedron per voxel of labels 1 and 2 (voxel_hex_mesh)
+  labelmesh,     // tetrahedra from mesh_tetrahedra with default MeshingParameters
+  labelmesh_hex, // hexahedra from mesh_hexahedra, pillowed and optimized (hex::improve_cubes)
+  staircase      // one hexahedron per voxel of labels 1 and 2 (voxel_hex_mesh)
 };
 
 std::string to_string(ImageForm form);
@@ -49,7 +50,9 @@ std::string to_string(MeshKind kind);
 
 // The triangulation of the n^3 nested-spheres image in the given form, meshed by labelmesh or as
 // a staircase, on the ranks of comm (fem/mesh.h: make_triangulation). improve runs labelmesh's
-// tet improvement stage on the labelmesh mesh (not part of the benchmark's default).
+// tet improvement stage on the labelmesh tetrahedra (not part of the benchmark's default);
+// labelmesh hexahedra always get the hex improvement (pillowing, flow, Jacobian optimization)
+// that makes them FE-quality.
 std::unique_ptr<dealii::Triangulation<3>>
 nested_spheres_triangulation(unsigned int n, ImageForm form, MeshKind kind, const MPI_Comm comm,
                              const NestedSpheres& geometry = {}, bool improve = false);
@@ -69,8 +72,8 @@ struct SphereResult {
 // Solves the nested-spheres problem on tria (from nested_spheres_triangulation) with the given
 // degree and solver, and measures the errors against the exact solution. With an output name,
 // also writes the solution with the per-cell errors and Kelly indicators (VTU/PVTU).
-SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria, const NestedSpheres& problem,
-                                  unsigned int degree, const SolverSettings& solver,
-                                  const std::string& output = "");
+SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria,
+                                  const NestedSpheres& problem, unsigned int degree,
+                                  const SolverSettings& solver, const std::string& output = "");
 
 } // namespace labelmesh::fem

@@ -100,6 +100,19 @@ public:
     }
   }
 
+  // Unsmoothed f_AB at a voxel centre.
+  double raw_value(const GridIndex& voxel, Label a, Label b) const {
+    return raw_difference(volume_.linear_index(voxel), a, b);
+  }
+
+  // Share of material A in the voxel's A and B fractions (soft segmentations only): the
+  // two-material volume fraction that fixes the A|B interface plane in the voxel.
+  double pair_fraction(const GridIndex& voxel, Label a, Label b) const {
+    const std::size_t p = volume_.linear_index(voxel);
+    const double ca = channel(p, a), cb = channel(p, b);
+    return ca + cb > 0 ? ca / (ca + cb) : 0.5;
+  }
+
 private:
   double raw_difference(std::size_t p, Label a, Label b) const {
     if (!volume_.has_fractions()) {

@@ -72,6 +72,13 @@ double peak_rss_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.; // ru_maxrss is in KiB on Linux
 }
 
+double cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_utime.tv_sec) + double(usage.ru_stime.tv_sec) +
+         1e-6 * (double(usage.ru_utime.tv_usec) + double(usage.ru_stime.tv_usec));
+}
+
 class Clock {
 public:
   double lap() {
@@ -205,9 +212,14 @@ int main(int argc, char* argv[]) {
   Clock clock;
   std::vector<std::pair<std::string, double>> seconds;
   std::vector<std::pair<std::string, double>> peaks;
+  std::vector<double> cpu;
+  double cpu_last = cpu_seconds();
   const auto phase = [&](const char* name) {
     seconds.emplace_back(name, clock.lap());
     peaks.emplace_back(name, peak_rss_mib());
+    const double now = cpu_seconds();
+    cpu.push_back(now - cpu_last);
+    cpu_last = now;
     std::cerr << "cgal_mesh3: " << name << " done in " << seconds.back().second << " s (peak "
               << peaks.back().second << " MiB)\n";
   };
@@ -348,10 +360,11 @@ int main(int argc, char* argv[]) {
       << ",\"total_volume\":" << number(total_volume) << ",\"phases\":[";
   for (std::size_t i = 0; i < seconds.size(); ++i)
     out << (i ? "," : "") << "{\"name\":\"" << seconds[i].first
-        << "\",\"seconds\":" << number(seconds[i].second)
+        << "\",\"seconds\":" << number(seconds[i].second) << ",\"cpu_seconds\":" << number(cpu[i])
         << ",\"peak_memory_mib\":" << number(peaks[i].second) << "}";
   out << "],\"mesh_seconds\":" << number(mesh_seconds)
       << ",\"total_seconds\":" << number(clock.since_start())
+      << ",\"cpu_seconds\":" << number(cpu_seconds())
       << ",\"peak_memory_mib\":" << number(peak_rss_mib()) << ",\"quality\":{\"min_dihedral\":"
       << number(min_dih) << ",\"p01_dihedral\":" << number(p01_dih)
       << ",\"min_liu_joe\":" << number(min_lj) << ",\"p01_liu_joe\":" << number(p01_lj)

@@ -16,8 +16,8 @@
 #   --table-only       run nothing; print the table of the results already in DIR
 #
 # Builds labelmesh (Release) in build-bench/ and cgal_mesh3 in build-cgal-bench/ at the top of
-# the source tree, then prints one markdown table row per case and mesher, and the same table to
-# DIR/results.md.
+# the source tree, runs every case, then prints markdown tables (one row per case and mesher) and
+# writes them to DIR/results.md as well. Reruns into the same DIR replace only the cases they run.
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -84,7 +84,7 @@ mkdir -p "$out"
 log() { echo "[$(date +%H:%M:%S)] $*" >&2; }
 
 if [[ $table_only -eq 0 ]]; then
-echo "$(date '+%Y-%m-%d %H:%M'), $(nproc) cores ($(sed -n 's/^model name[^:]*: //p' /proc/cpuinfo | head -1)), load average at the start $(cut -d' ' -f1-3 /proc/loadavg); $command_line" >"$out/run-info.txt"
+echo "$(date '+%Y-%m-%d %H:%M'), $(nproc) cores ($(sed -n 's/^model name[^:]*: //p' /proc/cpuinfo | head -1)), load average at the start $(cut -d' ' -f1-3 /proc/loadavg); $command_line" >>"$out/run-info.txt"
 if [[ $build -eq 1 ]]; then
   log "building labelmesh (Release) in $lm_build"
   cmake -S "$root" -B "$lm_build" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$out/build-labelmesh.log" 2>&1 &&
@@ -125,9 +125,13 @@ for c in "${cases[@]}"; do
   IFS=',' read -ra tlist <<<"$threads"
   for t in "${tlist[@]}"; do
     log "$name: labelmesh --size $size --threads $t"
-    rm -f "$out/lm-$name-t$t.json"
-    if ! "$labelmesh" mesh "$image" -o "$out/lm-$name.vtu" --size "$size" --threads "$t" \
-        --report "$out/lm-$name-t$t.json" >"$out/lm-$name-t$t.log" 2>&1; then
+    rm -f "$out/lm-$name-t$t.json" "$out/lm-$name-t$t.time"
+    # /usr/bin/time adds the process's CPU time (user + system): wall times on a busy machine
+    # mean little, CPU times somewhat more.
+    timer=()
+    [[ -x /usr/bin/time ]] && timer=(/usr/bin/time -o "$out/lm-$name-t$t.time" -f "%U %S %e %M")
+    if ! "${timer[@]}" "$labelmesh" mesh "$image" -o "$out/lm-$name.vtu" --size "$size" \
+        --threads "$t" --report "$out/lm-$name-t$t.json" >"$out/lm-$name-t$t.log" 2>&1; then
       log "$name: labelmesh failed, see $out/lm-$name-t$t.log"
       rm -f "$out/lm-$name-t$t.json"
     fi
@@ -136,6 +140,7 @@ for c in "${cases[@]}"; do
   if [[ $run_cgal -eq 1 ]]; then
     log "$name: cgal_mesh3 $size$([[ $cgal_timeout == 0 ]] || echo " (timeout $cgal_timeout s)")"
     rm -f "$out/cgal-$name.json" "$out/cgal-$name.status"
+    start=$SECONDS
     set +e
     (
       [[ $cgal_memory == 0 ]] || ulimit -v $((cgal_memory * 1024))
@@ -147,24 +152,26 @@ for c in "${cases[@]}"; do
     set -e
     if [[ $rc -ne 0 ]]; then
       rm -f "$out/cgal-$name.json"
-      if [[ $rc -eq 124 ]]; then echo "timeout after $cgal_timeout s" >"$out/cgal-$name.status"
+      after="after $((SECONDS - start)) s"
+      if [[ $rc -eq 124 ]]; then status="timeout $after"
       elif [[ $cgal_memory != 0 ]] && grep -q "bad_alloc" "$out/cgal-$name.log"; then
-        echo "out of memory (cap $cgal_memory MiB)" >"$out/cgal-$name.status"
-      else echo "failed (exit $rc), see cgal-$name.log" >"$out/cgal-$name.status"; fi
-      log "$name: cgal_mesh3 $(cat "$out/cgal-$name.status")"
+        status="out of memory (cap $cgal_memory MiB) $after"
+      elif [[ $rc -gt 128 ]]; then status="killed by signal $((rc - 128)) $after"
+      else status="failed (exit $rc) $after"; fi
+      echo "$status" >"$out/cgal-$name.status"
+      log "$name: cgal_mesh3 $status, see $out/cgal-$name.log"
     fi
   fi
 done
 echo "finished $(date '+%Y-%m-%d %H:%M'), load average $(cut -d' ' -f1-3 /proc/loadavg)" >>"$out/run-info.txt"
 fi # table_only
 
-# The table (python3, standard library only).
+# The tables (python3, standard library only).
 case_list=$(for c in "${cases[@]}"; do IFS='|' read -r n i s note <<<"$c"; echo "$n|$s"; done)
 {
 [[ -f $out/run-info.txt ]] && { cat "$out/run-info.txt"; echo; }
 python3 - "$out" "$threads" "$run_cgal" "$case_list" <<'PY'
-
-import json, math, os, sys
+import json, math, os, re, sys
 
 out, threads, run_cgal, case_list = sys.argv[1], sys.argv[2].split(","), sys.argv[3] == "1", sys.argv[4]
 cases = [line.split("|") for line in case_list.splitlines() if line]
@@ -185,39 +192,48 @@ def fmt(x, digits=3):
         return f"{x:.0f}"
     return f"{x:.{digits}g}"
 
+def ratio(a, b):
+    return f"{a / b:.3g}" if a is not None and b else "-"
+
 def h_eq(volume, cells):  # edge of the regular tet of the mean cell volume
     return (6 * math.sqrt(2) * volume / cells) ** (1 / 3) if cells else None
+
+def mean_abs_rel(materials):
+    big = [abs(m["relative_volume_difference"]) for m in materials if m["voxels"] > 1000]
+    return sum(big) / len(big) if big else None
+
+def worst_rel(materials):
+    big = [m for m in materials if m["voxels"] > 1000]
+    m = max(big, key=lambda m: abs(m["relative_volume_difference"]), default=None)
+    return (m["relative_volume_difference"], m["label"]) if m else None
 
 # labelmesh phases that are not meshing (input, reporting, checking, output)
 LM_NOT_MESH = {"read", "statistics and quality", "conformity check", "write"}
 LM_SHORT = {"read": "read", "hermite data": "hermite", "minimizers": "qef", "elements": "elements",
             "statistics and quality": "stats", "conformity check": "check", "write": "write"}
 
-def mean_abs_rel(materials):
-    big = [abs(m["relative_volume_difference"]) for m in materials if m["voxels"] > 1000]
-    return sum(big) / len(big) if big else None
-
-def labelmesh_row(r, t):
+def labelmesh_row(r, time_file, t):
     phases = r["phases"]
-    mesh_s = sum(p["seconds"] for p in phases if p["name"] not in LM_NOT_MESH)
     q = r["quality"]["figures"]
-    worst = None
-    for m in r["materials"]:
-        if m["voxels"] > 1000 and (worst is None or abs(m["relative_volume_difference"]) > abs(worst[0])):
-            worst = (m["relative_volume_difference"], m["label"])
+    cpu = None
+    try:
+        user, system = open(time_file).read().split()[:2]
+        cpu = float(user) + float(system)
+    except (OSError, ValueError):
+        pass
     return dict(mesher=f"labelmesh ({t} thr)", tets=r["mesh"]["cells"], verts=r["mesh"]["vertices"],
-                h=h_eq(r["mesh"]["total_volume"], r["mesh"]["cells"]),
-                total=r["total_seconds"], mesh=mesh_s,
+                h=h_eq(r["mesh"]["total_volume"], r["mesh"]["cells"]), total=r["total_seconds"],
+                mesh=sum(p["seconds"] for p in phases if p["name"] not in LM_NOT_MESH), cpu=cpu,
                 phases=", ".join(f"{LM_SHORT.get(p['name'], p['name'])} {p['seconds']:.2f}" for p in phases),
                 mem=r["peak_memory_mib"], min_dih=q["min_dihedral"]["min"], p01_dih=q["min_dihedral"]["p01"],
                 min_lj=q["liu_joe"]["min"], p01_lj=q["liu_joe"]["p01"], max_er=q["edge_ratio"]["max"],
-                vol=worst, mean_vol=mean_abs_rel(r["materials"]),
+                vol=worst_rel(r["materials"]), mean_vol=mean_abs_rel(r["materials"]),
                 voxels={m["label"]: m["voxels"] for m in r["materials"]})
 
 def cgal_row(r):
     q = r["quality"]
     return dict(mesher="CGAL Mesh_3", tets=r["tets"], verts=r["vertices"], h=h_eq(r["total_volume"], r["tets"]),
-                total=r["total_seconds"],
+                total=r["total_seconds"], cpu=r.get("cpu_seconds"),
                 mesh=sum(p["seconds"] for p in r["phases"] if p["name"] not in ("read", "quality")),
                 phases=", ".join(f"{p['name']} {p['seconds']:.2f}" for p in r["phases"] if p["name"] != "domain"),
                 mem=r["peak_memory_mib"], min_dih=q["min_dihedral"], p01_dih=q["p01_dihedral"],
@@ -226,46 +242,75 @@ def cgal_row(r):
                 mean_vol=mean_abs_rel(r["materials"]),
                 voxels={m["label"]: m["voxels"] for m in r["materials"]})
 
-head = ["case", "S", "mesher", "tets", "vertices", "h_eq", "total s", "mesh s", "phases (s)", "peak MiB",
-        "min dih", "p01 dih", "min LJ", "p01 LJ", "max ER", "max vol diff (label)", "mean abs vol diff",
-        "time lm/CGAL (mesh, total)", "tets lm/CGAL"]
-print("| " + " | ".join(head) + " |")
-print("|" + "|".join("---" for _ in head) + "|")
+def cgal_failed(name):
+    try:
+        status = open(os.path.join(out, f"cgal-{name}.status")).read().strip()
+    except OSError:
+        status = "not run"
+    # the phases it finished, from its progress lines
+    done, peak = [], None
+    try:
+        for line in open(os.path.join(out, f"cgal-{name}.log")):
+            m = re.match(r"cgal_mesh3: (\S+) done in (\S+) s \(peak (\S+) MiB\)", line)
+            if m and m.group(1) != "domain":
+                done.append(f"{m.group(1)} {float(m.group(2)):.2f}")
+                peak = float(m.group(3))
+    except OSError:
+        pass
+    return dict(mesher="CGAL Mesh_3", failed=status, phases=", ".join(done) + (", unfinished" if done else ""),
+                mem=peak)
+
+rows = []
 warnings = []
 for name, size in cases:
     cg = load(os.path.join(out, f"cgal-{name}.json")) if run_cgal else None
     cg = cgal_row(cg) if cg else None
-    rows = []
+    group = []
     for t in threads:
         r = load(os.path.join(out, f"lm-{name}-t{t}.json"))
-        rows.append(labelmesh_row(r, t) if r else dict(mesher=f"labelmesh ({t} thr)", failed="failed"))
+        group.append(labelmesh_row(r, os.path.join(out, f"lm-{name}-t{t}.time"), t) if r
+                     else dict(mesher=f"labelmesh ({t} thr)", failed="failed", phases="", mem=None))
     if run_cgal:
-        if cg:
-            rows.append(cg)
-        else:
-            try:
-                status = open(os.path.join(out, f"cgal-{name}.status")).read().strip()
-            except OSError:
-                status = "not run"
-            rows.append(dict(mesher="CGAL Mesh_3", failed=status))
-    for row in rows:
-        if "failed" in row:
-            print(f"| {name} | {size} | {row['mesher']} | {row['failed']} |" + " |" * (len(head) - 4))
-            continue
-        ratio_t = ratio_n = ""
-        if cg and row is not cg:
-            ratio_t = f"{row['mesh'] / cg['mesh']:.3f}, {row['total'] / cg['total']:.3f}"
-            ratio_n = f"{row['tets'] / cg['tets']:.2f}"
+        group.append(cg if cg else cgal_failed(name))
+    for row in group:
+        row["case"], row["size"] = name, size
+        if cg and row is not cg and "failed" not in row:
+            row["ratios"] = (ratio(row["mesh"], cg["mesh"]), ratio(row["total"], cg["total"]),
+                             ratio(row["cpu"], cg["cpu"]), ratio(row["tets"], cg["tets"]))
             if row["voxels"] != {k: v for k, v in cg["voxels"].items() if k in row["voxels"]}:
                 warnings.append(f"{name}: labelmesh and cgal_mesh3 read different voxel counts")
-        vol = f"{100 * row['vol'][0]:+.2f}% ({row['vol'][1]})" if row["vol"] else "-"
-        cells = [name, size, row["mesher"], fmt(row["tets"]), fmt(row["verts"]), fmt(row["h"]),
-                 fmt(row["total"]), fmt(row["mesh"]), row["phases"], fmt(row["mem"]),
-                 fmt(row["min_dih"]), fmt(row["p01_dih"]), fmt(row["min_lj"]), fmt(row["p01_lj"]),
-                 fmt(row["max_er"]), vol,
-                 f"{100 * row['mean_vol']:.2f}%" if row["mean_vol"] is not None else "-", ratio_t, ratio_n]
-        print("| " + " | ".join(str(c) for c in cells) + " |")
+    rows += group
+
+def table(title, head, cells):
+    print(f"{title}\n")
+    print("| " + " | ".join(head) + " |")
+    print("|" + "|".join("---" for _ in head) + "|")
+    for row in rows:
+        print("| " + " | ".join(str(c) for c in [row["case"], row["size"], row["mesher"]] + cells(row)) + " |")
+    print()
+
+def size_time(row):
+    ratios = row.get("ratios", ("", "", "", ""))
+    if "failed" in row:
+        return [row["failed"]] + [""] * 6 + [fmt(row["mem"])] + [""] * 4
+    return [fmt(row["tets"]), fmt(row["verts"]), fmt(row["h"]), fmt(row["mesh"]), fmt(row["total"]),
+            fmt(row["cpu"]), fmt(row["mem"]), *ratios]
+
+def quality(row):
+    if "failed" in row:
+        return [row["failed"]] + [""] * 6
+    vol = f"{100 * row['vol'][0]:+.2f}% ({row['vol'][1]})" if row["vol"] else "-"
+    mean = f"{100 * row['mean_vol']:.2f}%" if row["mean_vol"] is not None else "-"
+    return [fmt(row["min_dih"]), fmt(row["p01_dih"]), fmt(row["min_lj"]), fmt(row["p01_lj"]),
+            fmt(row["max_er"]), vol, mean]
+
+case_head = ["case", "S", "mesher"]
+table("Size, time (s) and memory", case_head + ["tets", "vertices", "h_eq", "mesh s", "wall s", "CPU s",
+      "peak MiB", "lm/CGAL mesh s", "lm/CGAL wall s", "lm/CGAL CPU s", "lm/CGAL tets"], size_time)
+table("Quality and volumes", case_head + ["min dihedral", "p01 dihedral", "min Liu-Joe", "p01 Liu-Joe",
+      "max edge ratio", "max vol diff (label)", "mean abs vol diff"], quality)
+table("Phases (wall s)", case_head + ["phases"], lambda row: [row["phases"] or "-"])
 for w in sorted(set(warnings)):
-    print(f"\nWARNING: {w}")
+    print(f"WARNING: {w}\n")
 PY
 } | tee "$out/results.md"
