@@ -85,9 +85,12 @@ int main(int argc, char** argv) {
     const auto tria = make_triangulation<3>(comm, [&](dealii::Triangulation<3>& t) {
       to_dealii(mesh_label_map(mesh_settings, true), t);
     });
+    // Both counts are collective: every rank computes them, rank 0 prints.
+    const std::size_t n_cells = n_global_cells(*tria);
+    const std::size_t n_materials = material_ids(*tria).size();
     if (root)
-      std::cout << "  " << n_global_cells(*tria) << " cells, " << material_ids(*tria).size()
-                << " materials (" << timer.wall_time() << " s)" << std::endl;
+      std::cout << "  " << n_cells << " cells, " << n_materials << " materials ("
+                << timer.wall_time() << " s)" << std::endl;
 
     // 3. Set up (checks that every label has E and nu), assemble and solve.
     timer.restart();
@@ -100,8 +103,8 @@ int main(int argc, char** argv) {
     if (root)
       std::cout << "  " << report.method << ": " << report.iterations
                 << " iterations, relative residual " << report.relative_residual << " ("
-                << report.seconds << " s; setup, assembly and solve " << timer.wall_time()
-                << " s)" << std::endl;
+                << report.seconds << " s; setup, assembly and solve " << timer.wall_time() << " s)"
+                << std::endl;
 
     // 4. Stresses, error indicator, output.
     timer.restart();

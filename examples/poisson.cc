@@ -86,9 +86,11 @@ int main(int argc, char** argv) {
     const auto tria = make_triangulation<3>(comm, [&](dealii::Triangulation<3>& t) {
       to_dealii(mesh_label_map(mesh_settings, true), t);
     });
+    // Both counts are collective: every rank computes them, rank 0 prints.
     const std::size_t n_cells = n_global_cells(*tria);
+    const std::size_t n_materials = material_ids(*tria).size();
     if (root)
-      std::cout << "  " << n_cells << " cells, " << material_ids(*tria).size() << " materials ("
+      std::cout << "  " << n_cells << " cells, " << n_materials << " materials ("
                 << timer.wall_time() << " s)" << std::endl;
 
     // 3. Set up, assemble and solve.

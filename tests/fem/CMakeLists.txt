@@ -25,3 +25,31 @@ if(LABELMESH_MPIRUN)
     set_tests_properties(fem.mpi.TwoRanks.${name} PROPERTIES TIMEOUT 900 PROCESSORS 2)
   endforeach()
 endif()
+
+# The tutorial programs run to completion at their default parameters (serially and, where MPI is
+# there, on 2 ranks) and write their VTU/PVTU output.
+set(RUN_EXAMPLE bash ${CMAKE_CURRENT_SOURCE_DIR}/run_example.sh)
+set(SMALL_CONVERGENCE ${CMAKE_CURRENT_SOURCE_DIR}/convergence_small.prm)
+foreach(example poisson elasticity)
+  add_test(NAME examples.${example}
+    COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/${example} ${example}.vtu
+      $<TARGET_FILE:${example}>)
+  set_tests_properties(examples.${example} PROPERTIES TIMEOUT 900)
+endforeach()
+add_test(NAME examples.convergence
+  COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/convergence convergence_small.vtu
+    $<TARGET_FILE:convergence> ${SMALL_CONVERGENCE})
+set_tests_properties(examples.convergence PROPERTIES TIMEOUT 900)
+if(LABELMESH_MPIRUN)
+  foreach(example poisson elasticity)
+    add_test(NAME examples.${example}.two_ranks
+      COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/${example}-mpi ${example}.pvtu
+        ${LABELMESH_MPIRUN} -np 2 --allow-run-as-root --oversubscribe $<TARGET_FILE:${example}>)
+    set_tests_properties(examples.${example}.two_ranks PROPERTIES TIMEOUT 900 PROCESSORS 2)
+  endforeach()
+  add_test(NAME examples.convergence.two_ranks
+    COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/convergence-mpi
+      convergence_small.pvtu ${LABELMESH_MPIRUN} -np 2 --allow-run-as-root --oversubscribe
+      $<TARGET_FILE:convergence> ${SMALL_CONVERGENCE})
+  set_tests_properties(examples.convergence.two_ranks PROPERTIES TIMEOUT 900 PROCESSORS 2)
+endif()
