@@ -14,9 +14,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <map>
 #include <random>
+#include <tuple>
 
 namespace labelmesh {
 namespace {
@@ -91,6 +95,119 @@ MeshingParameters with_background() {
   MeshingParameters p;
   p.mesh_background = true;
   return p;
+}
+
+// Distance from p to the triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
+double distance_to_triangle(const Point<3>& p, const Point<3>& a, const Point<3>& b,
+                            const Point<3>& c) {
+  const Point<3> ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0)
+    return ap.norm();
+  const Point<3> bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3)
+    return bp.norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return (ap - (d1 / (d1 - d3)) * ab).norm();
+  const Point<3> cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6)
+    return cp.norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return (ap - (d2 / (d2 - d6)) * ac).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+    return (bp - ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)).norm();
+  const double denom = 1 / (va + vb + vc);
+  return (ap - (vb * denom) * ab - (vc * denom) * ac).norm();
+}
+
+// A triangulated surface taken from a mesh, for distances.
+struct Surface {
+  std::vector<std::array<Point<3>, 3>> triangles;
+  std::vector<Point<3>> centres;
+  std::vector<double> radii;
+
+  void add(const Point<3>& a, const Point<3>& b, const Point<3>& c) {
+    triangles.push_back({a, b, c});
+    centres.push_back((a + b + c) / 3);
+    radii.push_back(std::max(
+        {(a - centres.back()).norm(), (b - centres.back()).norm(), (c - centres.back()).norm()}));
+  }
+  double distance(const Point<3>& p) const {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < triangles.size(); ++i) {
+      const double reach = best + radii[i];
+      if ((p - centres[i]).squaredNorm() >= reach * reach)
+        continue; // no point of this triangle is closer than the best so far
+      const auto& t = triangles[i];
+      best = std::min(best, distance_to_triangle(p, t[0], t[1], t[2]));
+    }
+    return best;
+  }
+  // The points of a barycentric grid with k intervals per edge on every triangle.
+  std::vector<Point<3>> samples(const int k) const {
+    std::vector<Point<3>> points;
+    for (const auto& t : triangles)
+      for (int i = 0; i <= k; ++i)
+        for (int j = 0; i + j <= k; ++j)
+          points.push_back((double(i) * t[0] + double(j) * t[1] + double(k - i - j) * t[2]) / k);
+    return points;
+  }
+};
+
+// The interface between materials a < b, or with b == 0 the boundary on label surfaces.
+Surface surface_of(const TetMesh& mesh, const Label a, const Label b) {
+  Surface s;
+  const auto& x = mesh.vertices;
+  if (b == 0) {
+    for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
+      if (mesh.boundary_ids[f] == label_surface_boundary_id) {
+        const auto& t = mesh.boundary_facets[f];
+        s.add(x[t[0]], x[t[1]], x[t[2]]);
+      }
+  } else {
+    for (std::size_t f = 0; f < mesh.interface_facets.size(); ++f)
+      if (mesh.interface_materials[f] == std::array<Label, 2>{a, b}) {
+        const auto& t = mesh.interface_facets[f];
+        s.add(x[t[0]], x[t[1]], x[t[2]]);
+      }
+  }
+  return s;
+}
+
+// Hausdorff distance (both directions) between a surface and the sphere |x| = r: exact from the
+// surface side (per triangle the farthest vertex outside, the closest point inside), from the
+// sphere side by 4000 points spread evenly over it (Fibonacci spiral).
+double hausdorff_to_sphere(const Surface& s, const double r) {
+  double worst = 0;
+  const Point<3> origin = Point<3>::Zero();
+  for (const auto& t : s.triangles) {
+    for (const auto& v : t)
+      worst = std::max(worst, v.norm() - r);
+    worst = std::max(worst, r - distance_to_triangle(origin, t[0], t[1], t[2]));
+  }
+  const int n = 4000;
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1 - (2 * i + 1) / double(n), rho = std::sqrt(1 - z * z);
+    const Point<3> p = r * Point<3>(rho * std::cos(golden * i), rho * std::sin(golden * i), z);
+    worst = std::max(worst, s.distance(p));
+  }
+  return worst;
+}
+
+// Hausdorff distance between two surfaces, from a grid of 10 points on every triangle each way.
+double hausdorff(const Surface& a, const Surface& b) {
+  double worst = 0;
+  for (const auto& p : a.samples(3))
+    worst = std::max(worst, b.distance(p));
+  for (const auto& p : b.samples(3))
+    worst = std::max(worst, a.distance(p));
+  return worst;
 }
 
 // Targets beyond reach, so that every step runs on meshes that are already good.
@@ -264,43 +381,51 @@ TEST(TetImprovement, NestedSpheres) {
   EXPECT_LT(figures_of(r.input).p01_dihedral, 25);
   EXPECT_GT(r.report.steps.size(), 0u);
 
-  // The core's surface stays within half a voxel of the sphere r = 0.25: from the mesh side by
-  // its vertices, from the sphere side by rays from the centre to the interface.
+  // Interface positions: TetImprovement.InterfacesStayWithinHalfAVoxel.
+}
+
+// Interfaces stay within half a voxel of the analytic surfaces, and of where they were before the
+// improvement: Hausdorff distances of the core's interface (r = 0.25) and of the shell's boundary
+// (r = 0.40) against the spheres and against the input mesh, for a label map at the voxel size
+// and at two voxels, and for a soft segmentation.
+TEST(TetImprovement, InterfacesStayWithinHalfAVoxel) {
+  const std::size_t n = 32;
   const double voxel = 1.0 / double(n);
-  std::vector<std::array<std::uint32_t, 3>> core;
-  for (std::size_t f = 0; f < r.mesh.interface_facets.size(); ++f)
-    if (r.mesh.interface_materials[f] == std::array<Label, 2>{1, 2})
-      core.push_back(r.mesh.interface_facets[f]);
-  ASSERT_FALSE(core.empty());
-  double worst = 0;
-  for (const auto& t : core)
-    for (const auto v : t)
-      worst = std::max(worst, std::abs(r.mesh.vertices[v].norm() - 0.25));
-  std::mt19937 engine(3);
-  std::normal_distribution<double> gauss;
-  for (int ray = 0; ray < 400; ++ray) {
-    Point<3> d(gauss(engine), gauss(engine), gauss(engine));
-    d.normalize();
-    double hit = std::numeric_limits<double>::infinity();
-    for (const auto& t : core) {
-      // Moller-Trumbore from the centre.
-      const Point<3>& a = r.mesh.vertices[t[0]];
-      const Point<3> e1 = r.mesh.vertices[t[1]] - a, e2 = r.mesh.vertices[t[2]] - a;
-      const Point<3> p = d.cross(e2);
-      const double det = e1.dot(p);
-      if (std::abs(det) < 1e-14)
-        continue;
-      const Point<3> s = -a;
-      const double u = s.dot(p) / det;
-      const Point<3> q = s.cross(e1);
-      const double v = d.dot(q) / det, t_hit = e2.dot(q) / det;
-      if (u >= 0 && v >= 0 && u + v <= 1 && t_hit > 0)
-        hit = std::min(hit, t_hit);
+  struct Case {
+    const char* name;
+    bool fractions;
+    double size; // in voxels
+  };
+  for (const Case& c : {Case{"labels, voxel size", false, 1}, Case{"labels, 2 voxels", false, 2},
+                        Case{"fractions, voxel size", true, 1}}) {
+    SCOPED_TRACE(c.name);
+    const auto volume = phantoms::nested_spheres<3>(n, 0.25, 0.40, c.fractions);
+    MeshingParameters meshing;
+    meshing.size = c.size * voxel;
+    if (c.fractions)
+      meshing.indicator_smoothing_passes = 0;
+    const auto r = improve(volume, meshing);
+    expect_valid(volume, r.mesh);
+    for (const auto& [a, b, radius] :
+         {std::tuple<Label, Label, double>{1, 2, 0.25}, {2, 0, 0.40}}) {
+      const Surface before = surface_of(r.input, a, b), after = surface_of(r.mesh, a, b);
+      ASSERT_FALSE(after.triangles.empty());
+      const double to_sphere_before = hausdorff_to_sphere(before, radius) / voxel;
+      const double to_sphere_after = hausdorff_to_sphere(after, radius) / voxel;
+      const double moved = hausdorff(before, after) / voxel;
+      std::printf("[ %s, r = %.2f ] Hausdorff distance in voxels: to the sphere %.3f before, "
+                  "%.3f after; after to before %.3f\n",
+                  c.name, radius, to_sphere_before, to_sphere_after, moved);
+      // The improvement moves no interface by more than half a voxel and brings none farther
+      // from its sphere. At the voxel size the surfaces are within half a voxel of the spheres
+      // (measured 0.36 and 0.49 voxels for labels, 0.15 for fractions); leaves of two voxels
+      // place them up to about a voxel off before the improvement (0.88 and 1.07, measured).
+      EXPECT_LE(moved, 0.5) << "r = " << radius;
+      EXPECT_LE(to_sphere_after, to_sphere_before + 0.05) << "r = " << radius;
+      if (c.size == 1)
+        EXPECT_LE(to_sphere_after, 0.5) << "r = " << radius;
     }
-    ASSERT_TRUE(std::isfinite(hit));
-    worst = std::max(worst, std::abs(hit - 0.25));
   }
-  EXPECT_LT(worst, 0.5 * voxel);
 }
 
 TEST(TetImprovement, FourMaterialsAlongALineKeepTheBox) {
