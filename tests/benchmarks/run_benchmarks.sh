@@ -18,6 +18,8 @@
 # Builds labelmesh (Release) in build-bench/ and cgal_mesh3 in build-cgal-bench/ at the top of
 # the source tree, runs every case, then prints markdown tables (one row per case and mesher) and
 # writes them to DIR/results.md as well. Reruns into the same DIR replace only the cases they run.
+# The last table (improvement_table.py) has labelmesh's quality before and after the tet
+# improvement and the wall and CPU time of each of its steps, beside CGAL's figures.
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -314,3 +316,6 @@ for w in sorted(set(warnings)):
     print(f"WARNING: {w}\n")
 PY
 } | tee "$out/results.md"
+# The tet improvement: labelmesh's quality before and after it and the time of each step, beside
+# CGAL's final quality and phase times.
+python3 "$here/improvement_table.py" "$out" "$threads" "$run_cgal" "$case_list" | tee -a "$out/results.md"
