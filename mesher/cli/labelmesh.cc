@@ -281,7 +281,7 @@ void declare(dealii::ParameterHandler& prm) {
   prm.declare_entry("Flow step length", "0.2", Anything(), "Normal flow step (dimensionless)");
   prm.declare_entry("Sliver optimization", "true", Bool(), "Flips and vertex optimization");
   prm.declare_entry("Rounds", "4", Anything(), "Rounds of the three steps at most");
-  prm.declare_entry("Max feature displacement", "0.4", Anything(),
+  prm.declare_entry("Max feature displacement", "0.5", Anything(),
                     "How far interface vertices may move, in leaf widths");
   prm.leave_subsection();
 }

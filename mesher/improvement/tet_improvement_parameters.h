@@ -36,8 +36,10 @@ struct TetImprovementParameters {
   unsigned int max_flip_rounds = 6;
 
   // No vertex on an interface, a boundary or a curve moves farther than this from its input
-  // position, in units of the length scale: interfaces stay where the image put them.
-  double max_feature_displacement = 0.4;
+  // position, in units of the length scale: interfaces stay where the image put them. 0.5 is
+  // half a voxel at the voxel size; 0.4 left 2 tets of MNI152 at 2 voxels below 10 degrees
+  // (worst 7.8 degrees, measured); 0.5 reaches 11.1 there.
+  double max_feature_displacement = 0.5;
   // Leaf width (world units) the mesh was made with; 0: estimated from the mean cell volume.
   double length_scale = 0;
 
