@@ -416,10 +416,11 @@ TEST(TetImprovement, InterfacesStayWithinHalfAVoxel) {
       std::printf("[ %s, r = %.2f ] Hausdorff distance in voxels: to the sphere %.3f before, "
                   "%.3f after; after to before %.3f\n",
                   c.name, radius, to_sphere_before, to_sphere_after, moved);
-      // The improvement moves no interface by more than half a voxel and brings none farther
-      // from its sphere. At the voxel size the surfaces are within half a voxel of the spheres
-      // (measured 0.36 and 0.49 voxels for labels, 0.15 for fractions); leaves of two voxels
-      // place them up to about a voxel off before the improvement (0.88 and 1.07, measured).
+      // The improvement moves no interface by more than half a voxel and brings none more than
+      // 0.05 voxels farther from its sphere. At the voxel size the surfaces are within half a voxel
+      // of the spheres (measured 0.36 and 0.49 voxels for labels, 0.09 and 0.11 for fractions);
+      // leaves of two voxels place them up to about a voxel off before the improvement (0.88
+      // and 1.07, measured).
       EXPECT_LE(moved, 0.5) << "r = " << radius;
       EXPECT_LE(to_sphere_after, to_sphere_before + 0.05) << "r = " << radius;
       if (c.size == 1)
