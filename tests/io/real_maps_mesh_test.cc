@@ -1,8 +1,12 @@
 // The tetrahedral pipeline on every bundled real label map (copies of ../shared/data): valid,
-// conforming, and per-material volumes within 2% of the voxel volumes at the default size.
+// conforming, and per-material volumes within 2% of the voxel volumes at the default size; after
+// the improvement stage at 2 voxels, the quality targets of issue 3 (the voxel size meets them
+// too, measured by the benchmark; it is too slow for the test run).
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/tet_improvement.h"
+#include "mesher/quality/quality_summary.h"
 #include "mesher/report/mesh_report.h"
 #include "mesher/volume/read_label_volume.h"
 
@@ -16,7 +20,9 @@ struct RealMap {
   std::size_t n_labels; // non-background labels in the map
 };
 
-void PrintTo(const RealMap& map, std::ostream* out) { *out << map.file; }
+void PrintTo(const RealMap& map, std::ostream* out) {
+  *out << map.file;
+}
 
 class RealMapMeshing : public ::testing::TestWithParam<RealMap> {};
 
@@ -55,6 +61,35 @@ TEST_P(RealMapMeshing, TwoVoxelLeavesAreValidAndConforming) {
   EXPECT_EQ(statistics.leaf_level, 1u);
   const auto conformity = check_conformity(mesh);
   EXPECT_TRUE(conformity.ok()) << conformity.summary();
+}
+
+TEST_P(RealMapMeshing, TwoVoxelLeavesAfterImprovementMeetTheQualityTargets) {
+  const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + GetParam().file);
+  MeshingParameters parameters;
+  parameters.threads = 2;
+  parameters.size = 2 * std::cbrt(volume.spacing[0] * volume.spacing[1] * volume.spacing[2]);
+  SimplexBuildStatistics build;
+  auto mesh = mesh_tetrahedra(volume, parameters, nullptr, &build);
+  const auto before = compute_statistics(mesh);
+  TetImprovementParameters improvement; // the CLI's defaults
+  improvement.threads = 2;
+  improvement.length_scale = build.leaf_size;
+  improve_tet_mesh(mesh, improvement);
+
+  const auto conformity = check_conformity(mesh);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+  const QualitySummary quality = summarize_quality(mesh);
+  EXPECT_EQ(quality.n_inverted, 0u);
+  EXPECT_GE(quality.figure("min_dihedral").min, 10.0);
+  EXPECT_GE(quality.figure("min_dihedral").p01, 25.0);
+  EXPECT_GE(quality.figure("liu_joe").min, 0.1);
+  // Surface diffusion keeps the volumes: each material's volume moves by under 0.5% (measured:
+  // at most 0.1%).
+  const auto after = compute_statistics(mesh);
+  for (const auto& [label, material] : before.materials)
+    if (material.volume > 1000 * volume.spacing[0] * volume.spacing[1] * volume.spacing[2])
+      EXPECT_NEAR(after.materials.at(label).volume / material.volume, 1.0, 0.005)
+          << "label " << label;
 }
 
 INSTANTIATE_TEST_SUITE_P(BundledMaps, RealMapMeshing,
