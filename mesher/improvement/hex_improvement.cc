@@ -1,12 +1,15 @@
 #include "mesher/improvement/hex_improvement.h"
 
 #include "mesher/elements/hex_conformity.h"
+#include "mesher/improvement/hex_topology.h"
 #include "mesher/quality/hex_quality.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 namespace labelmesh::hex {
@@ -31,6 +34,78 @@ std::map<Label, std::pair<double, std::size_t>> material_volumes(const CubeMesh<
     ++m.second;
   }
   return v;
+}
+
+template <int dim>
+CellNote note_of(const CubeMesh<dim>& mesh, std::size_t c, double sj,
+                 const std::vector<char>& defect, const std::vector<PillowCell>& status,
+                 const VertexFeatures<dim>& features) {
+  CellNote n;
+  n.cell = c;
+  for (const auto v : mesh.cells[c])
+    for (int d = 0; d < dim; ++d)
+      n.centroid[d] += mesh.vertices[v][d] / mesh.cells[c].size();
+  n.material = mesh.materials[c];
+  n.scaled_jacobian = sj;
+  n.two_boundary_faces = defect[c];
+  const PillowCell s = c < status.size() ? status[c] : PillowCell::shrink_set;
+  bool fixed = false;
+  for (const auto v : mesh.cells[c])
+    fixed = fixed || features.feature[v] == Feature::corner;
+  if (s == PillowCell::left_out)
+    n.why = "left out of the shrink set";
+  else if (s == PillowCell::skipped)
+    n.why = "region not pillowed";
+  else if (defect[c])
+    n.why = "two faces on the material boundary";
+  else if (fixed)
+    n.why = "fixed vertex";
+  else
+    n.why = "optimization stalled";
+  return n;
+}
+
+template <int dim>
+void note_cells(const CubeMesh<dim>& mesh, const std::vector<PillowCell>& status,
+                ImprovementReport& report) {
+  const std::vector<char> defect = boundary_defect_cells(mesh);
+  const VertexFeatures<dim> features = classify_vertices(mesh);
+  std::vector<double> sj(mesh.n_cells());
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh, c));
+  std::vector<std::size_t> order(mesh.n_cells());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return sj[a] < sj[b]; });
+  std::map<std::string, std::size_t> reasons;
+  for (const auto c : order) {
+    report.cells_below_0_5 += sj[c] < 0.5;
+    if (!(sj[c] < 0.2))
+      continue;
+    ++report.cells_below_0_2;
+    CellNote n = note_of(mesh, c, sj[c], defect, status, features);
+    ++reasons[n.why];
+    if (report.worst_cells.size() < 20)
+      report.worst_cells.push_back(std::move(n));
+  }
+  report.below_0_2_by_reason.assign(reasons.begin(), reasons.end());
+  std::map<Label, std::size_t> by_material;
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    if (defect[c]) {
+      ++by_material[mesh.materials[c]];
+      if (report.defect_cells.size() < 20)
+        report.defect_cells.push_back(note_of(mesh, c, sj[c], defect, status, features));
+    }
+  report.defects_by_material.assign(by_material.begin(), by_material.end());
+}
+
+std::string note_json(const CellNote& n) {
+  std::ostringstream o;
+  o << "{\"cell\": " << n.cell << ", \"centroid\": [" << number(n.centroid[0]) << ", "
+    << number(n.centroid[1]) << ", " << number(n.centroid[2]) << "], \"material\": " << n.material
+    << ", \"scaled_jacobian\": " << number(n.scaled_jacobian)
+    << ", \"two_boundary_faces\": " << (n.two_boundary_faces ? "true" : "false") << ", \"why\": \""
+    << n.why << "\"}";
+  return o.str();
 }
 
 } // namespace
@@ -89,6 +164,7 @@ ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParamet
     report.optimization = optimize_jacobians(mesh, parameters);
     finish("optimization", seconds_since(t));
   }
+  note_cells(mesh, report.pillowing.cell_status, report);
   return report;
 }
 
@@ -119,7 +195,23 @@ std::string ImprovementReport::to_json() const {
     << ", \"residual_cells\": " << optimization.residual_cells
     << ", \"patches_kept\": " << optimization.patches_kept
     << ", \"patches_reduced\": " << optimization.patches_reduced
-    << ", \"patches_reverted\": " << optimization.patches_reverted << "}}";
+    << ", \"patches_reverted\": " << optimization.patches_reverted << "}";
+  o << ", \"cells_below_0_2\": " << cells_below_0_2 << ", \"cells_below_0_5\": " << cells_below_0_5
+    << ", \"below_0_2_by_reason\": {";
+  for (std::size_t i = 0; i < below_0_2_by_reason.size(); ++i)
+    o << (i ? ", " : "") << "\"" << below_0_2_by_reason[i].first
+      << "\": " << below_0_2_by_reason[i].second;
+  o << "}, \"cells_with_two_boundary_faces_by_material\": {";
+  for (std::size_t i = 0; i < defects_by_material.size(); ++i)
+    o << (i ? ", " : "") << "\"" << defects_by_material[i].first
+      << "\": " << defects_by_material[i].second;
+  o << "}, \"worst_cells\": [";
+  for (std::size_t i = 0; i < worst_cells.size(); ++i)
+    o << (i ? ", " : "") << note_json(worst_cells[i]);
+  o << "], \"defect_cells\": [";
+  for (std::size_t i = 0; i < defect_cells.size(); ++i)
+    o << (i ? ", " : "") << note_json(defect_cells[i]);
+  o << "]}";
   return o.str();
 }
 
@@ -134,6 +226,22 @@ std::string ImprovementReport::to_text() const {
       << s.p01_scaled_jacobian << "  condition max " << s.max_condition
       << "  cells with 2 boundary faces " << s.defects.cells_with_two_boundary_faces
       << "  volume change " << 100 * s.max_volume_change << "%\n";
+  o << "  " << cells_below_0_2 << " cells below scaled Jacobian 0.2";
+  for (const auto& [why, n] : below_0_2_by_reason)
+    o << ", " << n << " " << why;
+  o << "; " << cells_below_0_5 << " below 0.5\n";
+  for (std::size_t i = 0; i < std::min<std::size_t>(3, worst_cells.size()); ++i) {
+    const auto& n = worst_cells[i];
+    o << "    worst: material " << n.material << " at (" << n.centroid[0] << ", " << n.centroid[1]
+      << ", " << n.centroid[2] << "), scaled Jacobian " << n.scaled_jacobian << ": " << n.why
+      << "\n";
+  }
+  if (!defect_cells.empty()) {
+    o << "  cells with two faces on their material boundary per material:";
+    for (const auto& [label, n] : defects_by_material)
+      o << " " << label << ":" << n;
+    o << "\n";
+  }
   return o.str();
 }
 

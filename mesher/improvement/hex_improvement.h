@@ -9,6 +9,7 @@
 #include "mesher/improvement/hex_optimization.h"
 #include "mesher/improvement/hex_pillowing.h"
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -28,8 +29,28 @@ struct StepQuality {
 template <int dim>
 StepQuality measure_step(const CubeMesh<dim>& mesh, const std::string& step);
 
+// A cell of the finished mesh that misses a target: where it is and why it stays.
+struct CellNote {
+  std::size_t cell = 0;
+  std::array<double, 3> centroid{}; // world coordinates (z = 0 in 2D)
+  Label material = 0;
+  double scaled_jacobian = 0;
+  bool two_boundary_faces = false;
+  // "left out of the shrink set" (at a saddle vertex), "region not pillowed", "two faces on the
+  // material boundary", "fixed vertex" (a corner feature or a vertex without tangent plane never
+  // moves), "optimization stalled".
+  std::string why;
+};
+
 struct ImprovementReport {
   std::vector<StepQuality> steps;
+  // After the last step: the worst cells (up to 20, scaled Jacobian below 0.2) and cells still
+  // having two faces on their material boundary (up to 20), and how many of each there are per
+  // reason / material.
+  std::vector<CellNote> worst_cells, defect_cells;
+  std::size_t cells_below_0_2 = 0, cells_below_0_5 = 0;
+  std::vector<std::pair<std::string, std::size_t>> below_0_2_by_reason;
+  std::vector<std::pair<Label, std::size_t>> defects_by_material;
   PillowStatistics pillowing;
   FlowStatistics flow;
   OptimizationStatistics optimization;

@@ -12,6 +12,9 @@ struct HexImprovementParameters {
   // New sheet vertices start this fraction of the way from the boundary vertex towards the mean
   // of the centroids of the region's cells around it.
   double pillow_offset = 0.5;
+  // Where a new cell stays inverted, the region's cells around its boundary vertices leave the
+  // shrink set and the region is tried again, at most this many times (0: the region is skipped).
+  unsigned int pillow_adjustments = 6;
 
   // Geometric flow: surface diffusion along the normal and tangential smoothing on interfaces and
   // boundaries, volume-weighted averaging inside. Every move is guarded (no inversion, and the
@@ -33,7 +36,7 @@ struct HexImprovementParameters {
   // cells below that, and keeps a patch's solution only if its worst cell got no worse.
   double target_step = 0.15;
   unsigned int optimization_rounds = 5;
-  unsigned int max_solver_iterations = 10;
+  unsigned int max_solver_iterations = 20;
   double condition_weight = 0.02;
   double oddy_weight = 0.01;
   double displacement_weight = 0.02; // per leaf width of displacement

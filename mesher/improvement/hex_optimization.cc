@@ -379,8 +379,26 @@ private:
       double before = std::numeric_limits<double>::infinity();
       for (const auto c : pc)
         before = std::min(before, sj[c]);
-      // Take the solution, then put back the free vertices of every cell that is invalid or
-      // below the patch's old worst, until none is left (a put-back cell is its old self again).
+      // A cell may not drop below its own old value, or below the target if it was above.
+      const auto acceptable = [&](std::uint32_t c) {
+        const auto q = cell_points(mesh_, c);
+        return cube_min_jacobian<dim>(q) > 0 &&
+               cube_min_scaled_jacobian<dim>(q) >= std::min(sj[c], target_) - 1e-12;
+      };
+      // The whole step, or the largest of its halves (down to 1/8) that every cell accepts; if
+      // none does, the full step with the free vertices of the refusing cells put back, until no
+      // cell refuses (a put-back cell is its old self again).
+      bool scaled_step = false;
+      for (double t = 1; t > 0.1 && !scaled_step; t *= 0.5) {
+        for (const auto v : pv)
+          for (int d = 0; d < dim; ++d)
+            mesh_.vertices[v][d] = start[v][d] + t * (x[v][d] - start[v][d]);
+        scaled_step = std::all_of(pc.begin(), pc.end(), acceptable);
+      }
+      if (scaled_step) {
+        ++s.patches_kept;
+        continue;
+      }
       for (const auto v : pv)
         for (int d = 0; d < dim; ++d)
           mesh_.vertices[v][d] = x[v][d];
@@ -388,10 +406,7 @@ private:
       for (bool changed = true; changed;) {
         changed = false;
         for (const auto c : pc) {
-          const auto q = cell_points(mesh_, c);
-          // A cell may not drop below its own old value, or below the target if it was above.
-          if (cube_min_jacobian<dim>(q) > 0 &&
-              cube_min_scaled_jacobian<dim>(q) >= std::min(sj[c], target_) - 1e-12)
+          if (acceptable(c))
             continue;
           for (const auto v : mesh_.cells[c])
             if (is_free[v] && mesh_.vertices[v] != start[v]) {

@@ -11,9 +11,10 @@
 //     + oddy_weight^2 (oddy / (1 + oddy))^2,
 // plus displacement_weight^2 |x - x_start|^2 / h^2 per free vertex (h the mean edge length), which
 // raises the worst scaled Jacobians first and improves condition number and Oddy metric around
-// them; each round's target lies target_step above the current worst cell. Then every cell of a
-// patch (free vertices joined through cells) that would be invalid, worse than before, or (if it
-// was above the target) below the target puts its free vertices back, repeatedly, so no corner
+// them; each round's target lies target_step above the current worst cell. A patch (free
+// vertices joined through cells) takes the whole step, or else the largest of its halves down to
+// 1/8, if no cell of it becomes invalid, worse than before, or (if it was above the target) below
+// the target; otherwise every such cell puts its free vertices back, repeatedly, so no corner
 // Jacobian becomes <= 0 and no patch's worst scaled Jacobian drops. Tangent planes and curve
 // directions are renewed every round.
 #pragma once

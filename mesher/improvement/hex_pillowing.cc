@@ -135,16 +135,30 @@ public:
     s.regions_needing = static_cast<std::size_t>(std::count(pillowed_.begin(), pillowed_.end(), 1));
 
     const CubeMesh<dim> original = mesh_;
+    excluded_.assign(mesh_.n_cells(), 0);
+    adjustments_.assign(mesh_.n_cells(), 0);
     std::vector<char> failed_nonmanifold(mesh_.n_cells(), 0), failed_invalid(mesh_.n_cells(), 0);
     for (;;) {
       mesh_ = original;
       std::vector<std::uint32_t> failed_regions;
-      const bool ok = attempt(failed_regions, failed_nonmanifold, failed_invalid);
+      bool adjusted = false;
+      const bool ok = attempt(failed_regions, failed_nonmanifold, failed_invalid, adjusted);
       if (ok)
         break;
       for (const auto r : failed_regions)
         pillowed_[r] = 0;
     }
+    s.cell_status.assign(original.n_cells(), PillowCell::untouched);
+    for (std::size_t c = 0; c < original.n_cells(); ++c) {
+      const auto r = region_[c];
+      if (pillowed_[r])
+        s.cell_status[c] = excluded_[c] ? PillowCell::left_out : PillowCell::shrink_set;
+      else if (failed_nonmanifold[r] || failed_invalid[r])
+        s.cell_status[c] = PillowCell::skipped;
+      s.cells_left_out += pillowed_[r] && excluded_[c];
+    }
+    for (std::size_t r = 0; r < original.n_cells(); ++r)
+      s.regions_adjusted += pillowed_[r] && adjustments_[r] > 0;
     s.regions_pillowed =
         static_cast<std::size_t>(std::count(pillowed_.begin(), pillowed_.end(), 1));
     s.regions_skipped_nonmanifold = static_cast<std::size_t>(
@@ -166,8 +180,21 @@ private:
     double alpha;
   };
 
+  // Cell c is in its region's shrink set: the region is pillowed and c was not left out.
+  bool in_shrink(std::size_t c) const {
+    return c < excluded_.size() && pillowed_[region_[c]] && !excluded_[c];
+  }
+  // Face f of shrink cell c carries the sheet: material boundary, or against a cell of the same
+  // region left out of the shrink set.
+  bool sheet_face(std::size_t c, int f) const {
+    if (mb_[c * nf + f])
+      return true;
+    const auto n = topology_.across(c, f);
+    return n != no_cell && excluded_[n] && region_[n] == region_[c];
+  }
+
   bool attempt(std::vector<std::uint32_t>& failed_regions, std::vector<char>& failed_nonmanifold,
-               std::vector<char>& failed_invalid) {
+               std::vector<char>& failed_invalid, bool& adjusted) {
     const std::size_t n_cells = mesh_.n_cells();
     std::vector<std::uint32_t> replacement(n_cells * nv);
     for (std::size_t c = 0; c < n_cells; ++c)
@@ -181,7 +208,7 @@ private:
     for (std::size_t v = 0; v < mesh_.n_vertices(); ++v) {
       group.clear();
       for (auto it = topology_.cells_begin(v); it != topology_.cells_end(v); ++it)
-        if (pillowed_[region_[*it]])
+        if (in_shrink(*it))
           for (int k = 0; k < nv; ++k)
             if (mesh_.cells[*it][k] == v)
               group.emplace_back(*it, k);
@@ -205,10 +232,10 @@ private:
     std::vector<Label> new_materials;
     std::vector<std::uint32_t> new_region;
     for (std::size_t c = 0; c < n_cells; ++c) {
-      if (!pillowed_[region_[c]])
+      if (!in_shrink(c))
         continue;
       for (int f = 0; f < nf; ++f) {
-        if (!mb_[c * nf + f])
+        if (!sheet_face(c, f))
           continue;
         const auto& face = cube_faces<dim>()[f];
         Cell cell;
@@ -257,11 +284,40 @@ private:
       if (bad.empty())
         break;
       if (round == 8) {
+        // Leave the region's cells around the boundary vertices of the still inverted cells out
+        // of its shrink set (the sheet passes around them, inside the region: no saddle there),
+        // a few times per region; then give the region up.
+        std::vector<std::uint32_t> regions_hit;
         for (const auto c : bad)
-          if (!region_failed[cell_region[c]]) {
-            region_failed[cell_region[c]] = 1;
-            failed_invalid[cell_region[c]] = 1;
-            failed_regions.push_back(cell_region[c]);
+          regions_hit.push_back(cell_region[c]);
+        std::sort(regions_hit.begin(), regions_hit.end());
+        regions_hit.erase(std::unique(regions_hit.begin(), regions_hit.end()), regions_hit.end());
+        std::vector<char> may_adjust(n_cells, 0);
+        for (const auto r : regions_hit)
+          may_adjust[r] = adjustments_[r] < parameters_.pillow_adjustments;
+        std::vector<char> region_adjusted(n_cells, 0);
+        for (const auto c : bad) {
+          const auto r = cell_region[c];
+          if (!may_adjust[r])
+            continue;
+          for (const auto v : mesh_.cells[c])
+            if (v >= first_copy) {
+              const auto o = copies[v - first_copy].original;
+              for (auto it = topology_.cells_begin(o); it != topology_.cells_end(o); ++it)
+                if (region_[*it] == r && !excluded_[*it]) {
+                  excluded_[*it] = 1;
+                  region_adjusted[r] = 1;
+                }
+            }
+        }
+        for (const auto r : regions_hit)
+          if (region_adjusted[r]) {
+            ++adjustments_[r];
+            adjusted = true;
+          } else if (!region_failed[r]) {
+            region_failed[r] = 1;
+            failed_invalid[r] = 1;
+            failed_regions.push_back(r);
           }
         break;
       }
@@ -312,7 +368,7 @@ private:
         }
       i = j;
     }
-    if (!failed_regions.empty())
+    if (!failed_regions.empty() || adjusted)
       return false;
     for (std::size_t i = 0; i < copies.size(); ++i)
       box_mask_.push_back(box_mask_[copies[i].original]);
@@ -326,7 +382,7 @@ private:
     bool on_boundary = false;
     for (std::size_t g = i; g < j && !on_boundary; ++g)
       for (int f = 0; f < nf; ++f)
-        if (mb_[group[g].first * nf + f] && face_has_slot<dim>(f, group[g].second))
+        if (sheet_face(group[g].first, f) && face_has_slot<dim>(f, group[g].second))
           on_boundary = true;
     if (!on_boundary)
       return;
@@ -361,7 +417,7 @@ private:
         centroid += cc;
         ++count;
         for (int f = 0; f < nf; ++f) {
-          if (!mb_[c * nf + f] || !face_has_slot<dim>(f, group[i + a].second))
+          if (!sheet_face(c, f) || !face_has_slot<dim>(f, group[i + a].second))
             continue;
           const auto& face = cube_faces<dim>()[f];
           const int m = static_cast<int>(face.size());
@@ -427,6 +483,8 @@ private:
   std::array<Point<dim>, 2 * dim> plane_normal_;
   std::vector<std::uint32_t> region_;
   std::vector<char> pillowed_;
+  std::vector<char> excluded_;            // per cell: left out of its region's shrink set
+  std::vector<unsigned int> adjustments_; // per region root
 };
 
 } // namespace
@@ -435,6 +493,14 @@ template <int dim>
 BoundaryDefects count_boundary_defects(const CubeMesh<dim>& mesh) {
   const CubeTopology<dim> topology(mesh);
   return defects(mesh, topology, material_boundary_faces(mesh, topology), nullptr);
+}
+
+template <int dim>
+std::vector<char> boundary_defect_cells(const CubeMesh<dim>& mesh) {
+  const CubeTopology<dim> topology(mesh);
+  std::vector<char> bad;
+  defects(mesh, topology, material_boundary_faces(mesh, topology), &bad);
+  return bad;
 }
 
 template <int dim>
@@ -456,6 +522,7 @@ std::string PillowStatistics::to_json() const {
     << ", \"regions_pillowed\": " << regions_pillowed
     << ", \"regions_skipped_nonmanifold\": " << regions_skipped_nonmanifold
     << ", \"regions_skipped_invalid\": " << regions_skipped_invalid
+    << ", \"regions_adjusted\": " << regions_adjusted << ", \"cells_left_out\": " << cells_left_out
     << ", \"new_cells\": " << new_cells << ", \"new_vertices\": " << new_vertices
     << ", \"before\": " << d(before) << ", \"after\": " << d(after) << "}";
   return o.str();
@@ -463,6 +530,8 @@ std::string PillowStatistics::to_json() const {
 
 template BoundaryDefects count_boundary_defects<2>(const CubeMesh<2>&);
 template BoundaryDefects count_boundary_defects<3>(const CubeMesh<3>&);
+template std::vector<char> boundary_defect_cells<2>(const CubeMesh<2>&);
+template std::vector<char> boundary_defect_cells<3>(const CubeMesh<3>&);
 template PillowStatistics pillow<2>(CubeMesh<2>&, const HexImprovementParameters&);
 template PillowStatistics pillow<3>(CubeMesh<3>&, const HexImprovementParameters&);
 

@@ -12,6 +12,11 @@
 // fraction of the way towards the region's interior (staying in their box face planes) and are
 // moved back towards the boundary where a cell would be inverted.
 //
+// Where no copy keeps the new cells valid (at a saddle vertex of the boundary, whose corner normals
+// do not fit in one half space), the region's cells around that vertex are left out of its shrink
+// set and the region is tried again (at most pillow_adjustments times): the sheet then passes
+// around them inside the region, and only they may keep two faces on the material boundary.
+//
 // Where the copies cannot make a conforming mesh (a region touching itself along an edge whose
 // two ends are each one connected group: the four new cells at that edge would share one face) or
 // a valid one, that region is left as it is, and the statistics say so.
@@ -20,7 +25,9 @@
 #include "mesher/elements/cube_mesh.h"
 #include "mesher/improvement/hex_improvement_parameters.h"
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace labelmesh::hex {
 
@@ -33,11 +40,23 @@ struct BoundaryDefects {
 template <int dim>
 BoundaryDefects count_boundary_defects(const CubeMesh<dim>& mesh);
 
+// Per cell: 1 if it has two or more faces on its material's boundary or is half of a doublet.
+template <int dim>
+std::vector<char> boundary_defect_cells(const CubeMesh<dim>& mesh);
+
+// What pillowing did to each input cell (the input cells keep their numbers; new cells follow).
+enum class PillowCell : std::uint8_t { untouched = 0, shrink_set = 1, left_out = 2, skipped = 3 };
+
 struct PillowStatistics {
   BoundaryDefects before, after;
   std::size_t regions = 0, regions_needing = 0, regions_pillowed = 0;
   std::size_t regions_skipped_nonmanifold = 0, regions_skipped_invalid = 0;
+  // Pillowed regions whose shrink set left cells out (at saddle vertices), and those cells.
+  std::size_t regions_adjusted = 0, cells_left_out = 0;
   std::size_t new_cells = 0, new_vertices = 0;
+  // Per input cell: in a pillowed shrink set, left out of it, or in a region needing a sheet that
+  // was skipped (untouched: in a region that needed none).
+  std::vector<PillowCell> cell_status;
   std::string to_json() const;
 };
 

@@ -36,8 +36,27 @@ hex::ImprovementReport expect_improved(const std::string& name, const LabelVolum
   EXPECT_TRUE(conformity.ok()) << name << ": " << conformity.summary();
   const auto& last = report.steps.back();
   EXPECT_EQ(last.inverted, 0u) << name;
-  if (report.pillowing.regions_skipped_nonmanifold + report.pillowing.regions_skipped_invalid == 0)
+  // Only cells left out of a shrink set (at saddle vertices) or in a skipped region may keep two
+  // faces on their material boundary, and the report lists them with the reason.
+  std::size_t excused = report.pillowing.cells_left_out;
+  for (const auto s : report.pillowing.cell_status)
+    excused += s == hex::PillowCell::skipped;
+  EXPECT_LE(last.defects.cells_with_two_boundary_faces, excused) << name;
+  if (excused == 0)
     EXPECT_EQ(last.defects.cells_with_two_boundary_faces, 0u) << name;
+  std::size_t listed = 0;
+  for (const auto& [label, n] : report.defects_by_material)
+    listed += n;
+  EXPECT_EQ(listed, last.defects.cells_with_two_boundary_faces) << name;
+  for (const auto& note : report.defect_cells)
+    EXPECT_TRUE(note.why == "left out of the shrink set" || note.why == "region not pillowed")
+        << name << ": " << note.why;
+  std::size_t below = 0;
+  for (const auto& [why, n] : report.below_0_2_by_reason)
+    below += n;
+  EXPECT_EQ(below, report.cells_below_0_2) << name;
+  if (last.min_scaled_jacobian < 0.2)
+    EXPECT_FALSE(report.worst_cells.empty()) << name;
   EXPECT_EQ(last.defects.doublets, 0u) << name;
   EXPECT_GE(last.min_scaled_jacobian, expected.min_scaled_jacobian) << name;
   EXPECT_GE(last.p01_scaled_jacobian, expected.p01_scaled_jacobian) << name;
@@ -66,9 +85,7 @@ TEST(HexImprovement, NestedSpheres) {
 }
 
 TEST(HexImprovement, FourMaterialsAlongALine) {
-  // The quadruple line zigzags through the grid: a few new cells along it keep 0.17.
-  expect_improved("four materials 24", phantoms::four_materials_along_line(24), with_background(),
-                  {0.15, 0.5, 0.03});
+  expect_improved("four materials 24", phantoms::four_materials_along_line(24), with_background());
 }
 
 TEST(HexImprovement, TouchingBox) {
@@ -79,11 +96,12 @@ TEST(HexImprovement, Islands) {
   expect_improved("islands 24", phantoms::islands(24, 3));
 }
 
-// Not met yet (see the README): regions whose boundary has saddle vertices where no inward copy
-// keeps every new cell valid are not pillowed, so their cells with two faces on the boundary (and
-// scaled Jacobians near 0.1) stay; and one-voxel sheets keep a p01 near 0.45.
+// Not met yet: at saddle vertices of a grain boundary no inward copy keeps every new cell valid;
+// the grains' cells there are left out of the shrink sets and keep two faces on the boundary
+// (about 100 of 20000), and the worst cells next to triple lines stay near 0.18, p01 near 0.33.
+// One-voxel sheets keep a p01 near 0.45.
 TEST(HexImprovement, VoronoiPolycrystal) {
-  expect_improved("voronoi 24", phantoms::voronoi_polycrystal(24, 8, 7), {}, {0.05, 0.15, 0.03});
+  expect_improved("voronoi 24", phantoms::voronoi_polycrystal(24, 8, 7), {}, {0.15, 0.3, 0.03});
 }
 
 TEST(HexImprovement, ThinSheets) {
@@ -99,7 +117,7 @@ TEST(QuadImprovement, DiscsQuadrantsNoise) {
   expect_improved("discs 64", phantoms::nested_spheres<2>(64));
   expect_improved("quadrants 40", phantoms::four_materials_at_point(40), with_background());
   expect_improved("noise 2D 24", phantoms::random_noise<2>(24, 4, 3), with_background(),
-                  {0.2, 0.3, 0.03});
+                  {0.2, 0.4, 0.03});
 }
 
 } // namespace
