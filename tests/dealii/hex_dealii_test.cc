@@ -7,6 +7,7 @@
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
+#include "mesher/improvement/hex_improvement.h"
 #include "mesher/output/write_mesh.h"
 #include "mesher/quality/hex_quality.h"
 #include "mesher/volume/phantoms.h"
@@ -28,6 +29,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -149,6 +151,16 @@ MeshingParameters with_background() {
   return parameters;
 }
 
+// The mesh after pillowing, geometric flow and the Jacobian optimization (one thread: the same
+// mesh on every MPI rank).
+template <int dim>
+CubeMesh<dim> improved(CubeMesh<dim> mesh) {
+  hex::HexImprovementParameters parameters;
+  parameters.threads = 1;
+  hex::improve_cubes(mesh, parameters);
+  return mesh;
+}
+
 TEST(HexDealII, PhantomsAreAcceptedWithDistortionCheck) {
   expect_accepted(mesh_hexahedra(phantoms::nested_spheres<3>(24), {}));
   expect_accepted(mesh_hexahedra(phantoms::nested_spheres<3>(24), with_background()));
@@ -179,6 +191,18 @@ TEST(HexDealII, RealMapsAtFourVoxels) {
     parameters.size = 4 * std::cbrt(volume.spacing[0] * volume.spacing[1] * volume.spacing[2]);
     expect_accepted(mesh_hexahedra(volume, parameters));
   }
+}
+
+// The improved meshes: the pillow sheets keep the mesh conforming and closed and every corner
+// Jacobian positive for deal.II's own check.
+TEST(HexDealII, ImprovedPhantomsAreAcceptedWithDistortionCheck) {
+  expect_accepted(improved(mesh_hexahedra(phantoms::nested_spheres<3>(16), {})));
+  expect_accepted(
+      improved(mesh_hexahedra(phantoms::four_materials_along_line(12), with_background())));
+  expect_accepted(improved(mesh_hexahedra(phantoms::voronoi_polycrystal(12, 6, 3), {})));
+  expect_accepted(improved(mesh_hexahedra(phantoms::thin_sheets(16), {})));
+  expect_accepted(improved(mesh_hexahedra(phantoms::random_noise<3>(8, 4, 1), with_background())));
+  expect_accepted(improved(mesh_quadrilaterals(phantoms::random_noise<2>(24, 5, 2), {})));
 }
 
 template <int dim>
@@ -231,6 +255,7 @@ TEST(HexDealII, WrittenFilesReadBack) {
   check_readback(mesh_hexahedra(phantoms::four_materials_along_line(12), with_background()));
   check_readback(mesh_hexahedra(phantoms::nested_spheres<3>(16), {}));
   check_readback(mesh_quadrilaterals(phantoms::four_materials_at_point(16), with_background()));
+  check_readback(improved(mesh_hexahedra(phantoms::voronoi_polycrystal(12, 6, 3), {})));
 }
 
 TEST(HexDealII, RejectsInvertedCells) {
@@ -242,7 +267,7 @@ TEST(HexDealII, RejectsInvertedCells) {
 
 // Collective: every rank builds the same mesh and hands all of it to p4est.
 template <int dim>
-void check_p4est(const CubeMesh<dim>& mesh) {
+void check_p4est(const CubeMesh<dim>& mesh, double refined_fraction = 0.5) {
   const MPI_Comm comm = MPI_COMM_WORLD;
   dealii::parallel::distributed::Triangulation<dim> tria(comm);
   ASSERT_NO_THROW(to_dealii(mesh, tria));
@@ -259,8 +284,9 @@ void check_p4est(const CubeMesh<dim>& mesh) {
       x += mesh.vertices[v][0] / cell.size();
     xs.push_back(x);
   }
-  std::nth_element(xs.begin(), xs.begin() + xs.size() / 2, xs.end());
-  const double median = xs[xs.size() / 2];
+  const auto at = xs.begin() + static_cast<std::ptrdiff_t>(refined_fraction * (xs.size() - 1));
+  std::nth_element(xs.begin(), at, xs.end());
+  const double median = *at;
   for (const auto& cell : tria.active_cell_iterators())
     if (cell->is_locally_owned() && cell->center()[0] < median)
       cell->set_refine_flag();
@@ -337,6 +363,55 @@ TEST(HexP4est, PhantomsOnDistributedTriangulation) {
   {
     SCOPED_TRACE("discs 2D");
     check_p4est(mesh_quadrilaterals(phantoms::nested_spheres<2>(40), {}));
+  }
+}
+
+TEST(HexP4est, ImprovedPhantomsOnDistributedTriangulation) {
+  {
+    SCOPED_TRACE("voronoi");
+    check_p4est(improved(mesh_hexahedra(phantoms::voronoi_polycrystal(12, 6, 3), {})));
+  }
+  {
+    SCOPED_TRACE("thin sheets");
+    check_p4est(improved(mesh_hexahedra(phantoms::thin_sheets(16), {})));
+  }
+  {
+    SCOPED_TRACE("random noise");
+    check_p4est(improved(mesh_hexahedra(phantoms::random_noise<3>(8, 4, 1), {})));
+  }
+  {
+    SCOPED_TRACE("random noise 2D");
+    check_p4est(improved(mesh_quadrilaterals(phantoms::random_noise<2>(24, 4, 3), {})));
+  }
+}
+
+// Meshes written by the CLI (not part of the test run: LABELMESH_HEX_CHECK_FILES=a.msh,b.msh, run
+// it serially and on 2 ranks): deal.II reads each with check_for_distorted_cells = true, and the
+// mesh goes onto p4est, where the cells left of the 10th percentile of cell centres are refined.
+TEST(HexP4est, FilesFromEnvironment) {
+  const char* files = std::getenv("LABELMESH_HEX_CHECK_FILES");
+  if (files == nullptr)
+    GTEST_SKIP() << "LABELMESH_HEX_CHECK_FILES not set";
+  std::stringstream list(files);
+  for (std::string file; std::getline(list, file, ',');) {
+    SCOPED_TRACE(file);
+    dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
+    dealii::GridIn<3> in(tria);
+    std::ifstream stream(file);
+    ASSERT_TRUE(stream) << "cannot read " << file;
+    ASSERT_NO_THROW(in.read_msh(stream));
+    const auto mesh = cube_mesh_from_dealii(tria);
+    std::size_t non_positive = 0;
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+      non_positive += !(cube_min_jacobian<3>(cell_points(mesh, c)) > 0);
+    EXPECT_EQ(non_positive, 0u);
+    if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+      std::cout << file << ": " << mesh.n_cells() << " hexahedra accepted with the distortion check"
+                << std::endl;
+    check_p4est(mesh, 0.1);
+    if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+      std::cout << file << ": p4est on " << dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)
+                << " ranks, refined with hanging nodes" << std::endl;
   }
 }
 
