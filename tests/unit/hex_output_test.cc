@@ -4,6 +4,7 @@
 // the top face), the same material ids and the same boundary facets with their ids.
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
+#include "mesher/improvement/hex_improvement.h"
 #include "mesher/output/write_mesh.h"
 #include "mesher/volume/phantoms.h"
 
@@ -390,6 +391,14 @@ TEST(HexOutput, EveryFormatRoundTrips) {
   round_trip(mesh_hexahedra(phantoms::nested_spheres<3>(12), {}));
   round_trip(mesh_quadrilaterals(phantoms::four_materials_at_point(12), parameters));
   round_trip(mesh_quadrilaterals(phantoms::nested_spheres<2>(16), {}));
+  // After pillowing, flow and optimization (new sheet cells and vertices, moved vertices).
+  auto voronoi = mesh_hexahedra(phantoms::voronoi_polycrystal(10, 5, 3), {});
+  hex::HexImprovementParameters improvement;
+  hex::improve_cubes(voronoi, improvement);
+  round_trip(voronoi);
+  auto noise = mesh_quadrilaterals(phantoms::random_noise<2>(16, 4, 3), parameters);
+  hex::improve_cubes(noise, improvement);
+  round_trip(noise);
 }
 
 TEST(HexOutput, CellTypesAndCounts) {
