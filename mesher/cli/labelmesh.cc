@@ -64,7 +64,10 @@ materials) into one conforming mesh whose cell material ids are the image's labe
   --no-improve          keep the raw tets (skip edge contraction, geometric flow and sliver
                         optimization); --no-contraction, --no-flow, --no-sliver-optimization
                         skip one step; --edge-ratio R (8.5), --flow-steps N (3) and
-                        --improvement-rounds N (4) tune them
+                        --improvement-rounds N (4) tune them; hex / quad: --no-improve skips
+                        pillowing, flow and Ceres optimization, the .prm file's "Hex
+                        improvement" section (or --hex-pillowing false, --hex-flow-iterations N,
+                        --hex-optimization false, --hex-target-scaled-jacobian X, ...) tunes them
 
   --parameters F.prm    read options from a deal.II parameter file (flags override it)
   --quiet               no progress output
@@ -86,6 +89,7 @@ struct Options {
   bool smoothing_given = false;
   bool improve = true;
   TetImprovementParameters improvement;
+  hex::HexImprovementParameters hex; // --elements hex / quad
 };
 
 [[noreturn]] void bad_option(const std::string& message) {
@@ -233,6 +237,32 @@ void apply(Options& o, const std::string& key, const std::string& value) {
       bad_option(key + " must lie in [0, 1], got '" + value + "'");
     (key == "--flow-step-length" ? o.improvement.flow_step_length
                                  : o.improvement.max_feature_displacement) = x;
+  } else if (key == "--hex-pillowing")
+    o.hex.pillowing = value == "true";
+  else if (key == "--hex-optimization")
+    o.hex.optimization = value == "true";
+  else if (key == "--hex-pillow-adjustments" || key == "--hex-flow-iterations" ||
+           key == "--hex-optimization-rounds" || key == "--hex-solver-iterations") {
+    const long n = parse_integer(key, value);
+    if (n < 0 || n > 1000)
+      bad_option(key + " must be between 0 and 1000, got '" + value + "'");
+    const auto u = static_cast<unsigned int>(n);
+    if (key == "--hex-pillow-adjustments")
+      o.hex.pillow_adjustments = u;
+    else if (key == "--hex-flow-iterations")
+      o.hex.flow_iterations = u;
+    else if (key == "--hex-optimization-rounds")
+      o.hex.optimization_rounds = u;
+    else
+      o.hex.max_solver_iterations = u;
+  } else if (key == "--hex-pillow-offset" || key == "--hex-target-scaled-jacobian" ||
+             key == "--hex-flow-quality-floor") {
+    const double x = parse_number(key, value);
+    if (!(x > 0 && x <= 1))
+      bad_option(key + " must lie in (0, 1], got '" + value + "'");
+    (key == "--hex-pillow-offset"            ? o.hex.pillow_offset
+     : key == "--hex-target-scaled-jacobian" ? o.hex.target_scaled_jacobian
+                                             : o.hex.flow_quality_floor) = x;
   } else
     bad_option("unknown option '" + key + "' (see labelmesh --help)");
 }
@@ -283,6 +313,31 @@ void declare(dealii::ParameterHandler& prm) {
   prm.declare_entry("Rounds", "4", Anything(), "Rounds of the three steps at most");
   prm.declare_entry("Max feature displacement", "0.4", Anything(),
                     "How far interface vertices may move, in leaf widths");
+  prm.leave_subsection();
+  const hex::HexImprovementParameters h;
+  const auto text = [](auto x) {
+    std::ostringstream s;
+    s.imbue(std::locale::classic());
+    s << x;
+    return s.str();
+  };
+  prm.enter_subsection("Hex improvement");
+  prm.declare_entry("Pillowing", "true", Bool(), "Pillow regions with cells on two boundary faces");
+  prm.declare_entry("Pillow offset", text(h.pillow_offset), Anything(),
+                    "New sheet vertices start this fraction of the way inward");
+  prm.declare_entry("Pillow adjustments", text(h.pillow_adjustments), Anything(),
+                    "Times a region leaves cells at saddle vertices out of its shrink set");
+  prm.declare_entry("Flow iterations", text(h.flow_iterations), Anything(),
+                    "Geometric flow iterations (0: no flow)");
+  prm.declare_entry("Flow quality floor", text(h.flow_quality_floor), Anything(),
+                    "A flow move may not take a scaled Jacobian below min(before, this)");
+  prm.declare_entry("Optimization", "true", Bool(), "Ceres Jacobian optimization");
+  prm.declare_entry("Target scaled Jacobian", text(h.target_scaled_jacobian), Anything(),
+                    "Cells below this free their vertices");
+  prm.declare_entry("Optimization rounds", text(h.optimization_rounds), Anything(),
+                    "Rounds of the optimization at most");
+  prm.declare_entry("Solver iterations", text(h.max_solver_iterations), Anything(),
+                    "Ceres iterations per round");
   prm.leave_subsection();
 }
 
@@ -363,6 +418,17 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--sliver-optimization", prm.get("Sliver optimization"), true);
   set("--improvement-rounds", prm.get("Rounds"));
   set("--max-feature-displacement", prm.get("Max feature displacement"));
+  prm.leave_subsection();
+  prm.enter_subsection("Hex improvement");
+  set("--hex-pillowing", prm.get("Pillowing"), true);
+  set("--hex-pillow-offset", prm.get("Pillow offset"));
+  set("--hex-pillow-adjustments", prm.get("Pillow adjustments"));
+  set("--hex-flow-iterations", prm.get("Flow iterations"));
+  set("--hex-flow-quality-floor", prm.get("Flow quality floor"));
+  set("--hex-optimization", prm.get("Optimization"), true);
+  set("--hex-target-scaled-jacobian", prm.get("Target scaled Jacobian"));
+  set("--hex-optimization-rounds", prm.get("Optimization rounds"));
+  set("--hex-solver-iterations", prm.get("Solver iterations"));
   prm.leave_subsection();
 }
 
@@ -599,7 +665,7 @@ int run_cubes(const Options& o) {
   std::optional<hex::ImprovementReport> improvement;
   if (o.improve) {
     log.begin("hex improvement");
-    hex::HexImprovementParameters parameters;
+    hex::HexImprovementParameters parameters = o.hex;
     parameters.threads = o.mesh.threads;
     improvement = hex::improve_cubes(mesh, parameters);
     report.sections.emplace_back("hex_improvement", improvement->to_json());

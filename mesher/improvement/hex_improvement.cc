@@ -61,7 +61,7 @@ CellNote note_of(const CubeMesh<dim>& mesh, std::size_t c, double sj,
   else if (fixed)
     n.why = "fixed vertex";
   else
-    n.why = "optimization stalled";
+    n.why = "not raised by the optimization";
   return n;
 }
 
@@ -237,9 +237,15 @@ std::string ImprovementReport::to_text() const {
       << "\n";
   }
   if (!defect_cells.empty()) {
-    o << "  cells with two faces on their material boundary per material:";
-    for (const auto& [label, n] : defects_by_material)
-      o << " " << label << ":" << n;
+    // The ten materials with the most (all of them in the JSON report).
+    auto most = defects_by_material;
+    std::stable_sort(most.begin(), most.end(),
+                     [](const auto& a, const auto& b) { return a.second > b.second; });
+    o << "  cells with two faces on their material boundary, by material:";
+    for (std::size_t i = 0; i < std::min<std::size_t>(10, most.size()); ++i)
+      o << " " << most[i].first << ":" << most[i].second;
+    if (most.size() > 10)
+      o << " ...";
     o << "\n";
   }
   return o.str();

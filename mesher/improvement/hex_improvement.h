@@ -38,7 +38,7 @@ struct CellNote {
   bool two_boundary_faces = false;
   // "left out of the shrink set" (at a saddle vertex), "region not pillowed", "two faces on the
   // material boundary", "fixed vertex" (a corner feature or a vertex without tangent plane never
-  // moves), "optimization stalled".
+  // moves), "not raised by the optimization".
   std::string why;
 };
 

@@ -106,6 +106,32 @@ if report_labels(r) != [3]:
     fail("materials %s" % report_labels(r))
 '
 
+# --- the hex improvement section --------------------------------------------------------------
+cat >"$W/h.prm" <<'EOF2'
+subsection Mesh
+  set Elements = hex
+  set Size = 8
+end
+subsection Hex improvement
+  set Optimization = false
+  set Flow iterations = 2
+end
+EOF2
+run_ok "mesh with h.prm (hex, no optimization)" mesh "$BRODMANN" -o "$W/h.vtu" --quiet \
+  --parameters "$W/h.prm" --report "$W/h.json"
+json_check "h.prm: hexes, pillowing and flow but no optimization step" "$W/h.json" '
+steps = [s["step"] for s in r["hex_improvement"]["steps"]]
+if r["mesh"]["cell_type"] != "hexahedron" or steps != ["input", "pillowing", "geometric flow"]:
+    fail("cell type %s, steps %s" % (r["mesh"]["cell_type"], steps))
+'
+run_ok "mesh with h.prm and --hex-optimization true" mesh "$BRODMANN" -o "$W/h2.vtu" --quiet \
+  --parameters "$W/h.prm" --hex-optimization true --hex-pillowing false --report "$W/h2.json"
+json_check "flags override the Hex improvement section" "$W/h2.json" '
+steps = [s["step"] for s in r["hex_improvement"]["steps"]]
+if steps != ["input", "geometric flow", "optimization"]:
+    fail("steps %s" % steps)
+'
+
 # --- the shipped parameter files parse ---------------------------------------------------------
 PRM_DIR=$DATA/../../parameters
 if [[ -f $PRM_DIR/default.prm ]]; then
