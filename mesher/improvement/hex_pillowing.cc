@@ -5,6 +5,8 @@
 #include "mesher/quality/hex_quality.h"
 
 #include <algorithm>
+#include <cstdlib>
+#include <iostream>
 #include <numeric>
 #include <sstream>
 
@@ -273,6 +275,7 @@ private:
         }
     // Halve the offsets of the copies of inverted cells until none is left.
     std::vector<char> region_failed(n_cells, 0);
+    std::vector<char> adjusted_now(n_cells, 0); // per region: cells left out in this attempt
     for (int round = 0;; ++round) {
       for (std::size_t i = 0; i < copies.size(); ++i)
         mesh_.vertices[first_copy + i] =
@@ -295,7 +298,6 @@ private:
         std::vector<char> may_adjust(n_cells, 0);
         for (const auto r : regions_hit)
           may_adjust[r] = adjustments_[r] < parameters_.pillow_adjustments;
-        std::vector<char> region_adjusted(n_cells, 0);
         for (const auto c : bad) {
           const auto r = cell_region[c];
           if (!may_adjust[r])
@@ -306,12 +308,12 @@ private:
               for (auto it = topology_.cells_begin(o); it != topology_.cells_end(o); ++it)
                 if (region_[*it] == r && !excluded_[*it]) {
                   excluded_[*it] = 1;
-                  region_adjusted[r] = 1;
+                  adjusted_now[r] = 1;
                 }
             }
         }
         for (const auto r : regions_hit)
-          if (region_adjusted[r]) {
+          if (adjusted_now[r]) {
             ++adjustments_[r];
             adjusted = true;
           } else if (!region_failed[r]) {
@@ -360,13 +362,39 @@ private:
       if (broken)
         for (std::size_t k = i; k < j; ++k) {
           const auto r = cell_region[entries[k].cell];
-          if (pillowed_[r] && !region_failed[r]) {
+          if (!pillowed_[r] || region_failed[r])
+            continue;
+          // As for inverted cells: the region's cells around the face leave its shrink set.
+          bool excluded_some = false;
+          if (adjustments_[r] < parameters_.pillow_adjustments)
+            for (const auto v : entries[k].key) {
+              const auto o = v >= first_copy ? copies[v - first_copy].original : v;
+              for (auto it = topology_.cells_begin(o); it != topology_.cells_end(o); ++it)
+                if (region_[*it] == r && !excluded_[*it]) {
+                  excluded_[*it] = 1;
+                  excluded_some = true;
+                }
+            }
+          if (excluded_some) {
+            if (!adjusted_now[r]) {
+              adjusted_now[r] = 1;
+              ++adjustments_[r];
+            }
+            adjusted = true;
+          } else if (!adjusted_now[r]) {
             region_failed[r] = 1;
             failed_nonmanifold[r] = 1;
             failed_regions.push_back(r);
           }
         }
       i = j;
+    }
+    if (std::getenv("LABELMESH_HEX_DEBUG")) {
+      std::size_t left = 0;
+      for (const char e : excluded_)
+        left += e;
+      std::cerr << "pillowing attempt: " << failed_regions.size() << " regions failed, "
+                << (adjusted ? "adjusted" : "not adjusted") << ", " << left << " cells left out\n";
     }
     if (!failed_regions.empty() || adjusted)
       return false;

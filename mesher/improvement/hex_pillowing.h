@@ -18,8 +18,9 @@
 // around them inside the region, and only they may keep two faces on the material boundary.
 //
 // Where the copies cannot make a conforming mesh (a region touching itself along an edge whose
-// two ends are each one connected group: the four new cells at that edge would share one face) or
-// a valid one, that region is left as it is, and the statistics say so.
+// two ends are each one connected group: the four new cells at that edge would share one face),
+// the region's cells around that face leave the shrink set in the same way. A region that still
+// fails after pillow_adjustments tries is left as it is, and the statistics say so.
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
