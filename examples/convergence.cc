@@ -57,9 +57,10 @@
 // Running it
 // ----------
 //   build/examples/convergence [parameters/convergence.prm]      (about a minute, 16^3 to 64^3)
-//   build/examples/convergence parameters/convergence_full.prm   (16^3 to 128^3, about 15 min)
+//   build/examples/convergence parameters/convergence_full.prm   (16^3 to 128^3, about 20 min)
 //   mpirun -np 2 build/examples/convergence                      (same numbers, two ranks)
-// It writes convergence.vtu (or .pvtu) with the finest soft-segmentation P1 solution, its per-cell
+// It writes convergence.vtu (or .pvtu) with the soft-segmentation P1 solution at the "Output
+// resolution" (32^3 in convergence.prm, the finest by default), its per-cell
 // L2 and H1 errors and the Kelly indicators: colour by h1_error in ParaView to see where the
 // error sits. The shares of the squared errors in the interface layer (cells with a vertex on the
 // core/shell interface) are printed for the labelmesh runs.
@@ -155,6 +156,9 @@ int main(int argc, char** argv) {
                       "Run labelmesh's tet improvement stage on the labelmesh meshes");
     prm.declare_entry("Output", "convergence", dealii::Patterns::Anything(),
                       "Base name of the VTU output (empty: none)");
+    prm.declare_entry("Output resolution", "0", dealii::Patterns::Integer(0),
+                      "Resolution whose soft-image P1 solution is written (0: the finest; "
+                      "writing the errors and Kelly indicators of 64^3 takes half a minute)");
     prm.leave_subsection();
     SolverSettings::declare_parameters(prm);
     parse_parameter_file(prm,
@@ -178,6 +182,9 @@ int main(int argc, char** argv) {
     const bool labelmesh_hexes = prm.get_bool("Labelmesh hexahedra");
     const unsigned int max_n_hexes = prm.get_integer("Maximum resolution for labelmesh hexahedra");
     const std::string output = prm.get("Output");
+    const unsigned int output_n = prm.get_integer("Output resolution") > 0
+                                      ? prm.get_integer("Output resolution")
+                                      : resolutions.back();
     const bool improve = prm.get_bool("Improve labelmesh meshes");
     prm.leave_subsection();
     SolverSettings solver;
@@ -206,8 +213,8 @@ int main(int argc, char** argv) {
               problem.k_core = 1;
               problem.k_shell = ratio;
               const bool write = !output.empty() && form == ImageForm::soft &&
-                                 kind == MeshKind::labelmesh && degree == 1 &&
-                                 n == resolutions.back() && ratio == ratios.front();
+                                 kind == MeshKind::labelmesh && degree == 1 && n == output_n &&
+                                 ratio == ratios.front();
               const SphereResult r =
                   solve_nested_spheres(*tria, problem, degree, solver, write ? output : "");
               table[{form, kind, degree, ratio}].push_back({n, r});
@@ -297,7 +304,7 @@ int main(int argc, char** argv) {
         }
       std::cout << "\nTotal " << total.wall_time() << " s";
       if (!output.empty())
-        std::cout << "; wrote the finest soft-image P1 solution to " << output
+        std::cout << "; wrote the " << output_n << "^3 soft-image P1 solution to " << output
                   << (dealii::Utilities::MPI::n_mpi_processes(comm) > 1 ? ".pvtu" : ".vtu");
       std::cout << std::endl;
     }
