@@ -178,6 +178,16 @@ private:
     }
   }
 
+  // Soft segmentations place interface points to second order; pulling a minimizer towards its
+  // cell centre moves the interface by O(h), and the share of pulled cells grows with resolution
+  // (nested spheres: 0 / 0.8% / 1.3% of boundary cells at 32^3 / 64^3 / 128^3 with 0.02), which
+  // stalled P1 convergence at 128^3. A tenth of the threshold pulls none there and restores the
+  // rates (64^3 -> 128^3: L2 2.03-2.06, H1 1.02-1.08); label maps keep the full threshold.
+  double min_relative_volume() const {
+    return volume_.has_fractions() ? 0.1 * parameters_.min_relative_volume
+                                   : parameters_.min_relative_volume;
+  }
+
   // Smallest relative measure of the unit's meshed simplices for a diagonal, and the cells of
   // those below the threshold.
   double evaluate(const Unit<dim>& unit, int diagonal, std::vector<std::size_t>* bad) const {
@@ -192,7 +202,7 @@ private:
           x[dim] = reference[dim] = point_position(apex);
           const double ratio = simplex_measure<dim>(x) / simplex_measure<dim>(reference);
           worst = std::min(worst, ratio);
-          if (bad && ratio < parameters_.min_relative_volume)
+          if (bad && ratio < min_relative_volume())
             for (int k = 0; k < dim; ++k)
               if (!minimizers_->is_centred(facet[k]))
                 bad->push_back(facet[k]);
