@@ -2,6 +2,7 @@
 
 #include "mesher/core/parallel.h"
 #include "mesher/hermite/hermite_data.h"
+#include "mesher/hermite/manifold_point_labels.h"
 #include "mesher/minimizers/leaf_minimizers.h"
 #include "mesher/octree/leaf_lattice.h"
 #include "mesher/quality/hex_quality.h"
@@ -45,8 +46,15 @@ public:
     statistics_.n_leaf_points = lattice_.total_points;
 
     log_.begin("hermite data");
+    // Folded material boundaries cannot be pillowed: relabel the few grid points that fold them.
+    const auto unfold = [&](std::vector<Label>& labels, const std::array<std::size_t, dim>& n) {
+      const ManifoldRepairStatistics r = make_point_labels_manifold<dim>(labels, n, meshed_labels);
+      statistics_.n_relabelled_points = r.relabelled_points;
+      statistics_.n_folded_blocks = r.folded_blocks_after;
+    };
     HermiteData<dim> hermite(volume_, octree_, parameters_.indicator_smoothing_passes,
-                             !parameters_.smoothed_interface_positions, parameters_.threads);
+                             !parameters_.smoothed_interface_positions, parameters_.threads,
+                             unfold);
     statistics_.n_material_change_edges = hermite.edges().size();
     labels_ = &hermite.point_labels();
     meshed_.assign(labels_->size(), 0);

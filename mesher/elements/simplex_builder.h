@@ -28,6 +28,9 @@ struct SimplexBuildStatistics {
   std::size_t n_pulled_minimizers = 0;  // minimizers pulled towards their centres for validity
   std::size_t n_centred_minimizers = 0; // ... pulled all the way back
   unsigned int repair_rounds = 0;
+  // Grid-point cells (hexes): points relabelled so no block folds a material's boundary, and the
+  // folded blocks left.
+  std::size_t n_relabelled_points = 0, n_folded_blocks = 0;
   std::vector<Label> meshed_labels;
 };
 

@@ -116,7 +116,8 @@ void locate_interface(const MaterialField<dim>& field, std::array<std::ptrdiff_t
 
 template <int dim>
 HermiteData<dim>::HermiteData(const LabelVolume<dim>& volume, const Octree<dim>& octree,
-                              unsigned int smoothing_passes, bool midpoints, unsigned int threads)
+                              unsigned int smoothing_passes, bool midpoints, unsigned int threads,
+                              const PointLabelAdjustment& adjust_point_labels)
     : volume_(volume), octree_(octree) {
   const auto& n = octree.n_points();
   std::size_t n_points = 1;
@@ -135,6 +136,12 @@ HermiteData<dim>::HermiteData(const LabelVolume<dim>& volume, const Octree<dim>&
     for (std::size_t p = begin; p < end; ++p)
       point_labels_[p] = volume(voxel_index(unravel<dim>(p, n)));
   });
+  if (adjust_point_labels) {
+    std::array<std::size_t, dim> counts;
+    for (int d = 0; d < dim; ++d)
+      counts[d] = n[d];
+    adjust_point_labels(point_labels_, counts);
+  }
 
   std::vector<std::vector<MaterialChangeEdge<dim>>> found(std::max(1u, threads) * 8);
   const std::size_t chunks = found.size();

@@ -5,6 +5,7 @@
 #include "mesher/hermite/material_field.h"
 #include "mesher/octree/octree.h"
 
+#include <functional>
 #include <vector>
 
 namespace labelmesh {
@@ -12,9 +13,13 @@ namespace labelmesh {
 template <int dim>
 class HermiteData {
 public:
-  // Labels of the leaf grid points, x fastest; they are the voxel labels there.
+  // Labels of the leaf grid points, x fastest; they are the voxel labels there, or what
+  // adjust_point_labels (if given) makes of them before the material change edges are found.
+  using PointLabelAdjustment =
+      std::function<void(std::vector<Label>&, const std::array<std::size_t, dim>&)>;
   HermiteData(const LabelVolume<dim>& volume, const Octree<dim>& octree,
-              unsigned int smoothing_passes, bool midpoints, unsigned int threads);
+              unsigned int smoothing_passes, bool midpoints, unsigned int threads,
+              const PointLabelAdjustment& adjust_point_labels = {});
 
   const std::vector<Label>& point_labels() const { return point_labels_; }
   const std::vector<MaterialChangeEdge<dim>>& edges() const { return edges_; }

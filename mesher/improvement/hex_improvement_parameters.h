@@ -14,7 +14,7 @@ struct HexImprovementParameters {
   double pillow_offset = 0.5;
   // Where a new cell stays inverted, the region's cells around its boundary vertices leave the
   // shrink set and the region is tried again, at most this many times (0: the region is skipped).
-  unsigned int pillow_adjustments = 6;
+  unsigned int pillow_adjustments = 30;
 
   // Geometric flow: surface diffusion along the normal and tangential smoothing on interfaces and
   // boundaries, volume-weighted averaging inside. Every move is guarded (no inversion, and the

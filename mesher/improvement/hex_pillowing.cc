@@ -282,7 +282,9 @@ private:
             mesh_.vertices[copies[i].original] + copies[i].alpha * copies[i].direction;
       std::vector<std::uint32_t> bad;
       for (const auto c : affected)
-        if (!(cube_min_jacobian<dim>(cell_points(mesh_, c)) > 0))
+        if (!(cube_min_jacobian<dim>(cell_points(mesh_, c)) > 0) ||
+            (c >= n_cells &&
+             !(cube_min_scaled_jacobian<dim>(cell_points(mesh_, c)) > min_new_cell_quality)))
           bad.push_back(c);
       if (bad.empty())
         break;
@@ -403,6 +405,49 @@ private:
     return true;
   }
 
+  // The unit direction d (in the box planes of mask) that maximizes min_i -n_i . d, the worst
+  // corner Jacobian of the new cells at a copy v + eps d: the centre of the smallest cap holding
+  // all -n_i. The optimum is equidistant to one, two or three of them (dim of them in 2D), so
+  // those candidates, plus the way to the region's centroid, contain it.
+  Point<dim> most_inward_direction(const Point<dim>& to_centroid,
+                                   const std::vector<Point<dim>>& normals,
+                                   std::uint8_t mask) const {
+    const std::size_t n = normals.size();
+    std::vector<Point<dim>> candidates = {to_centroid};
+    Point<dim> sum = Point<dim>::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      sum -= normals[i];
+      candidates.push_back(-normals[i]);
+      for (std::size_t j = 0; j < i; ++j) {
+        candidates.push_back(-(normals[i] + normals[j]));
+        if constexpr (dim == 3)
+          for (std::size_t k = 0; k < j; ++k) {
+            const Point<dim> c = (normals[i] - normals[j]).cross(normals[i] - normals[k]);
+            candidates.push_back(c);
+            candidates.push_back(-c);
+          }
+      }
+    }
+    candidates.push_back(sum);
+    Point<dim> direction = Point<dim>::Zero();
+    double best = -2;
+    for (auto d : candidates) {
+      d = project_to_planes<dim>(d, mask, plane_normal_);
+      if (!(d.norm() > 1e-12))
+        continue;
+      d.normalize();
+      double score = 2;
+      for (const auto& nn : normals)
+        score = std::min(score, -nn.dot(d));
+      // Ties (several directions equally inward): prefer the one closer to the centroid.
+      if (score > best + 1e-12) {
+        best = score;
+        direction = d;
+      }
+    }
+    return direction;
+  }
+
   // The copies of vertex v for the cells group[i, j) of one region around it.
   void make_copies(std::uint32_t v, const std::vector<std::pair<std::uint32_t, int>>& group,
                    std::size_t i, std::size_t j, std::vector<std::uint32_t>& replacement,
@@ -471,30 +516,8 @@ private:
         continue;
       centroid /= count;
       const double length = (centroid - x).norm();
-      // Candidate directions, kept in the box planes; the one most inward for all faces wins.
-      std::vector<Point<dim>> candidates = {centroid - x};
-      Point<dim> sum = Point<dim>::Zero();
-      for (const auto& nn : corner_normals) {
-        sum -= nn;
-        candidates.push_back(-nn);
-      }
-      candidates.push_back(sum);
-      Point<dim> direction = Point<dim>::Zero();
-      double best = -2;
-      for (auto d : candidates) {
-        d = project_to_planes<dim>(d, box_mask_[v], plane_normal_);
-        if (!(d.norm() > 1e-12))
-          continue;
-        d.normalize();
-        double score = 2;
-        for (const auto& nn : corner_normals)
-          score = std::min(score, -nn.dot(d));
-        if (score > best) {
-          best = score;
-          direction = d;
-        }
-      }
-      direction *= length;
+      const Point<dim> direction =
+          most_inward_direction(centroid - x, corner_normals, box_mask_[v]) * length;
       const std::uint32_t id = static_cast<std::uint32_t>(mesh_.n_vertices() + copies.size());
       copies.push_back({v, direction, parameters_.pillow_offset});
       for (std::size_t a = 0; a < n; ++a)
@@ -502,6 +525,10 @@ private:
           replacement[group[i + a].first * nv + group[i + a].second] = id;
     }
   }
+
+  // A new cell flatter than this at a corner counts as inverted: a copy direction in the plane
+  // of a boundary face passes "det J > 0" by rounding, and no later step can move it.
+  static constexpr double min_new_cell_quality = 0.01;
 
   CubeMesh<dim>& mesh_;
   const HexImprovementParameters& parameters_;

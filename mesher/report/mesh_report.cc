@@ -116,7 +116,9 @@ std::string to_json(const MeshReport<dim>& r) {
     << ", \"boundary_cells\": " << b.n_boundary_cells
     << ", \"minimizers_pulled_for_validity\": " << b.n_pulled_minimizers
     << ", \"minimizers_pulled_to_centre\": " << b.n_centred_minimizers
-    << ", \"repair_rounds\": " << b.repair_rounds << "},\n";
+    << ", \"repair_rounds\": " << b.repair_rounds
+    << ", \"points_relabelled_to_unfold\": " << b.n_relabelled_points
+    << ", \"folded_blocks_left\": " << b.n_folded_blocks << "},\n";
 
   const MeshCounts m = counts_of(r);
   o << "  \"mesh\": {\"vertices\": " << m.vertices << ", \"cells\": " << m.cells

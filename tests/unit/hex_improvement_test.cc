@@ -96,10 +96,9 @@ TEST(HexImprovement, Islands) {
   expect_improved("islands 24", phantoms::islands(24, 3));
 }
 
-// Not met yet: at saddle vertices of a grain boundary no inward copy keeps every new cell valid;
-// the grains' cells there are left out of the shrink sets and keep two faces on the boundary
-// (about 100 of 20000), and the worst cells next to triple lines stay near 0.18, p01 near 0.33.
-// One-voxel sheets keep a p01 near 0.45.
+// Not met yet: the worst cells next to triple lines stay near 0.18, p01 near 0.32 (since the
+// folded blocks are relabelled, no grain cell keeps two faces on its boundary; before, about 100
+// of 20000 did). One-voxel sheets keep a p01 near 0.45.
 TEST(HexImprovement, VoronoiPolycrystal) {
   expect_improved("voronoi 24", phantoms::voronoi_polycrystal(24, 8, 7), {}, {0.15, 0.3, 0.03});
 }

@@ -1,0 +1,266 @@
+#include "mesher/hermite/manifold_point_labels.h"
+
+#include <algorithm>
+
+namespace labelmesh {
+
+namespace {
+
+// Is `set` (a subset of the block's corners) one face-connected piece (corners differing in one
+// bit are face neighbours)?
+template <int dim>
+unsigned int component_of(unsigned int set, unsigned int seed) {
+  unsigned int found = 1u << seed, frontier = found;
+  while (frontier) {
+    unsigned int next = 0;
+    for (int k = 0; k < (1 << dim); ++k)
+      if (frontier & (1u << k))
+        for (int d = 0; d < dim; ++d)
+          next |= 1u << (k ^ (1 << d));
+    next &= set & ~found;
+    found |= next;
+    frontier = next;
+  }
+  return found;
+}
+
+template <int dim>
+bool folded_uncached(unsigned int inside, unsigned int mask) {
+  mask &= inside;
+  for (unsigned int rest = mask; rest;) {
+    int seed = 0;
+    while (!(rest & (1u << seed)))
+      ++seed;
+    const unsigned int group = component_of<dim>(mask, seed);
+    rest &= ~group;
+    const unsigned int others = inside & ~group;
+    if (!others)
+      continue;
+    int first = 0;
+    while (!(others & (1u << first)))
+      ++first;
+    if (component_of<dim>(others, first) != others)
+      return true;
+  }
+  return false;
+}
+
+template <int dim>
+struct FoldTable {
+  static constexpr unsigned int n = 1u << (1 << dim);
+  std::vector<char> folded;
+  FoldTable() : folded(n * n) {
+    for (unsigned int inside = 0; inside < n; ++inside)
+      for (unsigned int mask = 0; mask < n; ++mask)
+        folded[inside * n + mask] = folded_uncached<dim>(inside, mask);
+  }
+  bool operator()(unsigned int inside, unsigned int mask) const {
+    return folded[inside * n + (mask & inside)];
+  }
+};
+
+template <int dim>
+const FoldTable<dim>& fold_table() {
+  static const FoldTable<dim> table;
+  return table;
+}
+
+template <int dim>
+class Repair {
+public:
+  static constexpr int n_corners = 1 << dim;
+  using Index = std::ptrdiff_t;
+
+  Repair(std::vector<Label>& labels, const std::array<std::size_t, dim>& n,
+         const std::vector<Label>& meshed)
+      : labels_(labels), n_(n), meshed_(meshed), table_(fold_table<dim>()) {
+    n_blocks_ = 1;
+    for (int d = 0; d < dim; ++d) {
+      block_stride_[d] = n_blocks_;
+      n_blocks_ *= n[d] + 1;
+      point_stride_[d] = d == 0 ? 1 : point_stride_[d - 1] * n[d - 1];
+    }
+  }
+
+  ManifoldRepairStatistics run() {
+    ManifoldRepairStatistics s;
+    std::vector<std::size_t> folded;
+    for (std::size_t b = 0; b < n_blocks_; ++b)
+      if (cost(b))
+        folded.push_back(b);
+    s.folded_blocks_before = folded.size();
+    while (!folded.empty() && s.sweeps < 8) {
+      ++s.sweeps;
+      std::vector<std::size_t> look = folded;
+      std::size_t flips = 0;
+      for (const std::size_t b : folded)
+        if (cost(b)) {
+          const Index p = unfold(b);
+          if (p >= 0) {
+            ++flips;
+            // A flip may fold a block around the relabelled point.
+            for_blocks_around(p, [&](std::size_t c) { look.push_back(c); });
+          }
+        }
+      s.relabelled_points += flips;
+      std::sort(look.begin(), look.end());
+      look.erase(std::unique(look.begin(), look.end()), look.end());
+      folded.clear();
+      for (const std::size_t b : look)
+        if (cost(b))
+          folded.push_back(b);
+      if (flips == 0)
+        break;
+    }
+    s.folded_blocks_after = folded.size();
+    return s;
+  }
+
+private:
+  std::array<Index, dim> block_index(std::size_t b) const {
+    std::array<Index, dim> i;
+    for (int d = 0; d < dim; ++d) {
+      i[d] = static_cast<Index>(b % (n_[d] + 1));
+      b /= n_[d] + 1;
+    }
+    return i;
+  }
+
+  // Point index of corner k of block i, or -1 outside the image.
+  Index corner_point(const std::array<Index, dim>& i, int k) const {
+    Index p = 0;
+    for (int d = 0; d < dim; ++d) {
+      const Index c = i[d] - 1 + ((k >> d) & 1);
+      if (c < 0 || c >= static_cast<Index>(n_[d]))
+        return -1;
+      p += c * static_cast<Index>(point_stride_[d]);
+    }
+    return p;
+  }
+
+  bool meshed(Label l) const { return std::binary_search(meshed_.begin(), meshed_.end(), l); }
+
+  // The number of meshed materials whose boundary the block folds.
+  int cost(std::size_t b) const {
+    const auto i = block_index(b);
+    unsigned int inside = 0;
+    std::array<Label, n_corners> label{};
+    for (int k = 0; k < n_corners; ++k) {
+      const Index p = corner_point(i, k);
+      if (p >= 0) {
+        inside |= 1u << k;
+        label[k] = labels_[p];
+      }
+    }
+    int folded = 0;
+    unsigned int done = 0;
+    for (int k = 0; k < n_corners; ++k) {
+      if (!(inside & (1u << k)) || (done & (1u << k)))
+        continue;
+      unsigned int mask = 0;
+      for (int j = k; j < n_corners; ++j)
+        if ((inside & (1u << j)) && label[j] == label[k])
+          mask |= 1u << j;
+      done |= mask;
+      if (meshed(label[k]) && table_(inside, mask))
+        ++folded;
+    }
+    return folded;
+  }
+
+  template <typename F>
+  void for_blocks_around(Index p, const F& f) const {
+    std::array<Index, dim> c;
+    Index rest = p;
+    for (int d = 0; d < dim; ++d) {
+      c[d] = rest % static_cast<Index>(n_[d]);
+      rest /= static_cast<Index>(n_[d]);
+    }
+    for (int k = 0; k < n_corners; ++k) {
+      std::size_t b = 0;
+      for (int d = 0; d < dim; ++d)
+        b += static_cast<std::size_t>(c[d] + ((k >> d) & 1)) * block_stride_[d];
+      f(b);
+    }
+  }
+
+  // The summed cost of the blocks that contain point p.
+  int cost_around(Index p) const {
+    int total = 0;
+    for_blocks_around(p, [&](std::size_t b) { total += cost(b); });
+    return total;
+  }
+
+  // The best single relabelling of a corner of block b to a label of the block; made if it
+  // lowers the folds around that corner. Returns the relabelled point, or -1.
+  Index unfold(std::size_t b) {
+    const auto i = block_index(b);
+    std::array<Index, n_corners> point;
+    std::vector<Label> present;
+    for (int k = 0; k < n_corners; ++k) {
+      point[k] = corner_point(i, k);
+      if (point[k] >= 0)
+        present.push_back(labels_[point[k]]);
+    }
+    std::sort(present.begin(), present.end());
+    present.erase(std::unique(present.begin(), present.end()), present.end());
+    int best_gain = 0;
+    Index best_point = -1;
+    Label best_label = 0;
+    for (int k = 0; k < n_corners; ++k) {
+      const Index p = point[k];
+      if (p < 0)
+        continue;
+      const Label own = labels_[p];
+      const int before = cost_around(p);
+      for (const Label l : present) {
+        if (l == own)
+          continue;
+        labels_[p] = l;
+        const int gain = before - cost_around(p);
+        labels_[p] = own;
+        if (gain > best_gain) {
+          best_gain = gain;
+          best_point = p;
+          best_label = l;
+        }
+      }
+    }
+    if (best_point >= 0)
+      labels_[best_point] = best_label;
+    return best_point;
+  }
+
+  std::vector<Label>& labels_;
+  std::array<std::size_t, dim> n_;
+  const std::vector<Label>& meshed_;
+  const FoldTable<dim>& table_;
+  std::size_t n_blocks_ = 0;
+  std::array<std::size_t, dim> block_stride_{}, point_stride_{};
+};
+
+} // namespace
+
+template <int dim>
+bool folded_block(unsigned int inside, unsigned int mask) {
+  return fold_table<dim>()(inside, mask);
+}
+
+template <int dim>
+ManifoldRepairStatistics make_point_labels_manifold(std::vector<Label>& labels,
+                                                    const std::array<std::size_t, dim>& n,
+                                                    const std::vector<Label>& meshed) {
+  Repair<dim> repair(labels, n, meshed);
+  return repair.run();
+}
+
+template bool folded_block<2>(unsigned int, unsigned int);
+template bool folded_block<3>(unsigned int, unsigned int);
+template ManifoldRepairStatistics make_point_labels_manifold<2>(std::vector<Label>&,
+                                                                const std::array<std::size_t, 2>&,
+                                                                const std::vector<Label>&);
+template ManifoldRepairStatistics make_point_labels_manifold<3>(std::vector<Label>&,
+                                                                const std::array<std::size_t, 3>&,
+                                                                const std::vector<Label>&);
+
+} // namespace labelmesh

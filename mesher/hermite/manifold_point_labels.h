@@ -1,0 +1,46 @@
+// Manifold material regions for grid-point elements (hexahedra, quadrilaterals).
+//
+// A grid-point hex mesh gives each meshed grid point one cell; the cells around a dual vertex are
+// the 2^dim grid points of one leaf cell (a "block"). Pillowing (seed paper, 5.2) copies every
+// boundary vertex of a material region and needs a copy position that keeps the new cells valid.
+// That exists only where the region's boundary is a manifold at the vertex: where, for each
+// face-connected group G of the material's corners of the block, the other corners are one
+// face-connected set too. Two other-material corners touching the material only at a point or
+// along an edge (a checkerboard, common in label atlases subsampled to coarse leaves) fold the
+// boundary: no copy direction points inward for all its faces, and the cells around the vertex
+// would keep two faces on the material boundary.
+//
+// make_point_labels_manifold relabels a few grid points (each to a label found in the same
+// block) until no block of a meshed material is folded, greedily and in index order, so the
+// result is deterministic. Each flip moves one grid point's cell (a leaf cell of volume) between
+// two materials; the statistics count them. Points outside the image are absent from a block (the
+// sheet ends on the box faces), not part of either side.
+#pragma once
+
+#include "mesher/core/types.h"
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace labelmesh {
+
+struct ManifoldRepairStatistics {
+  std::size_t folded_blocks_before = 0, folded_blocks_after = 0;
+  std::size_t relabelled_points = 0; // relabellings made (a point may be relabelled twice)
+  unsigned int sweeps = 0;
+};
+
+// True if the material corners `mask` of a block with corners `inside` (bit k: corner k,
+// lexicographic, bit d of k = upper along axis d) fold the material's boundary.
+template <int dim>
+bool folded_block(unsigned int inside, unsigned int mask);
+
+// labels: the grid point labels, x fastest, n points along each axis; meshed: the sorted labels
+// that get cells.
+template <int dim>
+ManifoldRepairStatistics make_point_labels_manifold(std::vector<Label>& labels,
+                                                    const std::array<std::size_t, dim>& n,
+                                                    const std::vector<Label>& meshed);
+
+} // namespace labelmesh

@@ -1,0 +1,134 @@
+// Folded blocks (a material's boundary touching itself at a point or along an edge of the grid)
+// are found, and the relabelling removes them with few flips; on a checkerboard-rich phantom the
+// hex pillowing then leaves no cell with two faces on its material boundary.
+#include "mesher/elements/hex_builder.h"
+#include "mesher/hermite/manifold_point_labels.h"
+#include "mesher/improvement/hex_improvement.h"
+#include "mesher/volume/phantoms.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace labelmesh {
+namespace {
+
+constexpr unsigned int all3 = 0xff, all2 = 0xf;
+
+TEST(FoldedBlock, Configurations3D) {
+  EXPECT_FALSE(folded_block<3>(all3, 0x00));
+  EXPECT_FALSE(folded_block<3>(all3, 0xff));
+  EXPECT_FALSE(folded_block<3>(all3, 0x01));               // one corner: a convex corner
+  EXPECT_FALSE(folded_block<3>(all3, 0xfe));               // seven: a concave corner
+  EXPECT_FALSE(folded_block<3>(all3, 0x0f));               // a half space
+  EXPECT_FALSE(folded_block<3>(all3, 0x81));               // two separate corners: two groups
+  EXPECT_TRUE(folded_block<3>(all3, 0xff & ~0x81));        // six, the others meet at a point
+  EXPECT_TRUE(folded_block<3>(all3, 0xff & ~0x09));        // six, the others meet along an edge
+  EXPECT_FALSE(folded_block<3>(all3, 0x01 | 0x02 | 0x80)); // an edge pair and the far corner
+  EXPECT_FALSE(folded_block<3>(0x0f, 0x01));               // half a block on the box face
+  EXPECT_FALSE(folded_block<3>(0x0f, 0x09));               // diagonal on the box face: 2 groups
+  EXPECT_FALSE(folded_block<3>(0x0f, 0x0f & ~0x09));       // the other diagonal
+}
+
+TEST(FoldedBlock, Configurations2D) {
+  EXPECT_FALSE(folded_block<2>(all2, 0x1));
+  EXPECT_FALSE(folded_block<2>(all2, 0x9)); // a diagonal pair: two groups
+  EXPECT_FALSE(folded_block<2>(all2, 0x3));
+  EXPECT_FALSE(folded_block<2>(all2, 0xe));
+}
+
+template <int dim>
+std::size_t count_folded(const std::vector<Label>& labels, const std::array<std::size_t, dim>& n,
+                         const std::vector<Label>& meshed) {
+  std::size_t folded = 0;
+  std::array<std::size_t, dim> b{};
+  std::size_t total = 1;
+  for (int d = 0; d < dim; ++d)
+    total *= n[d] + 1;
+  for (std::size_t i = 0; i < total; ++i) {
+    std::size_t rest = i;
+    for (int d = 0; d < dim; ++d) {
+      b[d] = rest % (n[d] + 1);
+      rest /= n[d] + 1;
+    }
+    std::array<Label, (1 << dim)> label{};
+    unsigned int inside = 0;
+    for (int k = 0; k < (1 << dim); ++k) {
+      std::size_t p = 0, stride = 1;
+      bool in = true;
+      for (int d = 0; d < dim; ++d) {
+        const std::ptrdiff_t c = std::ptrdiff_t(b[d]) - 1 + ((k >> d) & 1);
+        in = in && c >= 0 && c < std::ptrdiff_t(n[d]);
+        p += std::size_t(std::max<std::ptrdiff_t>(c, 0)) * stride;
+        stride *= n[d];
+      }
+      if (in) {
+        inside |= 1u << k;
+        label[k] = labels[p];
+      }
+    }
+    for (const Label m : meshed) {
+      unsigned int mask = 0;
+      for (int k = 0; k < (1 << dim); ++k)
+        if ((inside & (1u << k)) && label[k] == m)
+          mask |= 1u << k;
+      folded += mask && folded_block<dim>(inside, mask);
+    }
+  }
+  return folded;
+}
+
+TEST(ManifoldPointLabels, RandomLabelsLoseEveryFold) {
+  const std::array<std::size_t, 3> n = {20, 17, 15};
+  std::mt19937 random(7);
+  std::vector<Label> labels(n[0] * n[1] * n[2]);
+  for (auto& l : labels)
+    l = static_cast<Label>(random() % 2 + (random() % 4 == 0 ? 1 : 0)); // 0, 1, 2
+  const std::vector<Label> meshed = {0, 1, 2};
+  const std::size_t before = count_folded<3>(labels, n, meshed);
+  ASSERT_GT(before, 100u);
+  const std::vector<Label> original = labels;
+  const auto s = make_point_labels_manifold<3>(labels, n, meshed);
+  EXPECT_EQ(s.folded_blocks_before, before);
+  EXPECT_EQ(count_folded<3>(labels, n, meshed), s.folded_blocks_after);
+  std::size_t changed = 0;
+  for (std::size_t p = 0; p < labels.size(); ++p)
+    changed += labels[p] != original[p];
+  EXPECT_GT(changed, 0u);
+  EXPECT_LE(changed, s.relabelled_points); // a point may be relabelled twice
+  // Noise is the worst case; a few folds may stay, most go.
+  EXPECT_LT(s.folded_blocks_after, before / 10);
+}
+
+TEST(ManifoldPointLabels, SmoothLabelsAreLeftAlone) {
+  const auto volume = phantoms::nested_spheres<3>(24);
+  std::array<std::size_t, 3> n;
+  for (int d = 0; d < 3; ++d)
+    n[d] = volume.size[d];
+  std::vector<Label> labels = volume.labels;
+  const auto s = make_point_labels_manifold<3>(labels, n, {1, 2});
+  EXPECT_EQ(s.folded_blocks_before, 0u);
+  EXPECT_EQ(s.relabelled_points, 0u);
+  EXPECT_EQ(labels, volume.labels);
+}
+
+// Two interleaved materials on a diagonal pattern: many blocks where a material's complement
+// meets at a point. Before the relabelling, their cells stayed out of the shrink sets.
+TEST(ManifoldPointLabels, PillowingLeavesNoDoubleBoundaryFaces) {
+  const auto volume = phantoms::voronoi_polycrystal(24, 8, 7);
+  MeshingParameters parameters;
+  parameters.threads = 2;
+  SimplexBuildStatistics statistics;
+  CubeMesh<3> mesh = mesh_cubes<3>(volume, parameters, nullptr, &statistics);
+  EXPECT_EQ(statistics.n_folded_blocks, 0u);
+  hex::HexImprovementParameters improvement;
+  improvement.threads = 2;
+  improvement.flow_iterations = 0;
+  improvement.optimization = false;
+  const auto report = hex::improve_cubes(mesh, improvement);
+  EXPECT_EQ(report.steps.back().inverted, 0u);
+  EXPECT_EQ(report.steps.back().defects.cells_with_two_boundary_faces, 0u);
+}
+
+} // namespace
+} // namespace labelmesh
