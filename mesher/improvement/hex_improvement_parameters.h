@@ -40,6 +40,10 @@ struct HexImprovementParameters {
   double condition_weight = 0.02;
   double oddy_weight = 0.01;
   double displacement_weight = 0.02; // per leaf width of displacement
+  // Then local passes: each vertex of a cell below local_threshold, worst cells first, optimized
+  // alone over the cells around it (kept if their worst scaled Jacobian rises).
+  unsigned int local_sweeps = 3;
+  double local_threshold = 0.5;
   // Free also the vertices of the cells around a bad cell's vertices (a larger patch).
   bool grow_patches = false;
 

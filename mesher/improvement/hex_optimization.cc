@@ -1,5 +1,6 @@
 #include "mesher/improvement/hex_optimization.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/improvement/hex_flow.h"
 #include "mesher/improvement/hex_topology.h"
 #include "mesher/quality/hex_quality.h"
@@ -61,6 +62,25 @@ struct QuadCost : CellResiduals<2> {
   bool operator()(const T* a, const T* b, const T* c, const T* d, T* r) const {
     const T* x[4] = {a, b, c, d};
     return evaluate(x, r);
+  }
+};
+
+// One cell with a single free vertex (slot `slot`), the others fixed: the residuals of
+// CellResiduals with derivatives in dim unknowns only (the local passes).
+template <int dim>
+struct CellAroundVertex : CellResiduals<dim> {
+  CubePoints<dim, double> fixed;
+  int slot = 0;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    std::array<std::array<T, dim>, (1 << dim)> points;
+    const T* corners[1 << dim];
+    for (int k = 0; k < (1 << dim); ++k) {
+      for (int d = 0; d < dim; ++d)
+        points[k][d] = k == slot ? x[d] : T(fixed[k][d]);
+      corners[k] = points[k].data();
+    }
+    return this->evaluate(corners, r);
   }
 };
 
@@ -189,10 +209,156 @@ public:
       target_ = std::min(parameters_.target_scaled_jacobian, worst + parameters_.target_step);
       solve_round(sj, s);
     }
+    local_passes(s);
     return s;
   }
 
 private:
+  // Local max-min passes: the global rounds lower a sum over many cells, which leaves single bad
+  // cells behind (a surface quad with an angle near 180 degrees at one vertex). Here each vertex
+  // of a cell below local_threshold, worst cells first, is optimized alone over its star (Ceres,
+  // target a step above the star's worst cell) and the move is kept only if the star's worst
+  // scaled Jacobian rises and every cell stays valid.
+  void local_passes(OptimizationStatistics& s) {
+    // A vertex whose move was refused is tried again only after a vertex of its star moved.
+    std::vector<char> settled(mesh_.n_vertices(), 0);
+    for (unsigned int sweep = 0; sweep < parameters_.local_sweeps; ++sweep) {
+      std::vector<double> sj(mesh_.n_cells());
+      std::vector<std::uint32_t> bad;
+      for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
+        sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
+        if (sj[c] < parameters_.local_threshold)
+          bad.push_back(static_cast<std::uint32_t>(c));
+      }
+      std::stable_sort(bad.begin(), bad.end(),
+                       [&](std::uint32_t a, std::uint32_t b) { return sj[a] < sj[b]; });
+      // The vertices that shape a bad corner (it and its dim neighbours along the cell's edges)
+      // or a bad centre (all), in that order.
+      std::vector<std::uint32_t> order;
+      std::vector<char> listed(mesh_.n_vertices(), 0);
+      const auto list = [&](std::uint32_t v) {
+        if (!listed[v] && !settled[v]) {
+          listed[v] = 1;
+          order.push_back(v);
+        }
+      };
+      for (const auto c : bad) {
+        const auto q = cube_quality<dim>(cell_points(mesh_, c));
+        for (int at = 0; at < nv; ++at)
+          if (q.at[at].scaled_jacobian < parameters_.local_threshold) {
+            list(mesh_.cells[c][at]);
+            for (int d = 0; d < dim; ++d)
+              list(mesh_.cells[c][at ^ (1 << d)]);
+          }
+        if (q.at[nv].scaled_jacobian < parameters_.local_threshold)
+          for (const auto v : mesh_.cells[c])
+            list(v);
+      }
+      // Colours: vertices of one colour share no cell, so they move independently, in
+      // parallel, with a result that does not depend on the thread count.
+      std::vector<int> colour(mesh_.n_vertices(), -1);
+      std::vector<std::vector<std::uint32_t>> groups;
+      std::vector<char> used;
+      for (const auto v : order) {
+        used.assign(groups.size() + 1, 0);
+        for (auto it = topology_.cells_begin(v); it != topology_.cells_end(v); ++it)
+          for (const auto w : mesh_.cells[*it])
+            if (colour[w] >= 0)
+              used[colour[w]] = 1;
+        int k = 0;
+        while (used[k])
+          ++k;
+        colour[v] = k;
+        if (k == static_cast<int>(groups.size()))
+          groups.emplace_back();
+        groups[k].push_back(v);
+      }
+      const unsigned int threads = std::max(1u, parameters_.threads);
+      std::size_t moved = 0;
+      for (const auto& group : groups) {
+        std::vector<char> result(group.size(), 0);
+        parallel_for_chunks(group.size(), threads, [&](std::size_t b, std::size_t e, unsigned int) {
+          for (std::size_t i = b; i < e; ++i)
+            result[i] = improve_vertex(group[i], sj);
+        });
+        for (std::size_t i = 0; i < group.size(); ++i) {
+          const auto v = group[i];
+          if (!result[i]) {
+            settled[v] = 1;
+            continue;
+          }
+          ++moved;
+          for (auto it = topology_.cells_begin(v); it != topology_.cells_end(v); ++it)
+            for (const auto w : mesh_.cells[*it])
+              settled[w] = 0;
+        }
+      }
+      s.local_moves += moved;
+      ++s.local_sweeps;
+      if (moved == 0)
+        break;
+    }
+  }
+
+  bool improve_vertex(std::uint32_t v, std::vector<double>& sj) {
+    const std::vector<double> basis = move_basis(v);
+    if (basis.empty())
+      return false;
+    const auto begin = topology_.cells_begin(v), end = topology_.cells_end(v);
+    double before = std::numeric_limits<double>::infinity();
+    for (auto it = begin; it != end; ++it)
+      before = std::min(before, sj[*it]);
+    const double target =
+        std::min(parameters_.target_scaled_jacobian, before + parameters_.target_step);
+    const Point<dim> start = mesh_.vertices[v];
+    std::array<double, dim> x;
+    for (int d = 0; d < dim; ++d)
+      x[d] = start[d];
+    ceres::Problem problem;
+    for (auto it = begin; it != end; ++it) {
+      auto* functor = new CellAroundVertex<dim>;
+      functor->target = target;
+      functor->condition_weight = parameters_.condition_weight;
+      functor->oddy_weight = parameters_.oddy_weight;
+      functor->fixed = cell_points(mesh_, *it);
+      while (mesh_.cells[*it][functor->slot] != v)
+        ++functor->slot;
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<CellAroundVertex<dim>, CellResiduals<dim>::n_residuals,
+                                          dim>(functor),
+          nullptr, x.data());
+    }
+    if (static_cast<int>(basis.size()) < dim * dim)
+      problem.SetManifold(x.data(), new Subspace(dim, basis));
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.max_num_iterations = 10;
+    options.num_threads = 1;
+    options.logging_type = ceres::SILENT;
+    // A few digits suffice: the move is judged by the star's worst cell, not by the cost.
+    options.function_tolerance = 1e-3;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    for (double t = 1; t > 0.1; t *= 0.5) {
+      for (int d = 0; d < dim; ++d)
+        mesh_.vertices[v][d] = start[d] + t * (x[d] - start[d]);
+      double after = std::numeric_limits<double>::infinity();
+      bool valid = true;
+      for (auto it = begin; it != end && valid; ++it) {
+        const auto q = cell_points(mesh_, *it);
+        valid = cube_min_jacobian<dim>(q) > 0;
+        after = std::min(after, cube_min_scaled_jacobian<dim>(q));
+      }
+      if (valid && after > before + 1e-6) {
+        for (auto it = begin; it != end; ++it)
+          sj[*it] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, *it));
+        return true;
+      }
+    }
+    mesh_.vertices[v] = start;
+    return false;
+  }
+
   // The basis of the moves allowed to vertex v (column-major dim x k), k = 0 for a fixed vertex.
   std::vector<double> move_basis(std::uint32_t v) const {
     std::vector<Point<dim>> constraints;

@@ -17,6 +17,14 @@
 // the target; otherwise every such cell puts its free vertices back, repeatedly, so no corner
 // Jacobian becomes <= 0 and no patch's worst scaled Jacobian drops. Tangent planes and curve
 // directions are renewed every round.
+//
+// The sum over many cells leaves single bad cells behind (a boundary quad with an angle near 180
+// degrees), so local passes follow (local_sweeps, at most): the vertices that shape a corner or
+// centre below local_threshold, worst cells first, each optimized alone over the cells around it
+// with the same residuals (Ceres, dim unknowns, target a step above that star's worst cell); a
+// move is kept, or halved down to 1/8, only if every cell stays valid and the star's worst scaled
+// Jacobian rises. Vertices sharing no cell move in parallel (a fixed colouring: the result does
+// not depend on the thread count); a refused vertex is tried again only after its star changed.
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
@@ -30,6 +38,9 @@ struct OptimizationStatistics {
   std::size_t residual_cells = 0; // summed over rounds
   // Patches that kept all of the solution, kept part of it, or put all their vertices back.
   std::size_t patches_kept = 0, patches_reduced = 0, patches_reverted = 0;
+  // Local passes: vertices moved alone over their star, and the passes made.
+  std::size_t local_moves = 0;
+  unsigned int local_sweeps = 0;
 };
 
 template <int dim>
