@@ -294,11 +294,14 @@ void to_dealii(const CubeMesh<dim>& input, dealii::Triangulation<dim>& tria) {
                     " but the mesh has " + std::to_string(n_vertices) + " vertices");
       cells[c].vertices[i] = v;
     }
-    // The corner Jacobians deal.II's distorted-cell check computes, and the centre's.
-    const double jacobian = cube_min_jacobian<dim>(cell_points(mesh, c));
+    // The corner Jacobians deal.II's distorted-cell check computes, and those at the edge
+    // midpoints, face centres and the centre: the children of one refinement are valid too.
+    const double jacobian = cube_min_subcell_jacobian<dim, double>(cell_points(mesh, c));
     if (!(jacobian > 0.))
       throw Error("cell " + std::to_string(c) + " (material " + std::to_string(label) +
-                  ") has a corner Jacobian " + number(jacobian) + " <= 0: inverted or flat");
+                  ") has a Jacobian " + number(jacobian) +
+                  " <= 0 at a corner, edge midpoint, face centre or its centre: inverted, flat, "
+                  "or folded (its children after one refinement would invert)");
     cells[c].material_id = static_cast<dealii::types::material_id>(label);
   }
   dealii::GridTools::consistently_order_cells(cells);

@@ -37,7 +37,9 @@ SimplexMesh<dim> from_dealii(const dealii::Triangulation<dim>& tria);
 // handle) are split first: their copies are appended after the mesh's vertices
 // (split_pinched_vertices in mesher/elements/hex_pinches.h). With
 // check_for_distorted_cells set in tria, deal.II itself checks every corner Jacobian. Throws Error
-// for a label that is no material id, a cell with a corner or centre Jacobian <= 0, an open mesh,
+// for a label that is no material id, a cell that is not cube_is_valid (det J <= 0 at a corner,
+// edge midpoint, face centre or the centre, so one global refinement keeps every child valid), an
+// open mesh,
 // inconsistent sizes, or anything deal.II rejects.
 template <int dim>
 void to_dealii(const CubeMesh<dim>& mesh, dealii::Triangulation<dim>& tria);

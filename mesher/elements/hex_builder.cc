@@ -87,8 +87,9 @@ private:
     return cells;
   }
 
-  // Smallest ratio of a corner (or centre) Jacobian of p's element to its value with all
-  // minimizers at their centres; the cells entering ratios below the threshold go to bad.
+  // Smallest ratio of a Jacobian of p's element at the points of cube_is_valid (corners, edge
+  // midpoints, face centres, centre) to its value with all minimizers at their centres; the cells
+  // entering ratios below the threshold go to bad.
   double evaluate(std::size_t p, std::vector<std::size_t>* bad) const {
     const auto cells = cells_of(p);
     CubePoints<dim, double> x, reference;
@@ -96,25 +97,30 @@ private:
       x[k] = minimizers_->position(cells[k]);
       reference[k] = minimizers_->centre(cells[k]);
     }
+    const auto j = cube_subcell_jacobians<dim, double>(x);
+    const auto j0 = cube_subcell_jacobians<dim, double>(reference);
     double worst = std::numeric_limits<double>::infinity();
-    for (int at = 0; at <= n_corners; ++at) {
-      const double j = determinant_of<double, dim>(cube_jacobian<dim, double>(x, at));
-      const double j0 = determinant_of<double, dim>(cube_jacobian<dim, double>(reference, at));
-      const double ratio = j / j0;
+    for (int a = 0; a < cube_subcell_points<dim>; ++a) {
+      const double ratio = j[a] / j0[a];
       worst = std::min(worst, ratio);
       if (bad && !(ratio >= parameters_.min_relative_volume)) {
-        const auto push = [&](int k) {
-          if (!minimizers_->is_centred(cells[k]))
-            bad->push_back(cells[k]);
-        };
-        if (at == n_corners)
-          for (int k = 0; k < n_corners; ++k)
-            push(k);
-        else {
-          push(at);
-          for (int d = 0; d < dim; ++d)
-            push(at ^ (1 << d));
+        // The corners whose interpolation weight at point a is nonzero, and their neighbours
+        // along each axis: the minimizers that enter J there (at a corner: it and its dim
+        // neighbours; at the centre: all).
+        std::array<bool, n_corners> involved{};
+        for (int k = 0; k < n_corners; ++k) {
+          bool weight = true;
+          for (int d = 0, t = a; d < dim; ++d, t /= 3)
+            weight = weight && (t % 3 == 1 || t % 3 == 2 * ((k >> d) & 1));
+          if (weight) {
+            involved[k] = true;
+            for (int d = 0; d < dim; ++d)
+              involved[k ^ (1 << d)] = true;
+          }
         }
+        for (int k = 0; k < n_corners; ++k)
+          if (involved[k] && !minimizers_->is_centred(cells[k]))
+            bad->push_back(cells[k]);
       }
     }
     return worst;

@@ -11,9 +11,10 @@
 // faces lie on the box (boundary ids 0 .. 2*dim-1).
 //
 // Validity: with every minimizer at its cell centre each element is an axis-aligned box. An
-// element one of whose corner (or centre) Jacobians falls below min_relative_volume times the
-// Jacobian it has with all its minimizers at their centres pulls the minimizers that enter that
-// Jacobian halfway back to their centres, repeatedly (LeafMinimizers). This terminates: at the
+// element one of whose Jacobians at the corners, edge midpoints, face centres and centre (the
+// points of cube_is_valid) falls below min_relative_volume times the Jacobian it has with all its
+// minimizers at their centres pulls the minimizers that enter that Jacobian halfway back to their
+// centres, repeatedly (LeafMinimizers). This terminates: at the
 // centres the ratio is 1.
 #pragma once
 

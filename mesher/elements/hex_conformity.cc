@@ -80,7 +80,7 @@ ConformityReport check_conformity(const CubeMesh<dim>& mesh) {
   constexpr auto faces = cube_faces<dim>();
   ConformityReport report;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
-    if (!(cube_min_jacobian<dim>(cell_points(mesh, c)) > 0))
+    if (!cube_is_valid<dim>(cell_points(mesh, c)))
       ++report.non_positive_cells;
 
   std::vector<FacetEntry<dim>> cells(mesh.n_cells() * n_faces);

@@ -8,7 +8,9 @@
 
 namespace labelmesh {
 
-// non_positive_cells counts cells with a corner or centre Jacobian <= 0. Facets match when they
+// non_positive_cells counts cells that are not cube_is_valid (det J <= 0 at a corner, edge
+// midpoint, face centre or the centre: inverted, or inverted after one refinement). Facets match
+// when they
 // have the same vertices in the same cyclic order (up to rotation and direction): a facet shared
 // by two cells must run in opposite directions in them, a listed boundary facet in the direction
 // of its one cell (outward), a listed interface facet outward of the smaller label's cell.

@@ -15,7 +15,7 @@ bool cells_around_are_valid(const CubeMesh<dim>& mesh, const std::uint32_t* begi
   double worst = std::numeric_limits<double>::infinity();
   for (auto it = begin; it != end; ++it) {
     const auto x = cell_points(mesh, *it);
-    if (!(cube_min_jacobian<dim>(x) > 0))
+    if (!cube_is_valid<dim>(x))
       return false;
     worst = std::min(worst, cube_min_scaled_jacobian<dim>(x));
   }

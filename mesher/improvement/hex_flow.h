@@ -12,8 +12,9 @@
 // their two curve neighbours; corners stay.
 //
 // Every move is guarded: tried as it is and halved up to three times, it is made only if no cell
-// around the vertex gets a corner or centre Jacobian <= 0 and their worst scaled Jacobian does not
-// drop below min(before, flow_quality_floor).
+// around the vertex becomes invalid (cube_is_valid: det J <= 0 at a corner, edge midpoint, face
+// centre or the centre) and their worst scaled Jacobian does not drop below min(before,
+// flow_quality_floor).
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
@@ -30,7 +31,7 @@ FlowStatistics smooth_by_geometric_flow(CubeMesh<dim>& mesh,
                                         const HexImprovementParameters& parameters);
 
 // The worst scaled Jacobian of the cells around v (the guard of every vertex move); false if one
-// of them has a corner or centre Jacobian <= 0.
+// of them is not cube_is_valid.
 template <int dim>
 bool cells_around_are_valid(const CubeMesh<dim>& mesh, const std::uint32_t* begin,
                             const std::uint32_t* end, double* worst_scaled_jacobian);

@@ -382,7 +382,7 @@ private:
       // A cell may not drop below its own old value, or below the target if it was above.
       const auto acceptable = [&](std::uint32_t c) {
         const auto q = cell_points(mesh_, c);
-        return cube_min_jacobian<dim>(q) > 0 &&
+        return cube_is_valid<dim>(q) &&
                cube_min_scaled_jacobian<dim>(q) >= std::min(sj[c], target_) - 1e-12;
       };
       // The whole step, or the largest of its halves (down to 1/8) that every cell accepts; if

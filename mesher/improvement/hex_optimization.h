@@ -13,10 +13,11 @@
 // raises the worst scaled Jacobians first and improves condition number and Oddy metric around
 // them; each round's target lies target_step above the current worst cell. A patch (free
 // vertices joined through cells) takes the whole step, or else the largest of its halves down to
-// 1/8, if no cell of it becomes invalid, worse than before, or (if it was above the target) below
-// the target; otherwise every such cell puts its free vertices back, repeatedly, so no corner
-// Jacobian becomes <= 0 and no patch's worst scaled Jacobian drops. Tangent planes and curve
-// directions are renewed every round.
+// 1/8, if no cell of it becomes invalid (cube_is_valid: det J at the corners, edge midpoints, face
+// centres and the centre), worse than before, or (if it was above the target) below the target;
+// otherwise every such cell puts its free vertices back, repeatedly, so no cell becomes invalid
+// and no patch's worst scaled Jacobian drops. (The residuals use the corners and the centre only.)
+// Tangent planes and curve directions are renewed every round.
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"

@@ -282,7 +282,7 @@ private:
             mesh_.vertices[copies[i].original] + copies[i].alpha * copies[i].direction;
       std::vector<std::uint32_t> bad;
       for (const auto c : affected)
-        if (!(cube_min_jacobian<dim>(cell_points(mesh_, c)) > 0))
+        if (!cube_is_valid<dim>(cell_points(mesh_, c)))
           bad.push_back(c);
       if (bad.empty())
         break;

@@ -10,7 +10,7 @@
 // becomes the base of a new cell whose other face is made of the copies. A boundary shared by two
 // pillowed regions thus gets two sheets, one shared with an unpillowed region one. Copies start a
 // fraction of the way towards the region's interior (staying in their box face planes) and are
-// moved back towards the boundary where a cell would be inverted.
+// moved back towards the boundary where a cell would be invalid (cube_is_valid).
 //
 // Where no copy keeps the new cells valid (at a saddle vertex of the boundary, whose corner normals
 // do not fit in one half space), the region's cells around that vertex are left out of its shrink

@@ -84,13 +84,14 @@ QualitySummary summarize_quality(const CubeMesh<dim>& mesh) {
   s.dim = dim;
   s.n_cells = n;
   for (std::size_t c = 0; c < n; ++c) {
-    const auto q = cube_quality<dim>(cell_points(mesh, c));
+    const auto x = cell_points(mesh, c);
+    const auto q = cube_quality<dim>(x);
     volume[c] = q.volume;
     jacobian[c] = q.min_jacobian;
     scaled[c] = q.min_scaled_jacobian;
     condition[c] = q.max_condition;
     oddy[c] = q.max_oddy;
-    if (!(q.min_jacobian > 0))
+    if (!cube_is_valid<dim>(x))
       ++s.n_inverted;
   }
   s.figures.push_back(

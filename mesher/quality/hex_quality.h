@@ -109,6 +109,69 @@ double cube_min_jacobian(const CubePoints<dim, double>& x);
 template <int dim>
 double cube_min_scaled_jacobian(const CubePoints<dim, double>& x);
 
+// Validity (stricter than the corners and the centre): det J at the 3^dim points {0, 1/2, 1}^dim
+// of the reference cell, i.e. the corners, edge midpoints, face centres and the centre. These are
+// the corner Jacobians (times 2^dim) of the cell's 2^dim children after one refinement with a flat
+// manifold, whose vertices are the map at these points: a cell positive at all of them gives
+// children that deal.II's distorted-cell check accepts. A cell can be positive at its corners and
+// centre and still fold between them (its children then invert). Point a = sum_d a_d 3^d with
+// xi_d = a_d / 2.
+template <int dim>
+inline constexpr int cube_subcell_points = dim == 2 ? 9 : 27;
+
+template <int dim, typename T>
+std::array<T, cube_subcell_points<dim>> cube_subcell_jacobians(const CubePoints<dim, T>& x) {
+  constexpr int n = cube_subcell_points<dim>;
+  constexpr int stride[3] = {1, 3, 9};
+  // The map at the points: the corners, then averages along axis 0, 1, 2 in turn.
+  std::array<Eigen::Matrix<T, dim, 1>, n> p;
+  for (int k = 0; k < (1 << dim); ++k) {
+    int a = 0;
+    for (int d = 0; d < dim; ++d)
+      a += ((k >> d) & 1) * 2 * stride[d];
+    p[a] = x[k];
+  }
+  for (int d = 0; d < dim; ++d)
+    for (int a = 0; a < n; ++a) {
+      bool fill = (a / stride[d]) % 3 == 1;
+      for (int e = d + 1; e < dim && fill; ++e)
+        fill = (a / stride[e]) % 3 != 1;
+      if (fill)
+        p[a] = (p[a - stride[d]] + p[a + stride[d]]) * T(0.5);
+    }
+  // The map is linear along each axis: column d of J is the difference across the cell.
+  std::array<T, n> det;
+  for (int a = 0; a < n; ++a) {
+    Eigen::Matrix<T, dim, dim> j;
+    for (int d = 0; d < dim; ++d) {
+      const int base = a - ((a / stride[d]) % 3) * stride[d];
+      j.col(d) = p[base + 2 * stride[d]] - p[base];
+    }
+    det[a] = determinant_of<T, dim>(j);
+  }
+  return det;
+}
+
+template <int dim, typename T>
+T cube_min_subcell_jacobian(const CubePoints<dim, T>& x) {
+  const auto det = cube_subcell_jacobians<dim, T>(x);
+  T m = det[0];
+  for (int a = 1; a < cube_subcell_points<dim> && m == m; ++a) // a NaN is the minimum
+    if (!(det[a] >= m))
+      m = det[a];
+  return m;
+}
+
+// The validity test of the repair, the improvement steps, the conformity check and the deal.II
+// adapter: det J > 0 at all 3^dim points (false for NaN coordinates).
+template <int dim>
+bool cube_is_valid(const CubePoints<dim, double>& x) {
+  for (const double det : cube_subcell_jacobians<dim, double>(x))
+    if (!(det > 0))
+      return false;
+  return true;
+}
+
 // Exact measure of the trilinear (bilinear) cell (2^dim-point Gauss rule).
 template <int dim>
 double cube_measure(const CubePoints<dim, double>& x);
@@ -122,7 +185,8 @@ CubePoints<dim, double> cell_points(const CubeMesh<dim>& mesh, std::size_t c) {
 }
 
 // Mesh-wide figures: volume (area), min_jacobian, scaled_jacobian (the cell's smallest), condition
-// and oddy (the cell's largest). n_inverted counts cells with a corner or centre Jacobian <= 0.
+// and oddy (the cell's largest), all at the corners and the centre. n_inverted counts the cells
+// that are not cube_is_valid (det J <= 0 at a corner, edge midpoint, face centre or the centre).
 template <int dim>
 QualitySummary summarize_quality(const CubeMesh<dim>& mesh);
 

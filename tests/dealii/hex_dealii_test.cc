@@ -13,6 +13,7 @@
 #include "mesher/volume/phantoms.h"
 #include "mesher/volume/read_label_volume.h"
 
+#include <deal.II/base/geometry_info.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/distributed/tria.h>
 #include <deal.II/dofs/dof_handler.h>
@@ -26,10 +27,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -263,6 +266,146 @@ TEST(HexDealII, RejectsInvertedCells) {
   std::swap(mesh.cells[3][0], mesh.cells[3][1]);
   dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
   EXPECT_THROW(to_dealii(mesh, tria), Error);
+}
+
+// One global refinement (flat manifold: the children's vertices are the parents' maps at
+// {0, 1/2, 1}^3): the children of negative measure, those with a corner Jacobian <= 0, and the
+// coarse cells deal.II reports as having distorted children (DistortedCellList, with
+// check_for_distorted_cells set).
+struct RefinedChildren {
+  std::size_t cells = 0, negative_measure = 0, non_positive_corner = 0, distorted_parents = 0;
+  double min_measure = std::numeric_limits<double>::infinity();
+};
+
+RefinedChildren refine_once(dealii::Triangulation<3>& tria) {
+  RefinedChildren r;
+  try {
+    tria.refine_global(1);
+  } catch (const dealii::Triangulation<3>::DistortedCellList& e) {
+    r.distorted_parents = e.distorted_cells.size();
+  }
+  for (const auto& cell : tria.active_cell_iterators()) {
+    ++r.cells;
+    const double measure = cell->measure();
+    r.min_measure = std::min(r.min_measure, measure);
+    r.negative_measure += !(measure > 0);
+    dealii::Point<3> x[8];
+    for (unsigned int v = 0; v < 8; ++v)
+      x[v] = cell->vertex(v);
+    dealii::Tensor<0, 3> det[8];
+    dealii::GeometryInfo<3>::alternating_form_at_vertices(x, det);
+    bool positive = true;
+    for (const auto& d : det)
+      positive = positive && static_cast<double>(d) > 0;
+    r.non_positive_corner += !positive;
+  }
+  return r;
+}
+
+// Issue 4: an improved hex mesh of a real map stays valid after one global refinement. The frog
+// tissue at 3 mm (166k hexahedra) with the default hex improvement (pillowing, flow, Ceres):
+// checking validity at the corners and centres only, 44 of its children had negative measure
+// (and more a negative corner Jacobian), as meshing it with the old check shows; with the check at
+// the corners, edge midpoints, face centres and centres, none.
+TEST(HexDealII, ImprovedFrogStaysValidAfterOneRefinement) {
+  const auto volume =
+      read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/frogtissue/frogtissue.mhd");
+  MeshingParameters parameters;
+  parameters.threads = 2;
+  parameters.size = 3;
+  auto mesh = mesh_hexahedra(volume, parameters);
+  hex::HexImprovementParameters improvement;
+  improvement.threads = 2;
+  hex::improve_cubes(mesh, improvement);
+  EXPECT_EQ(summarize_quality(mesh).n_inverted, 0u);
+  std::size_t folded = 0; // valid at the corners and the centre, but not at all 27 points
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+    const auto x = cell_points(mesh, c);
+    folded += cube_min_jacobian<3>(x) > 0 && !cube_is_valid<3>(x);
+  }
+  EXPECT_EQ(folded, 0u);
+
+  dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
+  ASSERT_NO_THROW(to_dealii(mesh, tria));
+  const auto children = refine_once(tria);
+  std::cout << mesh.n_cells() << " hexahedra, " << children.cells
+            << " children: " << children.negative_measure << " of negative measure (min "
+            << children.min_measure << "), " << children.non_positive_corner
+            << " with a corner Jacobian <= 0, " << children.distorted_parents
+            << " parents with distorted children" << std::endl;
+  EXPECT_EQ(children.cells, 8 * mesh.n_cells());
+  EXPECT_EQ(children.negative_measure, 0u);
+  EXPECT_EQ(children.non_positive_corner, 0u);
+  EXPECT_EQ(children.distorted_parents, 0u);
+}
+
+// The folded hexahedron of HexQuality.FoldAtAnEdgeMidpointIsInvalid: deal.II accepts it (its
+// corner Jacobians are positive), its refinement gives a distorted child; to_dealii rejects it.
+TEST(HexDealII, FoldedCellIsRejectedBeforeRefinement) {
+  CubeMesh<3> mesh;
+  for (int k = 0; k < 8; ++k)
+    mesh.vertices.push_back(Point<3>(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+  mesh.vertices[2] = Point<3>(0, 3, 0);
+  mesh.vertices[5] = Point<3>(1, 0.5, 3);
+  mesh.cells.push_back({{0, 1, 2, 3, 4, 5, 6, 7}});
+  mesh.materials.push_back(1);
+  for (const auto& face : cube_faces<3>()) {
+    typename CubeMesh<3>::Facet facet;
+    for (int v = 0; v < 4; ++v)
+      facet[v] = mesh.cells[0][face[v]];
+    mesh.boundary_facets.push_back(facet);
+    mesh.boundary_ids.push_back(1);
+  }
+  {
+    std::vector<dealii::Point<3>> vertices;
+    for (const auto& v : mesh.vertices)
+      vertices.emplace_back(v[0], v[1], v[2]);
+    std::vector<dealii::CellData<3>> cells(1);
+    for (unsigned int v = 0; v < 8; ++v)
+      cells[0].vertices[v] = v;
+    dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
+    ASSERT_NO_THROW(tria.create_triangulation(vertices, cells, dealii::SubCellData()));
+    const auto children = refine_once(tria);
+    EXPECT_EQ(children.distorted_parents, 1u);
+    EXPECT_GE(children.non_positive_corner, 1u);
+  }
+  dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
+  EXPECT_THROW(to_dealii(mesh, tria), Error);
+  // The unit cube with the same facets goes in.
+  mesh.vertices[2] = Point<3>(0, 1, 0);
+  mesh.vertices[5] = Point<3>(1, 0, 1);
+  EXPECT_NO_THROW(to_dealii(mesh, tria));
+}
+
+// Measurement, not part of the test run: LABELMESH_HEX_REFINE_FILES=a.msh,b.msh read with deal.II
+// (distortion check on), refined once; prints the counts of refine_once.
+TEST(HexDealII, RefinedFilesFromEnvironment) {
+  const char* files = std::getenv("LABELMESH_HEX_REFINE_FILES");
+  if (files == nullptr)
+    GTEST_SKIP() << "LABELMESH_HEX_REFINE_FILES not set";
+  std::stringstream list(files);
+  for (std::string file; std::getline(list, file, ',');) {
+    SCOPED_TRACE(file);
+    dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
+    dealii::GridIn<3> in(tria);
+    std::ifstream stream(file);
+    ASSERT_TRUE(stream) << "cannot read " << file;
+    ASSERT_NO_THROW(in.read_msh(stream));
+    const auto mesh = cube_mesh_from_dealii(tria);
+    std::size_t folded = 0, invalid = 0;
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+      const auto x = cell_points(mesh, c);
+      invalid += !cube_is_valid<3>(x);
+      folded += cube_min_jacobian<3>(x) > 0 && !cube_is_valid<3>(x);
+    }
+    const auto children = refine_once(tria);
+    std::cout << file << ": " << mesh.n_cells() << " hexahedra, " << invalid
+              << " not cube_is_valid (" << folded << " positive at corners and centre); "
+              << children.cells << " children: " << children.negative_measure
+              << " of negative measure (min " << children.min_measure << "), "
+              << children.non_positive_corner << " with a corner Jacobian <= 0, "
+              << children.distorted_parents << " parents with distorted children" << std::endl;
+  }
 }
 
 // Collective: every rank builds the same mesh and hands all of it to p4est.

@@ -1,5 +1,6 @@
-// The hexahedral (quadrilateral) pipeline on synthetic phantoms: every corner and centre Jacobian
-// positive, conforming faces and interfaces, material volumes, box closing, determinism.
+// The hexahedral (quadrilateral) pipeline on synthetic phantoms: every Jacobian at the corners,
+// edge midpoints, face centres and centre positive, conforming faces and interfaces, material
+// volumes, box closing, determinism.
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
 #include "mesher/elements/hex_pinches.h"
@@ -8,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 namespace labelmesh {
@@ -44,6 +46,10 @@ CubeMesh<dim> expect_valid_cubes(const LabelVolume<dim>& volume, MeshingParamete
     for (const auto& corner : cube_quality<dim>(cell_points(mesh, c)).at)
       non_positive += !(corner.jacobian > 0);
   EXPECT_EQ(non_positive, 0u);
+  std::size_t invalid = 0; // also at the edge midpoints and face centres
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    invalid += !cube_is_valid<dim>(cell_points(mesh, c));
+  EXPECT_EQ(invalid, 0u);
   const auto stats = compute_statistics(mesh);
   const auto counts = voxel_counts(volume);
   for (const auto& [label, material] : stats.materials) {
@@ -203,6 +209,126 @@ TEST(HexQuality, UnitCubeAndShapes) {
   q = cube_quality<3>(x);
   EXPECT_LT(q.min_jacobian, 0);
   EXPECT_EQ(q.max_condition, cube_metric_huge);
+}
+
+// The trilinear (bilinear) map at reference point xi.
+template <int dim>
+Point<dim> map_at(const CubePoints<dim, double>& x, const std::array<double, dim>& xi) {
+  Point<dim> p = Point<dim>::Zero();
+  for (int k = 0; k < (1 << dim); ++k) {
+    double w = 1;
+    for (int d = 0; d < dim; ++d)
+      w *= ((k >> d) & 1) ? xi[d] : 1 - xi[d];
+    p += w * x[k];
+  }
+  return p;
+}
+
+// det J at the 3^dim points {0, 1/2, 1}^dim straight from the map (linear along each axis, so
+// column d is the difference across the cell).
+template <int dim>
+std::vector<double> jacobians_from_map(const CubePoints<dim, double>& x) {
+  std::vector<double> det;
+  for (int a = 0; a < cube_subcell_points<dim>; ++a) {
+    std::array<double, dim> xi;
+    for (int d = 0, t = a; d < dim; ++d, t /= 3)
+      xi[d] = 0.5 * (t % 3);
+    Matrix<dim> j;
+    for (int d = 0; d < dim; ++d) {
+      auto lo = xi, hi = xi;
+      lo[d] = 0;
+      hi[d] = 1;
+      j.col(d) = map_at<dim>(x, hi) - map_at<dim>(x, lo);
+    }
+    det.push_back(j.determinant());
+  }
+  return det;
+}
+
+// det J at corner `at` (or the centre) as the quality figures compute it.
+double jacobian_at(const CubePoints<3, double>& x, int at) {
+  return determinant_of<double, 3>(cube_jacobian<3, double>(x, at));
+}
+
+TEST(HexQuality, SubcellJacobiansMatchTheMap) {
+  // A distorted (valid or not, it does not matter) hexahedron and quadrilateral.
+  CubePoints<3, double> x;
+  for (int k = 0; k < 8; ++k)
+    x[k] = Point<3>((k & 1) + 0.3 * std::sin(3.0 * k), ((k >> 1) & 1) + 0.2 * std::cos(5.0 * k),
+                    ((k >> 2) & 1) + 0.25 * std::sin(7.0 * k + 1));
+  const auto det = cube_subcell_jacobians<3, double>(x);
+  const auto expected = jacobians_from_map<3>(x);
+  for (int a = 0; a < 27; ++a)
+    EXPECT_NEAR(det[a], expected[a], 1e-12) << "point " << a;
+  // The corners and the centre are those of cube_jacobian.
+  for (int k = 0; k < 8; ++k)
+    EXPECT_NEAR(det[(k & 1) * 2 + ((k >> 1) & 1) * 6 + ((k >> 2) & 1) * 18], jacobian_at(x, k),
+                1e-12);
+  EXPECT_NEAR(det[13], jacobian_at(x, 8), 1e-12);
+
+  CubePoints<2, double> q;
+  for (int k = 0; k < 4; ++k)
+    q[k] = Point<2>((k & 1) + 0.3 * std::sin(3.0 * k), ((k >> 1) & 1) + 0.2 * std::cos(5.0 * k));
+  const auto det2 = cube_subcell_jacobians<2, double>(q);
+  const auto expected2 = jacobians_from_map<2>(q);
+  for (int a = 0; a < 9; ++a)
+    EXPECT_NEAR(det2[a], expected2[a], 1e-12) << "point " << a;
+
+  // A box and a sheared cube: det J is the same everywhere.
+  for (int k = 0; k < 8; ++k)
+    x[k] = Point<3>((k & 1) * 2.0 + ((k >> 2) & 1) * 0.7, ((k >> 1) & 1), ((k >> 2) & 1));
+  for (const double d : cube_subcell_jacobians<3, double>(x))
+    EXPECT_NEAR(d, 2.0, 1e-12);
+  EXPECT_TRUE(cube_is_valid<3>(x));
+  // A NaN coordinate (one corner Jacobian is still finite and positive): invalid.
+  x[7][2] = std::nan("");
+  EXPECT_FALSE(cube_is_valid<3>(x));
+  EXPECT_TRUE((std::isnan(cube_min_subcell_jacobian<3, double>(x))));
+}
+
+// Issue 4: a hexahedron whose 8 corner Jacobians and centre Jacobian are positive (the old
+// validity test) but whose trilinear map folds at the midpoint of the edge from vertex 6 to 7:
+// the unit cube with vertex 2 pulled out to (0, 3, 0) and vertex 5 to (1, 0.5, 3). One refinement
+// would give it children with negative Jacobians; it is invalid.
+TEST(HexQuality, FoldAtAnEdgeMidpointIsInvalid) {
+  CubePoints<3, double> x;
+  for (int k = 0; k < 8; ++k)
+    x[k] = Point<3>(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+  x[2] = Point<3>(0, 3, 0);
+  x[5] = Point<3>(1, 0.5, 3);
+  // The old test: the corners and the centre.
+  const auto q = cube_quality<3>(x);
+  EXPECT_GT(q.min_jacobian, 0);
+  EXPECT_NEAR(q.min_jacobian, 0.5, 1e-12);
+  EXPECT_GT(cube_min_jacobian<3>(x), 0);
+  EXPECT_GT(q.min_scaled_jacobian, 0);
+  EXPECT_GT(q.volume, 0);
+  // The new one: negative at (1/2, 1, 1), point 1 + 2 * 3 + 2 * 9.
+  const auto det = cube_subcell_jacobians<3, double>(x);
+  EXPECT_NEAR(det[25], -0.25, 1e-12);
+  EXPECT_NEAR((cube_min_subcell_jacobian<3, double>(x)), -0.25, 1e-12);
+  EXPECT_FALSE(cube_is_valid<3>(x));
+  // Child 6 of 8 (the octant at xi = (0..1/2, 1/2..1, 1/2..1)) has this point as its corner 7:
+  // its corner Jacobian there is negative (1/8 of the parent's).
+  CubePoints<3, double> child;
+  for (int k = 0; k < 8; ++k)
+    child[k] =
+        map_at<3>(x, {0.5 * (k & 1), 0.5 + 0.5 * ((k >> 1) & 1), 0.5 + 0.5 * ((k >> 2) & 1)});
+  EXPECT_NEAR(jacobian_at(child, 7), -0.25 / 8, 1e-12);
+  EXPECT_LT(cube_min_jacobian<3>(child), 0);
+
+  // In a mesh: counted as inverted by the summary and the conformity check.
+  CubeMesh<3> mesh;
+  mesh.vertices.assign(x.begin(), x.end());
+  mesh.cells.push_back({{0, 1, 2, 3, 4, 5, 6, 7}});
+  mesh.materials.push_back(1);
+  EXPECT_EQ(summarize_quality(mesh).n_inverted, 1u);
+  EXPECT_EQ(check_conformity(mesh).non_positive_cells, 1u);
+  // The unit cube is not.
+  for (int k = 0; k < 8; ++k)
+    mesh.vertices[k] = Point<3>(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+  EXPECT_EQ(summarize_quality(mesh).n_inverted, 0u);
+  EXPECT_EQ(check_conformity(mesh).non_positive_cells, 0u);
 }
 
 } // namespace
