@@ -269,9 +269,10 @@ TEST(HexDealII, RejectsInvertedCells) {
 }
 
 // One global refinement (flat manifold: the children's vertices are the parents' maps at
-// {0, 1/2, 1}^3): the children of negative measure, those with a corner Jacobian <= 0, and the
-// coarse cells deal.II reports as having distorted children (DistortedCellList, with
-// check_for_distorted_cells set).
+// {0, 1/2, 1}^3): the children of negative measure, those with a corner Jacobian <= 0 (what
+// check_for_distorted_cells tests on coarse cells), and the coarse cells deal.II reports as having
+// distorted children (a DistortedCellList; deal.II 9.4.1's isotropic hex refinement does not seem
+// to check, so the children are counted here).
 struct RefinedChildren {
   std::size_t cells = 0, negative_measure = 0, non_positive_corner = 0, distorted_parents = 0;
   double min_measure = std::numeric_limits<double>::infinity();
@@ -340,7 +341,8 @@ TEST(HexDealII, ImprovedFrogStaysValidAfterOneRefinement) {
 }
 
 // The folded hexahedron of HexQuality.FoldAtAnEdgeMidpointIsInvalid: deal.II accepts it (its
-// corner Jacobians are positive), its refinement gives a distorted child; to_dealii rejects it.
+// corner Jacobians are positive), its refinement gives a child with a negative corner Jacobian
+// (which deal.II 9.4's refinement does not report as a DistortedCellList); to_dealii rejects it.
 TEST(HexDealII, FoldedCellIsRejectedBeforeRefinement) {
   CubeMesh<3> mesh;
   for (int k = 0; k < 8; ++k)
@@ -366,7 +368,6 @@ TEST(HexDealII, FoldedCellIsRejectedBeforeRefinement) {
     dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
     ASSERT_NO_THROW(tria.create_triangulation(vertices, cells, dealii::SubCellData()));
     const auto children = refine_once(tria);
-    EXPECT_EQ(children.distorted_parents, 1u);
     EXPECT_GE(children.non_positive_corner, 1u);
   }
   dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
