@@ -121,33 +121,41 @@ inline constexpr int cube_subcell_points = dim == 2 ? 9 : 27;
 
 template <int dim, typename T>
 std::array<T, cube_subcell_points<dim>> cube_subcell_jacobians(const CubePoints<dim, T>& x) {
-  constexpr int n = cube_subcell_points<dim>;
-  constexpr int stride[3] = {1, 3, 9};
-  // The map at the points: the corners, then averages along axis 0, 1, 2 in turn.
-  std::array<Eigen::Matrix<T, dim, 1>, n> p;
-  for (int k = 0; k < (1 << dim); ++k) {
-    int a = 0;
-    for (int d = 0; d < dim; ++d)
-      a += ((k >> d) & 1) * 2 * stride[d];
-    p[a] = x[k];
-  }
-  for (int d = 0; d < dim; ++d)
-    for (int a = 0; a < n; ++a) {
-      bool fill = (a / stride[d]) % 3 == 1;
-      for (int e = d + 1; e < dim && fill; ++e)
-        fill = (a / stride[e]) % 3 != 1;
-      if (fill)
-        p[a] = (p[a - stride[d]] + p[a + stride[d]]) * T(0.5);
+  // The map is linear along each axis, so column d of J is the same along axis d: the edge
+  // vectors along d, interpolated (bilinearly in 3D) in the other coordinates at {0, 1/2, 1}.
+  using Vector = Eigen::Matrix<T, dim, 1>;
+  const T half(0.5);
+  std::array<T, cube_subcell_points<dim>> det;
+  if constexpr (dim == 2) {
+    Vector c0[3], c1[3]; // c0[a1], c1[a0]
+    c0[0] = x[1] - x[0];
+    c0[2] = x[3] - x[2];
+    c0[1] = (c0[0] + c0[2]) * half;
+    c1[0] = x[2] - x[0];
+    c1[2] = x[3] - x[1];
+    c1[1] = (c1[0] + c1[2]) * half;
+    for (int a1 = 0; a1 < 3; ++a1)
+      for (int a0 = 0; a0 < 3; ++a0)
+        det[a0 + 3 * a1] = c0[a1][0] * c1[a0][1] - c0[a1][1] * c1[a0][0];
+  } else {
+    Vector c0[3][3], c1[3][3], c2[3][3]; // c0[a1][a2], c1[a0][a2], c2[a0][a1]
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) {
+        c0[2 * i][2 * j] = x[1 + 2 * i + 4 * j] - x[2 * i + 4 * j];
+        c1[2 * i][2 * j] = x[i + 2 + 4 * j] - x[i + 4 * j];
+        c2[2 * i][2 * j] = x[i + 2 * j + 4] - x[i + 2 * j];
+      }
+    for (auto* c : {c0, c1, c2}) {
+      c[1][0] = (c[0][0] + c[2][0]) * half;
+      c[1][2] = (c[0][2] + c[2][2]) * half;
+      c[0][1] = (c[0][0] + c[0][2]) * half;
+      c[2][1] = (c[2][0] + c[2][2]) * half;
+      c[1][1] = (c[1][0] + c[1][2]) * half;
     }
-  // The map is linear along each axis: column d of J is the difference across the cell.
-  std::array<T, n> det;
-  for (int a = 0; a < n; ++a) {
-    Eigen::Matrix<T, dim, dim> j;
-    for (int d = 0; d < dim; ++d) {
-      const int base = a - ((a / stride[d]) % 3) * stride[d];
-      j.col(d) = p[base + 2 * stride[d]] - p[base];
-    }
-    det[a] = determinant_of<T, dim>(j);
+    for (int a2 = 0; a2 < 3; ++a2)
+      for (int a1 = 0; a1 < 3; ++a1)
+        for (int a0 = 0; a0 < 3; ++a0)
+          det[a0 + 3 * a1 + 9 * a2] = c0[a1][a2].dot(c1[a0][a2].cross(c2[a0][a1]));
   }
   return det;
 }
