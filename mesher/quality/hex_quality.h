@@ -109,6 +109,77 @@ double cube_min_jacobian(const CubePoints<dim, double>& x);
 template <int dim>
 double cube_min_scaled_jacobian(const CubePoints<dim, double>& x);
 
+// Validity (stricter than the corners and the centre): det J at the 3^dim points {0, 1/2, 1}^dim
+// of the reference cell, i.e. the corners, edge midpoints, face centres and the centre. These are
+// the corner Jacobians (times 2^dim) of the cell's 2^dim children after one refinement with a flat
+// manifold, whose vertices are the map at these points: a cell positive at all of them gives
+// children that deal.II's distorted-cell check accepts. A cell can be positive at its corners and
+// centre and still fold between them (its children then invert). Point a = sum_d a_d 3^d with
+// xi_d = a_d / 2.
+template <int dim>
+inline constexpr int cube_subcell_points = dim == 2 ? 9 : 27;
+
+template <int dim, typename T>
+std::array<T, cube_subcell_points<dim>> cube_subcell_jacobians(const CubePoints<dim, T>& x) {
+  // The map is linear along each axis, so column d of J is the same along axis d: the edge
+  // vectors along d, interpolated (bilinearly in 3D) in the other coordinates at {0, 1/2, 1}.
+  using Vector = Eigen::Matrix<T, dim, 1>;
+  const T half(0.5);
+  std::array<T, cube_subcell_points<dim>> det;
+  if constexpr (dim == 2) {
+    Vector c0[3], c1[3]; // c0[a1], c1[a0]
+    c0[0] = x[1] - x[0];
+    c0[2] = x[3] - x[2];
+    c0[1] = (c0[0] + c0[2]) * half;
+    c1[0] = x[2] - x[0];
+    c1[2] = x[3] - x[1];
+    c1[1] = (c1[0] + c1[2]) * half;
+    for (int a1 = 0; a1 < 3; ++a1)
+      for (int a0 = 0; a0 < 3; ++a0)
+        det[a0 + 3 * a1] = c0[a1][0] * c1[a0][1] - c0[a1][1] * c1[a0][0];
+  } else {
+    Vector c0[3][3], c1[3][3], c2[3][3]; // c0[a1][a2], c1[a0][a2], c2[a0][a1]
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) {
+        c0[2 * i][2 * j] = x[1 + 2 * i + 4 * j] - x[2 * i + 4 * j];
+        c1[2 * i][2 * j] = x[i + 2 + 4 * j] - x[i + 4 * j];
+        c2[2 * i][2 * j] = x[i + 2 * j + 4] - x[i + 2 * j];
+      }
+    for (auto* c : {c0, c1, c2}) {
+      c[1][0] = (c[0][0] + c[2][0]) * half;
+      c[1][2] = (c[0][2] + c[2][2]) * half;
+      c[0][1] = (c[0][0] + c[0][2]) * half;
+      c[2][1] = (c[2][0] + c[2][2]) * half;
+      c[1][1] = (c[1][0] + c[1][2]) * half;
+    }
+    for (int a2 = 0; a2 < 3; ++a2)
+      for (int a1 = 0; a1 < 3; ++a1)
+        for (int a0 = 0; a0 < 3; ++a0)
+          det[a0 + 3 * a1 + 9 * a2] = c0[a1][a2].dot(c1[a0][a2].cross(c2[a0][a1]));
+  }
+  return det;
+}
+
+template <int dim, typename T>
+T cube_min_subcell_jacobian(const CubePoints<dim, T>& x) {
+  const auto det = cube_subcell_jacobians<dim, T>(x);
+  T m = det[0];
+  for (int a = 1; a < cube_subcell_points<dim> && m == m; ++a) // a NaN is the minimum
+    if (!(det[a] >= m))
+      m = det[a];
+  return m;
+}
+
+// The validity test of the repair, the improvement steps, the conformity check and the deal.II
+// adapter: det J > 0 at all 3^dim points (false for NaN coordinates).
+template <int dim>
+bool cube_is_valid(const CubePoints<dim, double>& x) {
+  for (const double det : cube_subcell_jacobians<dim, double>(x))
+    if (!(det > 0))
+      return false;
+  return true;
+}
+
 // Exact measure of the trilinear (bilinear) cell (2^dim-point Gauss rule).
 template <int dim>
 double cube_measure(const CubePoints<dim, double>& x);
@@ -122,7 +193,8 @@ CubePoints<dim, double> cell_points(const CubeMesh<dim>& mesh, std::size_t c) {
 }
 
 // Mesh-wide figures: volume (area), min_jacobian, scaled_jacobian (the cell's smallest), condition
-// and oddy (the cell's largest). n_inverted counts cells with a corner or centre Jacobian <= 0.
+// and oddy (the cell's largest), all at the corners and the centre. n_inverted counts the cells
+// that are not cube_is_valid (det J <= 0 at a corner, edge midpoint, face centre or the centre).
 template <int dim>
 QualitySummary summarize_quality(const CubeMesh<dim>& mesh);
 
