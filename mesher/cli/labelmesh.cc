@@ -242,7 +242,8 @@ void apply(Options& o, const std::string& key, const std::string& value) {
   else if (key == "--hex-optimization")
     o.hex.optimization = value == "true";
   else if (key == "--hex-pillow-adjustments" || key == "--hex-flow-iterations" ||
-           key == "--hex-optimization-rounds" || key == "--hex-solver-iterations") {
+           key == "--hex-optimization-rounds" || key == "--hex-solver-iterations" ||
+           key == "--hex-local-sweeps") {
     const long n = parse_integer(key, value);
     if (n < 0 || n > 1000)
       bad_option(key + " must be between 0 and 1000, got '" + value + "'");
@@ -253,15 +254,18 @@ void apply(Options& o, const std::string& key, const std::string& value) {
       o.hex.flow_iterations = u;
     else if (key == "--hex-optimization-rounds")
       o.hex.optimization_rounds = u;
+    else if (key == "--hex-local-sweeps")
+      o.hex.local_sweeps = u;
     else
       o.hex.max_solver_iterations = u;
   } else if (key == "--hex-pillow-offset" || key == "--hex-target-scaled-jacobian" ||
-             key == "--hex-flow-quality-floor") {
+             key == "--hex-flow-quality-floor" || key == "--hex-local-threshold") {
     const double x = parse_number(key, value);
     if (!(x > 0 && x <= 1))
       bad_option(key + " must lie in (0, 1], got '" + value + "'");
     (key == "--hex-pillow-offset"            ? o.hex.pillow_offset
      : key == "--hex-target-scaled-jacobian" ? o.hex.target_scaled_jacobian
+     : key == "--hex-local-threshold"        ? o.hex.local_threshold
                                              : o.hex.flow_quality_floor) = x;
   } else
     bad_option("unknown option '" + key + "' (see labelmesh --help)");
@@ -338,6 +342,10 @@ void declare(dealii::ParameterHandler& prm) {
                     "Rounds of the optimization at most");
   prm.declare_entry("Solver iterations", text(h.max_solver_iterations), Anything(),
                     "Ceres iterations per round");
+  prm.declare_entry("Local sweeps", text(h.local_sweeps), Anything(),
+                    "Passes optimizing single vertices of bad cells after the rounds (0: none)");
+  prm.declare_entry("Local threshold", text(h.local_threshold), Anything(),
+                    "Cell corners below this scaled Jacobian get local passes");
   prm.leave_subsection();
 }
 
@@ -429,6 +437,8 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--hex-target-scaled-jacobian", prm.get("Target scaled Jacobian"));
   set("--hex-optimization-rounds", prm.get("Optimization rounds"));
   set("--hex-solver-iterations", prm.get("Solver iterations"));
+  set("--hex-local-sweeps", prm.get("Local sweeps"));
+  set("--hex-local-threshold", prm.get("Local threshold"));
   prm.leave_subsection();
 }
 

@@ -505,7 +505,9 @@ private:
     options.preconditioner_type = ceres::JACOBI;
     options.max_linear_solver_iterations = 100;
     options.max_num_iterations = static_cast<int>(parameters_.max_solver_iterations);
-    options.num_threads = static_cast<int>(std::max(1u, parameters_.threads));
+    // One thread: Ceres sums gradients and normal-equation products per thread, in an order that
+    // depends on the thread count, and the mesh must not.
+    options.num_threads = 1;
     options.logging_type = ceres::SILENT;
     options.minimizer_progress_to_stdout = false;
     ceres::Solver::Summary summary;

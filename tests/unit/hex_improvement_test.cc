@@ -119,5 +119,25 @@ TEST(QuadImprovement, DiscsQuadrantsNoise) {
                   {0.2, 0.4, 0.03});
 }
 
+// Pillowing, flow and both optimization stages give the same mesh for any thread count (the
+// local passes move independent vertices in parallel; Ceres' own threads would not, so the global
+// rounds run it on one).
+TEST(HexImprovement, DeterministicForAnyThreadCount) {
+  const auto volume = phantoms::voronoi_polycrystal(16, 6, 11);
+  std::vector<CubeMesh<3>> meshes;
+  for (const unsigned int threads : {1u, 3u}) {
+    MeshingParameters parameters;
+    parameters.threads = threads;
+    CubeMesh<3> mesh = mesh_cubes<3>(volume, parameters);
+    hex::HexImprovementParameters improvement;
+    improvement.threads = threads;
+    const auto report = hex::improve_cubes(mesh, improvement);
+    EXPECT_GT(report.optimization.local_moves, 0u);
+    meshes.push_back(std::move(mesh));
+  }
+  EXPECT_EQ(meshes[0].cells, meshes[1].cells);
+  EXPECT_EQ(meshes[0].vertices, meshes[1].vertices);
+}
+
 } // namespace
 } // namespace labelmesh
