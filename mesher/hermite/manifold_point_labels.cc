@@ -89,18 +89,19 @@ public:
       if (cost(b))
         folded.push_back(b);
     s.folded_blocks_before = folded.size();
-    while (!folded.empty() && s.sweeps < 8) {
+    while (!folded.empty() && s.sweeps < 32) {
       ++s.sweeps;
       std::vector<std::size_t> look = folded;
       std::size_t flips = 0;
+      std::vector<Index> changed;
       for (const std::size_t b : folded)
         if (cost(b)) {
-          const Index p = unfold(b);
-          if (p >= 0) {
-            ++flips;
-            // A flip may fold a block around the relabelled point.
+          changed.clear();
+          unfold(b, changed);
+          flips += changed.size();
+          // A relabelling may fold a block around the point.
+          for (const Index p : changed)
             for_blocks_around(p, [&](std::size_t c) { look.push_back(c); });
-          }
         }
       s.relabelled_points += flips;
       std::sort(look.begin(), look.end());
@@ -192,8 +193,8 @@ private:
   }
 
   // The best single relabelling of a corner of block b to a label of the block; made if it
-  // lowers the folds around that corner. Returns the relabelled point, or -1.
-  Index unfold(std::size_t b) {
+  // lowers the folds around that corner, else the best pair; the relabelled points go to changed.
+  void unfold(std::size_t b, std::vector<Index>& changed) {
     const auto i = block_index(b);
     std::array<Index, n_corners> point;
     std::vector<Label> present;
@@ -226,10 +227,64 @@ private:
         }
       }
     }
-    if (best_point >= 0)
+    if (best_point >= 0) {
       labels_[best_point] = best_label;
-    return best_point;
+      changed.push_back(best_point);
+      return;
+    }
+    // No single relabelling helps (it would fold a neighbouring block): try two corners at once,
+    // judged over the 3^dim blocks that share a corner with b.
+    const int before = cost_near(i);
+    int best_pair_gain = 0;
+    std::array<Index, 2> best_points = {-1, -1};
+    std::array<Label, 2> best_labels = {0, 0};
+    for (int k = 0; k < n_corners; ++k)
+      for (int j = k + 1; j < n_corners; ++j) {
+        const Index p = point[k], q = point[j];
+        if (p < 0 || q < 0)
+          continue;
+        const Label own_p = labels_[p], own_q = labels_[q];
+        for (const Label a : present)
+          for (const Label c : present) {
+            if (a == own_p || c == own_q)
+              continue;
+            labels_[p] = a;
+            labels_[q] = c;
+            const int gain = before - cost_near(i);
+            labels_[p] = own_p;
+            labels_[q] = own_q;
+            if (gain > best_pair_gain) {
+              best_pair_gain = gain;
+              best_points = {p, q};
+              best_labels = {a, c};
+            }
+          }
+      }
+    for (int t = 0; t < 2 && best_points[0] >= 0; ++t) {
+      labels_[best_points[t]] = best_labels[t];
+      changed.push_back(best_points[t]);
+    }
   }
+
+  // The summed cost of the 3^dim blocks around block i (those sharing a corner with it).
+  int cost_near(const std::array<Index, dim>& i) const {
+    int total = 0;
+    for (int k = 0; k < ipow3(); ++k) {
+      std::size_t b = 0;
+      bool inside = true;
+      int rest = k;
+      for (int d = 0; d < dim; ++d) {
+        const Index c = i[d] + rest % 3 - 1;
+        rest /= 3;
+        inside = inside && c >= 0 && c <= static_cast<Index>(n_[d]);
+        b += static_cast<std::size_t>(std::max<Index>(c, 0)) * block_stride_[d];
+      }
+      if (inside)
+        total += cost(b);
+    }
+    return total;
+  }
+  static constexpr int ipow3() { return dim == 2 ? 9 : 27; }
 
   std::vector<Label>& labels_;
   std::array<std::size_t, dim> n_;

@@ -11,10 +11,11 @@
 // would keep two faces on the material boundary.
 //
 // make_point_labels_manifold relabels a few grid points (each to a label found in the same
-// block) until no block of a meshed material is folded, greedily and in index order, so the
-// result is deterministic. Each flip moves one grid point's cell (a leaf cell of volume) between
-// two materials; the statistics count them. Points outside the image are absent from a block (the
-// sheet ends on the box faces), not part of either side.
+// block; one point, or two where no single one helps without folding a neighbouring block) until
+// no block of a meshed material is folded or no relabelling helps, greedily and in index order,
+// so the result is deterministic. Each flip moves one grid point's cell (a leaf cell of volume)
+// between two materials; the statistics count them. Points outside the image are absent from a
+// block (the sheet ends on the box faces), not part of either side.
 #pragma once
 
 #include "mesher/core/types.h"
