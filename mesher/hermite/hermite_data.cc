@@ -136,12 +136,8 @@ HermiteData<dim>::HermiteData(const LabelVolume<dim>& volume, const Octree<dim>&
     for (std::size_t p = begin; p < end; ++p)
       point_labels_[p] = volume(voxel_index(unravel<dim>(p, n)));
   });
-  if (adjust_point_labels) {
-    std::array<std::size_t, dim> counts;
-    for (int d = 0; d < dim; ++d)
-      counts[d] = n[d];
-    adjust_point_labels(point_labels_, counts);
-  }
+  if (adjust_point_labels)
+    adjust_point_labels(point_labels_, n);
 
   std::vector<std::vector<MaterialChangeEdge<dim>>> found(std::max(1u, threads) * 8);
   const std::size_t chunks = found.size();

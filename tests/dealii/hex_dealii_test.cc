@@ -378,12 +378,9 @@ TEST(HexDealII, FoldedCellIsRejectedBeforeRefinement) {
   EXPECT_NO_THROW(to_dealii(mesh, tria));
 }
 
-// Measurement, not part of the test run: LABELMESH_HEX_REFINE_FILES=a.msh,b.msh read with deal.II
-// (distortion check on), refined once; prints the counts of refine_once.
-TEST(HexDealII, RefinedFilesFromEnvironment) {
-  const char* files = std::getenv("LABELMESH_HEX_REFINE_FILES");
-  if (files == nullptr)
-    GTEST_SKIP() << "LABELMESH_HEX_REFINE_FILES not set";
+// Each .msh file of the comma-separated list, read by deal.II with the distortion check on.
+template <typename F>
+void for_each_msh_file(const std::string& files, const F& f) {
   std::stringstream list(files);
   for (std::string file; std::getline(list, file, ',');) {
     SCOPED_TRACE(file);
@@ -392,6 +389,17 @@ TEST(HexDealII, RefinedFilesFromEnvironment) {
     std::ifstream stream(file);
     ASSERT_TRUE(stream) << "cannot read " << file;
     ASSERT_NO_THROW(in.read_msh(stream));
+    f(file, tria);
+  }
+}
+
+// Measurement, not part of the test run: LABELMESH_HEX_REFINE_FILES=a.msh,b.msh read with deal.II
+// (distortion check on), refined once; prints the counts of refine_once.
+TEST(HexDealII, RefinedFilesFromEnvironment) {
+  const char* files = std::getenv("LABELMESH_HEX_REFINE_FILES");
+  if (files == nullptr)
+    GTEST_SKIP() << "LABELMESH_HEX_REFINE_FILES not set";
+  for_each_msh_file(files, [&](const std::string& file, dealii::Triangulation<3>& tria) {
     const auto mesh = cube_mesh_from_dealii(tria);
     std::size_t folded = 0, invalid = 0;
     for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
@@ -406,7 +414,7 @@ TEST(HexDealII, RefinedFilesFromEnvironment) {
               << " of negative measure (min " << children.min_measure << "), "
               << children.non_positive_corner << " with a corner Jacobian <= 0, "
               << children.distorted_parents << " parents with distorted children" << std::endl;
-  }
+  });
 }
 
 // Collective: every rank builds the same mesh and hands all of it to p4est.
@@ -536,18 +544,11 @@ TEST(HexP4est, FilesFromEnvironment) {
   const char* files = std::getenv("LABELMESH_HEX_CHECK_FILES");
   if (files == nullptr)
     GTEST_SKIP() << "LABELMESH_HEX_CHECK_FILES not set";
-  std::stringstream list(files);
-  for (std::string file; std::getline(list, file, ',');) {
-    SCOPED_TRACE(file);
-    dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
-    dealii::GridIn<3> in(tria);
-    std::ifstream stream(file);
-    ASSERT_TRUE(stream) << "cannot read " << file;
-    ASSERT_NO_THROW(in.read_msh(stream));
+  for_each_msh_file(files, [&](const std::string& file, dealii::Triangulation<3>& tria) {
     const auto mesh = cube_mesh_from_dealii(tria);
     std::size_t non_positive = 0;
     for (std::size_t c = 0; c < mesh.n_cells(); ++c)
-      non_positive += !(cube_min_jacobian<3>(cell_points(mesh, c)) > 0);
+      non_positive += !cube_is_valid<3>(cell_points(mesh, c));
     EXPECT_EQ(non_positive, 0u);
     if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
       std::cout << file << ": " << mesh.n_cells() << " hexahedra accepted with the distortion check"
@@ -556,7 +557,7 @@ TEST(HexP4est, FilesFromEnvironment) {
     if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
       std::cout << file << ": p4est on " << dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)
                 << " ranks, refined with hanging nodes" << std::endl;
-  }
+  });
 }
 
 TEST(HexP4est, RealMapsOnDistributedTriangulation) {
