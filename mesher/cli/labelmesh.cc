@@ -231,12 +231,14 @@ void apply(Options& o, const std::string& key, const std::string& value) {
       bad_option(key + " must be between 0 and 1000, got '" + value + "'");
     (key == "--flow-steps" ? o.improvement.flow_steps : o.improvement.max_rounds) =
         static_cast<unsigned int>(n);
-  } else if (key == "--flow-step-length" || key == "--max-feature-displacement") {
+  } else if (key == "--flow-step-length" || key == "--max-feature-displacement" ||
+             key == "--hex-max-feature-displacement") {
     const double x = parse_number(key, value);
     if (!(x >= 0 && x <= 1))
       bad_option(key + " must lie in [0, 1], got '" + value + "'");
-    (key == "--flow-step-length" ? o.improvement.flow_step_length
-                                 : o.improvement.max_feature_displacement) = x;
+    (key == "--flow-step-length"           ? o.improvement.flow_step_length
+     : key == "--max-feature-displacement" ? o.improvement.max_feature_displacement
+                                           : o.hex.max_feature_displacement) = x;
   } else if (key == "--hex-pillowing")
     o.hex.pillowing = value == "true";
   else if (key == "--hex-optimization")
@@ -346,6 +348,9 @@ void declare(dealii::ParameterHandler& prm) {
                     "Passes optimizing single vertices of bad cells after the rounds (0: none)");
   prm.declare_entry("Local threshold", text(h.local_threshold), Anything(),
                     "Cell corners below this scaled Jacobian get local passes");
+  prm.declare_entry("Max feature displacement", text(h.max_feature_displacement), Anything(),
+                    "How far curve and corner vertices may leave their curve in the local "
+                    "passes, in mean edge lengths (0: along the curve only)");
   prm.leave_subsection();
 }
 
@@ -439,6 +444,7 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--hex-solver-iterations", prm.get("Solver iterations"));
   set("--hex-local-sweeps", prm.get("Local sweeps"));
   set("--hex-local-threshold", prm.get("Local threshold"));
+  set("--hex-max-feature-displacement", prm.get("Max feature displacement"));
   prm.leave_subsection();
 }
 

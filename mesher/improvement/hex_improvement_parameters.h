@@ -44,6 +44,10 @@ struct HexImprovementParameters {
   // alone over the cells around it (kept if their worst scaled Jacobian rises).
   unsigned int local_sweeps = 3;
   double local_threshold = 0.5;
+  // In the local passes, curve (triple line) and corner vertices may leave their curve, within
+  // this many mean edge lengths of where the optimization found them (0: they move along their
+  // curve only, corners not at all). Brodmann at 2 voxels: 547 -> 13 cells below 0.2 (measured).
+  double max_feature_displacement = 0.3;
   // Free also the vertices of the cells around a bad cell's vertices (a larger patch).
   bool grow_patches = false;
 

@@ -161,7 +161,7 @@ public:
 
   Optimizer(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters)
       : mesh_(mesh), parameters_(parameters), topology_(mesh), features_(classify_vertices(mesh)),
-        normals_(box_plane_normals(mesh)) {
+        normals_(box_plane_normals(mesh)), original_(mesh.vertices) {
     feature_facets(mesh, facets_, keys_, n_keys_);
     facet_offsets_.assign(mesh.n_vertices() + 1, 0);
     for (const auto& f : facets_)
@@ -301,7 +301,13 @@ private:
   }
 
   bool improve_vertex(std::uint32_t v, std::vector<double>& sj) {
-    const std::vector<double> basis = move_basis(v);
+    // Curve and corner vertices move freely here, within a ball around their place at the
+    // start: a line of the staircase curve is no better a constraint than that ball.
+    const bool loose =
+        parameters_.max_feature_displacement > 0 &&
+        (features_.feature[v] == Feature::curve || features_.feature[v] == Feature::corner);
+    const std::vector<double> basis = move_basis(v, loose);
+    const double radius = parameters_.max_feature_displacement * length_;
     if (basis.empty())
       return false;
     const auto begin = topology_.cells_begin(v), end = topology_.cells_end(v);
@@ -342,6 +348,11 @@ private:
     for (double t = 1; t > 0.1; t *= 0.5) {
       for (int d = 0; d < dim; ++d)
         mesh_.vertices[v][d] = start[d] + t * (x[d] - start[d]);
+      if (loose) {
+        const Point<dim> offset = mesh_.vertices[v] - original_[v];
+        if (offset.norm() > radius)
+          mesh_.vertices[v] = original_[v] + offset * (radius / offset.norm());
+      }
       double after = std::numeric_limits<double>::infinity();
       bool valid = true;
       for (auto it = begin; it != end && valid; ++it) {
@@ -359,10 +370,11 @@ private:
     return false;
   }
 
-  // The basis of the moves allowed to vertex v (column-major dim x k), k = 0 for a fixed vertex.
-  std::vector<double> move_basis(std::uint32_t v) const {
+  // The basis of the moves allowed to vertex v (column-major dim x k), k = 0 for a fixed vertex;
+  // free: as an interior vertex (only its box planes hold it).
+  std::vector<double> move_basis(std::uint32_t v, bool free = false) const {
     std::vector<Point<dim>> constraints;
-    const Feature feature = features_.feature[v];
+    const Feature feature = free ? Feature::interior : features_.feature[v];
     if (feature == Feature::corner)
       return {};
     if (feature == Feature::surface) {
@@ -605,6 +617,7 @@ private:
   std::vector<std::uint32_t> keys_;
   std::size_t n_keys_ = 0;
   std::vector<std::uint32_t> facet_offsets_, vertex_facets_;
+  std::vector<Point<dim>> original_; // at the start: the centres of the feature balls
   double length_ = 1;
   double target_ = 0;
 };

@@ -24,7 +24,11 @@
 // centre below local_threshold, worst cells first, each optimized alone over the cells around it
 // with the same residuals (Ceres, dim unknowns, target a step above that star's worst cell); a
 // move is kept, or halved down to 1/8, only if every cell stays valid and the star's worst scaled
-// Jacobian rises. Vertices sharing no cell move in parallel (a fixed colouring: the result does
+// Jacobian rises. In these passes curve and corner vertices are not held on their curve: they
+// move in all directions (box planes kept) within max_feature_displacement mean edge lengths of
+// their place at the start. The staircase curves of a label map are no truer than that, and the
+// worst cells sit at triple lines, where a move along the curve cannot open a flat angle of a
+// boundary quad. Vertices sharing no cell move in parallel (a fixed colouring: the result does
 // not depend on the thread count); a refused vertex is tried again only after its star changed.
 #pragma once
 

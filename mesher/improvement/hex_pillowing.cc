@@ -1,14 +1,18 @@
 #include "mesher/improvement/hex_pillowing.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/elements/hex_conformity.h"
 #include "mesher/improvement/hex_topology.h"
 #include "mesher/quality/hex_quality.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <numeric>
 #include <sstream>
+#include <unordered_map>
 
 namespace labelmesh::hex {
 
@@ -178,8 +182,8 @@ public:
 private:
   struct Copy {
     std::uint32_t original;
-    Point<dim> direction; // full displacement at alpha = 1
-    double alpha;
+    std::uint64_t key; // the original and the first cell of its group
+    Point<dim> offset; // where it starts, from the original
   };
 
   // Cell c is in its region's shrink set: the region is pillowed and c was not left out.
@@ -273,13 +277,28 @@ private:
           affected.push_back(static_cast<std::uint32_t>(c));
           break;
         }
-    // Halve the offsets of the copies of inverted cells until none is left.
+    // Per copy, the affected cells that contain it (CSR).
+    std::vector<std::uint32_t> copy_offsets(copies.size() + 1, 0), copy_cells;
+    for (const auto c : affected)
+      for (const auto v : mesh_.cells[c])
+        if (v >= first_copy)
+          ++copy_offsets[v - first_copy + 1];
+    for (std::size_t i = 0; i < copies.size(); ++i)
+      copy_offsets[i + 1] += copy_offsets[i];
+    copy_cells.resize(copy_offsets.back());
+    {
+      std::vector<std::uint32_t> fill(copy_offsets.begin(), copy_offsets.end() - 1);
+      for (const auto c : affected)
+        for (const auto v : mesh_.cells[c])
+          if (v >= first_copy)
+            copy_cells[fill[v - first_copy]++] = c;
+    }
+    // Move the copies of bad cells (see place_copies) until none is left, a few rounds.
     std::vector<char> region_failed(n_cells, 0);
     std::vector<char> adjusted_now(n_cells, 0); // per region: cells left out in this attempt
+    for (std::size_t i = 0; i < copies.size(); ++i)
+      mesh_.vertices[first_copy + i] = mesh_.vertices[copies[i].original] + copies[i].offset;
     for (int round = 0;; ++round) {
-      for (std::size_t i = 0; i < copies.size(); ++i)
-        mesh_.vertices[first_copy + i] =
-            mesh_.vertices[copies[i].original] + copies[i].alpha * copies[i].direction;
       std::vector<std::uint32_t> bad;
       for (const auto c : affected)
         if (!cube_is_valid<dim>(cell_points(mesh_, c)) ||
@@ -288,7 +307,7 @@ private:
           bad.push_back(c);
       if (bad.empty())
         break;
-      if (round == 8) {
+      if (round == placement_rounds) {
         // Leave the region's cells around the boundary vertices of the still inverted cells out
         // of its shrink set (the sheet passes around them, inside the region: no saddle there),
         // a few times per region; then give the region up.
@@ -304,8 +323,24 @@ private:
           const auto r = cell_region[c];
           if (!may_adjust[r])
             continue;
+          // Only around the copy of the cell whose cells are worst: leaving out the cells around
+          // all its copies (four for a sheet cell) left out twice as many cells that then keep
+          // two boundary faces (Brodmann at 2 voxels: 785 -> 345, frog at 3 mm: 2,354 -> 1,028).
+          std::uint32_t culprit = no_cell;
+          double lowest = std::numeric_limits<double>::infinity();
           for (const auto v : mesh_.cells[c])
             if (v >= first_copy) {
+              const auto i = v - first_copy;
+              double w = std::numeric_limits<double>::infinity();
+              for (auto k = copy_offsets[i]; k < copy_offsets[i + 1]; ++k)
+                w = std::min(w, placement_score(copy_cells[k], n_cells));
+              if (w < lowest) {
+                lowest = w;
+                culprit = v;
+              }
+            }
+          for (const auto v : mesh_.cells[c])
+            if (v == culprit) {
               const auto o = copies[v - first_copy].original;
               for (auto it = topology_.cells_begin(o); it != topology_.cells_end(o); ++it)
                 if (region_[*it] == r && !excluded_[*it]) {
@@ -325,10 +360,7 @@ private:
           }
         break;
       }
-      for (const auto c : bad)
-        for (const auto v : mesh_.cells[c])
-          if (v >= first_copy)
-            copies[v - first_copy].alpha *= 0.5;
+      place_copies(bad, first_copy, copies, copy_cells, copy_offsets, n_cells);
     }
     // Conformity: a face may belong to at most two cells, in opposite directions.
     struct Entry {
@@ -398,11 +430,125 @@ private:
       std::cerr << "pillowing attempt: " << failed_regions.size() << " regions failed, "
                 << (adjusted ? "adjusted" : "not adjusted") << ", " << left << " cells left out\n";
     }
+    // The copies of the regions that came through keep their places for the next attempt: a
+    // region's copies are in its own cells only, so they would end there again.
+    placed_.clear();
+    for (std::size_t i = 0; i < copies.size(); ++i) {
+      const auto r = region_[static_cast<std::uint32_t>(copies[i].key)];
+      if (!adjusted_now[r] && !region_failed[r])
+        placed_[copies[i].key] =
+            mesh_.vertices[first_copy + i] - mesh_.vertices[copies[i].original];
+    }
     if (!failed_regions.empty() || adjusted)
       return false;
     for (std::size_t i = 0; i < copies.size(); ++i)
       box_mask_.push_back(box_mask_[copies[i].original]);
     return true;
+  }
+
+  // How acceptable cell c is for a new sheet: if it is valid (new cells: with a scaled Jacobian
+  // above min_new_cell_quality), its worst scaled Jacobian or inverse condition number, whichever
+  // is lower (a copy next to its original makes a thin cell, right-angled but useless); else a
+  // negative value that rises towards validity (its smallest 27-point Jacobian relative to its
+  // size).
+  double placement_score(std::uint32_t c, std::size_t n_cells) const {
+    const auto x = cell_points(mesh_, c);
+    double sj = std::numeric_limits<double>::infinity(), inverse_condition = sj;
+    for (int at = 0; at <= nv; ++at) {
+      const auto j = cube_jacobian<dim, double>(x, at);
+      const double s = scaled_jacobian_of<double, dim>(j);
+      sj = std::min(sj, std::isfinite(s) ? s : 0.0);
+      const double ic = inverse_condition_of<double, dim>(j);
+      inverse_condition = std::min(inverse_condition, std::isfinite(ic) ? ic : 0.0);
+    }
+    const double det = cube_min_subcell_jacobian<dim, double>(x);
+    if (det > 0 && (c < n_cells || sj > min_new_cell_quality))
+      return std::min(sj, inverse_condition);
+    double length = 0;
+    for (int k = 0; k < nv; ++k)
+      for (int d = 0; d < dim; ++d)
+        if (!(k & (1 << d)))
+          length += (x[k | (1 << d)] - x[k]).norm() / (dim << (dim - 1));
+    return std::min(sj, 0.0) - 1 + std::tanh(det / std::pow(std::max(length, 1e-300), dim));
+  }
+
+  // Compass search for the copies of the bad cells, one at a time in index order: each moves
+  // where the worst placement score of its cells is highest (inside its box planes). A copy whose
+  // straight offset fails often has a valid place off that line; moving it back towards the
+  // boundary (the old remedy) flattens its new cells instead. Brodmann at 2 voxels: 1,898 -> 785
+  // cells left with two faces on their material boundary, and a better start for the optimizer
+  // (worst scaled Jacobian at the end 0.027 -> 0.052, measured).
+  void place_copies(const std::vector<std::uint32_t>& bad, std::uint32_t first_copy,
+                    const std::vector<Copy>& copies, const std::vector<std::uint32_t>& copy_cells,
+                    const std::vector<std::uint32_t>& copy_offsets, std::size_t n_cells) {
+    std::vector<std::uint32_t> todo;
+    for (const auto c : bad)
+      for (const auto v : mesh_.cells[c])
+        if (v >= first_copy)
+          todo.push_back(v - first_copy);
+    // By region, then index: a region's copies are in its cells only, so regions are searched in
+    // parallel with the result of a serial search.
+    const auto region_of = [&](std::uint32_t i) {
+      return region_[static_cast<std::uint32_t>(copies[i].key)];
+    };
+    std::sort(todo.begin(), todo.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return region_of(a) < region_of(b) || (region_of(a) == region_of(b) && a < b);
+    });
+    todo.erase(std::unique(todo.begin(), todo.end()), todo.end());
+    std::vector<std::size_t> spans = {0};
+    for (std::size_t k = 1; k <= todo.size(); ++k)
+      if (k == todo.size() || region_of(todo[k]) != region_of(todo[k - 1]))
+        spans.push_back(k);
+    parallel_for_chunks(
+        spans.size() - 1, parameters_.threads, [&](std::size_t b, std::size_t e, unsigned int) {
+          for (std::size_t k = spans[b]; k < spans[e]; ++k)
+            place_copy(todo[k], first_copy, copies[todo[k]], copy_cells, copy_offsets, n_cells);
+        });
+  }
+
+  void place_copy(std::uint32_t i, std::uint32_t first_copy, const Copy& copy,
+                  const std::vector<std::uint32_t>& copy_cells,
+                  const std::vector<std::uint32_t>& copy_offsets, std::size_t n_cells) {
+    Point<dim>& x = mesh_.vertices[first_copy + i];
+    // Fewer unacceptable cells first, then a higher worst score: raising the worst of two bad
+    // cells must not make a good one bad.
+    const auto worst = [&] {
+      double w = std::numeric_limits<double>::infinity();
+      int unacceptable = 0;
+      for (auto k = copy_offsets[i]; k < copy_offsets[i + 1]; ++k) {
+        const double score = placement_score(copy_cells[k], n_cells);
+        unacceptable += !(score > 0);
+        w = std::min(w, score);
+      }
+      return w - 4 * unacceptable;
+    };
+    double best = worst();
+    double step = 0.5 * copy.offset.norm();
+    for (int iteration = 0; iteration < 12 && step > 0; ++iteration) {
+      bool improved = false;
+      // The axis moves, and half the way back to the original (the old remedy, which some
+      // copies still need: next to a thin part of the region).
+      for (int d = 0; d <= 2 * dim && !improved; ++d) {
+        Point<dim> move = Point<dim>::Zero();
+        if (d < 2 * dim)
+          move[d / 2] = d % 2 ? -step : step;
+        else if ((x - mesh_.vertices[copy.original]).norm() > 0.25 * copy.offset.norm())
+          move = 0.5 * (mesh_.vertices[copy.original] - x);
+        move = project_to_planes<dim>(move, box_mask_[copy.original], plane_normal_);
+        if (!(move.norm() > 0))
+          continue;
+        const Point<dim> old = x;
+        x += move;
+        const double w = worst();
+        if (w > best + 1e-9) {
+          best = w;
+          improved = true;
+        } else
+          x = old;
+      }
+      if (!improved)
+        step *= 0.5;
+    }
   }
 
   // The unit direction d (in the box planes of mask) that maximizes min_i -n_i . d, the worst
@@ -518,8 +664,14 @@ private:
       const double length = (centroid - x).norm();
       const Point<dim> direction =
           most_inward_direction(centroid - x, corner_normals, box_mask_[v]) * length;
+
       const std::uint32_t id = static_cast<std::uint32_t>(mesh_.n_vertices() + copies.size());
-      copies.push_back({v, direction, parameters_.pillow_offset});
+      // Where the last attempt placed this copy, if it made one (the search starts there).
+      const std::uint64_t key = (std::uint64_t(v) << 32) | group[i + root].first;
+      const auto placed = placed_.find(key);
+      copies.push_back(
+          {v, key,
+           placed != placed_.end() ? placed->second : parameters_.pillow_offset * direction});
       for (std::size_t a = 0; a < n; ++a)
         if (components.find(static_cast<std::uint32_t>(a)) == root)
           replacement[group[i + a].first * nv + group[i + a].second] = id;
@@ -529,6 +681,8 @@ private:
   // A new cell flatter than this at a corner counts as inverted: a copy direction in the plane
   // of a boundary face passes "det J > 0" by rounding, and no later step can move it.
   static constexpr double min_new_cell_quality = 0.01;
+  // Rounds of the copy search before the cells of still bad ones leave the shrink set.
+  static constexpr int placement_rounds = 8;
 
   CubeMesh<dim>& mesh_;
   const HexImprovementParameters& parameters_;
@@ -540,6 +694,8 @@ private:
   std::vector<char> pillowed_;
   std::vector<char> excluded_;            // per cell: left out of its region's shrink set
   std::vector<unsigned int> adjustments_; // per region root
+  // Per copy key: its place in the last attempt, from the original.
+  std::unordered_map<std::uint64_t, Point<dim>> placed_;
 };
 
 } // namespace

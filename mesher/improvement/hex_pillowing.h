@@ -9,13 +9,18 @@
 // a vertex gets one copy per side), the region's cells take the copies, and every boundary face
 // becomes the base of a new cell whose other face is made of the copies. A boundary shared by two
 // pillowed regions thus gets two sheets, one shared with an unpillowed region one. Copies start a
-// fraction of the way towards the region's interior (staying in their box face planes) and are
-// moved back towards the boundary where a cell would be invalid (cube_is_valid).
+// fraction of the way towards the region's interior, along the most inward direction of the
+// boundary faces at the vertex (staying in their box face planes); where a cell would be invalid
+// (cube_is_valid) or a new cell nearly flat, its copies are moved, one at a time, to where their
+// cells are best (a compass search).
 //
 // Where no copy keeps the new cells valid (at a saddle vertex of the boundary, whose corner normals
-// do not fit in one half space), the region's cells around that vertex are left out of its shrink
-// set and the region is tried again (at most pillow_adjustments times): the sheet then passes
-// around them inside the region, and only they may keep two faces on the material boundary.
+// do not fit in one half space), the region's cells around that vertex (for each bad cell, the
+// original of its copy whose cells are worst) are left out of its shrink set and the region is
+// tried again (at most pillow_adjustments times): the sheet then passes around them inside the
+// region, and only they may keep two faces on the material boundary. A region's copies lie in its
+// own cells only, so regions are searched in parallel, and the regions that came through an
+// attempt keep their copies' places in the next one.
 //
 // Where the copies cannot make a conforming mesh (a region touching itself along an edge whose
 // two ends are each one connected group: the four new cells at that edge would share one face),

@@ -5,6 +5,8 @@
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
 #include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex_optimization.h"
+#include "mesher/improvement/hex_topology.h"
 #include "mesher/quality/hex_quality.h"
 #include "mesher/volume/phantoms.h"
 
@@ -96,15 +98,17 @@ TEST(HexImprovement, Islands) {
   expect_improved("islands 24", phantoms::islands(24, 3));
 }
 
-// Not met yet: the worst cells next to triple lines stay near 0.18, p01 near 0.32 (since the
-// folded blocks are relabelled, no grain cell keeps two faces on its boundary; before, about 100
-// of 20000 did). One-voxel sheets keep a p01 near 0.45.
+// The worst cells sit at triple lines: they reach the targets only because curve vertices may
+// leave their curve in the local passes (with them held on it: 0.18 / 0.32). Since the folded
+// blocks are relabelled, no grain cell keeps two faces on its boundary (before, about 100 of
+// 20000 did).
 TEST(HexImprovement, VoronoiPolycrystal) {
-  expect_improved("voronoi 24", phantoms::voronoi_polycrystal(24, 8, 7), {}, {0.15, 0.3, 0.03});
+  expect_improved("voronoi 24", phantoms::voronoi_polycrystal(24, 8, 7));
 }
 
 TEST(HexImprovement, ThinSheets) {
-  expect_improved("thin sheets 32", phantoms::thin_sheets(32), {}, {0.2, 0.4, 0.03});
+  // One-voxel sheets: p01 0.51 (0.45 with curve vertices held on their curves).
+  expect_improved("thin sheets 32", phantoms::thin_sheets(32));
 }
 
 TEST(HexImprovement, RandomNoise) {
@@ -137,6 +141,66 @@ TEST(HexImprovement, DeterministicForAnyThreadCount) {
   }
   EXPECT_EQ(meshes[0].cells, meshes[1].cells);
   EXPECT_EQ(meshes[0].vertices, meshes[1].vertices);
+}
+
+// In the local passes, curve and corner vertices leave their curve by at most
+// max_feature_displacement mean edge lengths, and that is what raises the worst cells at the
+// triple lines of a polycrystal; with 0, corners stay where they are.
+TEST(HexImprovement, FeatureVerticesMoveWithinTheirBall) {
+  const auto volume = phantoms::voronoi_polycrystal(16, 6, 11);
+  CubeMesh<3> start = mesh_cubes<3>(volume, {});
+  hex::HexImprovementParameters before_optimization;
+  before_optimization.optimization = false;
+  hex::improve_cubes(start, before_optimization);
+  const auto features = hex::classify_vertices(start);
+  double length = 0;
+  std::size_t edges = 0;
+  for (const auto& cell : start.cells)
+    for (int k = 0; k < 8; ++k)
+      for (int d = 0; d < 3; ++d)
+        if (!(k & (1 << d))) {
+          length += (start.vertices[cell[k | (1 << d)]] - start.vertices[cell[k]]).norm();
+          ++edges;
+        }
+  length /= edges;
+  const auto worst = [](const CubeMesh<3>& mesh) {
+    double w = 1;
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+      EXPECT_TRUE(cube_is_valid<3>(cell_points(mesh, c)));
+      w = std::min(w, cube_min_scaled_jacobian<3>(cell_points(mesh, c)));
+    }
+    return w;
+  };
+  std::map<double, double> worst_for;
+  for (const double tolerance : {0.0, 0.3}) {
+    CubeMesh<3> mesh = start;
+    hex::HexImprovementParameters parameters;
+    parameters.max_feature_displacement = tolerance;
+    hex::optimize_jacobians(mesh, parameters);
+    double farthest = 0;
+    std::size_t corners_moved = 0, feature_vertices = 0;
+    for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
+      const auto f = features.feature[v];
+      if (f != hex::Feature::curve && f != hex::Feature::corner)
+        continue;
+      ++feature_vertices;
+      const double moved = (mesh.vertices[v] - start.vertices[v]).norm();
+      farthest = std::max(farthest, moved);
+      corners_moved += f == hex::Feature::corner && moved > 0;
+    }
+    ASSERT_GT(feature_vertices, 100u);
+    if (tolerance == 0)
+      EXPECT_EQ(corners_moved, 0u);
+    else {
+      EXPECT_GT(corners_moved, 0u);
+      EXPECT_LE(farthest, tolerance * length * (1 + 1e-9));
+    }
+    worst_for[tolerance] = worst(mesh);
+    std::cout << "max feature displacement " << tolerance << ": worst scaled Jacobian "
+              << worst_for[tolerance] << ", farthest feature move " << farthest / length
+              << " mean edge lengths\n";
+  }
+  EXPECT_GT(worst_for[0.3], worst_for[0.0] + 0.02);
 }
 
 } // namespace
