@@ -171,6 +171,7 @@ public:
         std::count(failed_nonmanifold.begin(), failed_nonmanifold.end(), 1));
     s.regions_skipped_invalid =
         static_cast<std::size_t>(std::count(failed_invalid.begin(), failed_invalid.end(), 1));
+    s.cells_pillowed_alone = pillow_cells_alone();
     s.new_cells = mesh_.n_cells() - original.n_cells();
     s.new_vertices = mesh_.n_vertices() - original.n_vertices();
     rebuild_facets(mesh_, box_mask_);
@@ -236,28 +237,20 @@ private:
     // New cells on the material boundary faces of pillowed regions; pillowed cells take copies.
     std::vector<Cell> new_cells;
     std::vector<Label> new_materials;
-    std::vector<std::uint32_t> new_region;
+    std::vector<std::uint32_t> new_region, new_source;
     for (std::size_t c = 0; c < n_cells; ++c) {
       if (!in_shrink(c))
         continue;
       for (int f = 0; f < nf; ++f) {
         if (!sheet_face(c, f))
           continue;
-        const auto& face = cube_faces<dim>()[f];
-        Cell cell;
-        if constexpr (dim == 2) {
-          // (a, b) has the cell on its left: a b a' b' is right-handed.
-          cell = {mesh_.cells[c][face[0]], mesh_.cells[c][face[1]], replacement[c * nv + face[0]],
-                  replacement[c * nv + face[1]]};
-        } else {
-          // (a, b, c, d) is outward: the copies lie below, a' b' d' c' a b d c is right-handed.
-          const auto o = [&](int i) { return mesh_.cells[c][face[i]]; };
-          const auto r = [&](int i) { return replacement[c * nv + face[i]]; };
-          cell = {r(0), r(1), r(3), r(2), o(0), o(1), o(3), o(2)};
-        }
-        new_cells.push_back(cell);
+        Cell inner;
+        for (int k = 0; k < nv; ++k)
+          inner[k] = replacement[c * nv + k];
+        new_cells.push_back(sheet_cell(mesh_.cells[c], inner, f));
         new_materials.push_back(mesh_.materials[c]);
         new_region.push_back(region_[c]);
+        new_source.push_back(static_cast<std::uint32_t>(c));
       }
     }
     for (std::size_t c = 0; c < n_cells; ++c)
@@ -323,9 +316,19 @@ private:
           const auto r = cell_region[c];
           if (!may_adjust[r])
             continue;
-          // Only around the copy of the cell whose cells are worst: leaving out the cells around
-          // all its copies (four for a sheet cell) left out twice as many cells that then keep
-          // two boundary faces (Brodmann at 2 voxels: 785 -> 345, frog at 3 mm: 2,354 -> 1,028).
+          // The bad cell itself leaves (a new cell: the cell whose face it stands on). Leaving
+          // out all the region's cells around its copies' originals (up to 8 per copy) left out
+          // many more cells, which then keep two faces on the material boundary (Brodmann at 2
+          // voxels: 785 -> 136, frog at 3 mm: 2,354 -> 351). A region still failing after half
+          // its adjustments leaves out the cells around the copy whose cells are worst.
+          const std::uint32_t own = c < n_cells ? c : new_source[c - n_cells];
+          if (2 * adjustments_[r] < parameters_.pillow_adjustments) {
+            if (!excluded_[own]) {
+              excluded_[own] = 1;
+              adjusted_now[r] = 1;
+            }
+            continue;
+          }
           std::uint32_t culprit = no_cell;
           double lowest = std::numeric_limits<double>::infinity();
           for (const auto v : mesh_.cells[c])
@@ -339,14 +342,11 @@ private:
                 culprit = v;
               }
             }
-          for (const auto v : mesh_.cells[c])
-            if (v == culprit) {
-              const auto o = copies[v - first_copy].original;
-              for (auto it = topology_.cells_begin(o); it != topology_.cells_end(o); ++it)
-                if (region_[*it] == r && !excluded_[*it]) {
-                  excluded_[*it] = 1;
-                  adjusted_now[r] = 1;
-                }
+          const auto o = copies[culprit - first_copy].original;
+          for (auto it = topology_.cells_begin(o); it != topology_.cells_end(o); ++it)
+            if (region_[*it] == r && !excluded_[*it]) {
+              excluded_[*it] = 1;
+              adjusted_now[r] = 1;
             }
         }
         for (const auto r : regions_hit)
@@ -444,6 +444,85 @@ private:
     for (std::size_t i = 0; i < copies.size(); ++i)
       box_mask_.push_back(box_mask_[copies[i].original]);
     return true;
+  }
+
+  // The new cell on face f of a cell with vertices outer whose vertices become inner.
+  static Cell sheet_cell(const Cell& outer, const Cell& inner, int f) {
+    const auto& face = cube_faces<dim>()[f];
+    if constexpr (dim == 2) {
+      // (a, b) has the cell on its left: a b a' b' is right-handed.
+      return {outer[face[0]], outer[face[1]], inner[face[0]], inner[face[1]]};
+    } else {
+      // (a, b, c, d) is outward: the copies lie below, a' b' d' c' a b d c is right-handed.
+      const auto o = [&](int i) { return outer[face[i]]; };
+      const auto r = [&](int i) { return inner[face[i]]; };
+      return {r(0), r(1), r(3), r(2), o(0), o(1), o(3), o(2)};
+    }
+  }
+
+  // The cells still with two faces on their material boundary (left out of a shrink set, or in
+  // a region that was given up) or in a doublet get a sheet of their own: a shrunk copy of the
+  // cell inside it, and a new cell on each of its faces. Its faces stay where they were, so the
+  // mesh stays conforming, and each new cell has at most one face on the material boundary.
+  // Cells for which no shrink keeps all the new cells valid are left as they are. Brodmann at
+  // 2 voxels: 136 -> 1 such cells left, frog at 3 mm: 351 -> 13 (measured).
+  std::size_t pillow_cells_alone() {
+    const CubeTopology<dim> topology(mesh_);
+    std::vector<char> bad;
+    defects(mesh_, topology, material_boundary_faces(mesh_, topology), &bad);
+    std::size_t done = 0;
+    const std::size_t n_cells = mesh_.n_cells();
+    for (std::size_t c = 0; c < n_cells; ++c) {
+      if (!bad[c])
+        continue;
+      const Cell outer = mesh_.cells[c];
+      Cell inner;
+      const std::uint32_t first = static_cast<std::uint32_t>(mesh_.n_vertices());
+      for (int k = 0; k < nv; ++k)
+        inner[k] = first + k;
+      std::vector<Cell> cells = {inner};
+      for (int f = 0; f < nf; ++f)
+        cells.push_back(sheet_cell(outer, inner, f));
+      mesh_.vertices.resize(first + nv);
+      bool ok = false;
+      // The inner corners are the images of the corners of [t, 1 - t]^dim under the cell's
+      // multilinear map: on a warped face, scaling towards the centroid folds the new cell.
+      for (const double t : {0.25, 0.15, 0.35}) {
+        for (int k = 0; k < nv; ++k) {
+          Point<dim> y = Point<dim>::Zero();
+          for (int m = 0; m < nv; ++m) {
+            double weight = 1;
+            for (int d = 0; d < dim; ++d) {
+              const double xi = (k & (1 << d)) ? 1 - t : t;
+              weight *= (m & (1 << d)) ? xi : 1 - xi;
+            }
+            y += weight * mesh_.vertices[outer[m]];
+          }
+          mesh_.vertices[first + k] = y;
+        }
+        ok = true;
+        for (std::size_t i = 0; i < cells.size() && ok; ++i) {
+          CubePoints<dim, double> x;
+          for (int k = 0; k < nv; ++k)
+            x[k] = mesh_.vertices[cells[i][k]];
+          ok = cube_is_valid<dim>(x) && cube_min_scaled_jacobian<dim>(x) > min_new_cell_quality;
+        }
+        if (ok)
+          break;
+      }
+      if (!ok) {
+        mesh_.vertices.resize(first);
+        continue;
+      }
+      mesh_.cells[c] = inner;
+      for (std::size_t i = 1; i < cells.size(); ++i) {
+        mesh_.cells.push_back(cells[i]);
+        mesh_.materials.push_back(mesh_.materials[c]);
+      }
+      box_mask_.resize(mesh_.n_vertices(), 0);
+      ++done;
+    }
+    return done;
   }
 
   // How acceptable cell c is for a new sheet: if it is valid (new cells: with a scaled Jacobian
@@ -734,8 +813,9 @@ std::string PillowStatistics::to_json() const {
     << ", \"regions_skipped_nonmanifold\": " << regions_skipped_nonmanifold
     << ", \"regions_skipped_invalid\": " << regions_skipped_invalid
     << ", \"regions_adjusted\": " << regions_adjusted << ", \"cells_left_out\": " << cells_left_out
-    << ", \"new_cells\": " << new_cells << ", \"new_vertices\": " << new_vertices
-    << ", \"before\": " << d(before) << ", \"after\": " << d(after) << "}";
+    << ", \"cells_pillowed_alone\": " << cells_pillowed_alone << ", \"new_cells\": " << new_cells
+    << ", \"new_vertices\": " << new_vertices << ", \"before\": " << d(before)
+    << ", \"after\": " << d(after) << "}";
   return o.str();
 }
 

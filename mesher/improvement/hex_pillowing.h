@@ -22,6 +22,10 @@
 // own cells only, so regions are searched in parallel, and the regions that came through an
 // attempt keep their copies' places in the next one.
 //
+// At the end, every cell still with two faces on its material boundary (or in a doublet) gets a
+// sheet of its own: a shrunk copy inside it (the image of [t, 1 - t]^dim) and one new cell on
+// each of its faces; its faces stay, so the mesh stays conforming.
+//
 // Where the copies cannot make a conforming mesh (a region touching itself along an edge whose
 // two ends are each one connected group: the four new cells at that edge would share one face),
 // the region's cells around that face leave the shrink set in the same way. A region that still
@@ -59,6 +63,9 @@ struct PillowStatistics {
   std::size_t regions_skipped_nonmanifold = 0, regions_skipped_invalid = 0;
   // Pillowed regions whose shrink set left cells out (at saddle vertices), and those cells.
   std::size_t regions_adjusted = 0, cells_left_out = 0;
+  // Cells left with two faces on their material boundary (or in a doublet) that got a sheet of
+  // their own at the end (a shrunk copy and a new cell per face).
+  std::size_t cells_pillowed_alone = 0;
   std::size_t new_cells = 0, new_vertices = 0;
   // Per input cell: in a pillowed shrink set, left out of it, or in a region needing a sheet that
   // was skipped (untouched: in a region that needed none).

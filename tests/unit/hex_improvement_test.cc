@@ -111,9 +111,14 @@ TEST(HexImprovement, ThinSheets) {
   expect_improved("thin sheets 32", phantoms::thin_sheets(32));
 }
 
+// Noise has the most saddles: the cells left out of the shrink sets there get a sheet of their
+// own at the end, and no cell keeps two faces on its material boundary (before: 124 did).
 TEST(HexImprovement, RandomNoise) {
-  expect_improved("random noise 12", phantoms::random_noise<3>(12, 4, 1), with_background(),
-                  {0.0, 0.05, 0.03});
+  const auto report = expect_improved("random noise 12", phantoms::random_noise<3>(12, 4, 1),
+                                      with_background(), {0.0, 0.05, 0.03});
+  EXPECT_GT(report.pillowing.cells_left_out, 0u);
+  EXPECT_GT(report.pillowing.cells_pillowed_alone, 0u);
+  EXPECT_EQ(report.steps.back().defects.cells_with_two_boundary_faces, 0u);
 }
 
 TEST(QuadImprovement, DiscsQuadrantsNoise) {
