@@ -245,7 +245,7 @@ void apply(Options& o, const std::string& key, const std::string& value) {
     o.hex.optimization = value == "true";
   else if (key == "--hex-pillow-adjustments" || key == "--hex-flow-iterations" ||
            key == "--hex-optimization-rounds" || key == "--hex-solver-iterations" ||
-           key == "--hex-local-sweeps") {
+           key == "--hex-local-sweeps" || key == "--hex-optimization-cycles") {
     const long n = parse_integer(key, value);
     if (n < 0 || n > 1000)
       bad_option(key + " must be between 0 and 1000, got '" + value + "'");
@@ -258,6 +258,8 @@ void apply(Options& o, const std::string& key, const std::string& value) {
       o.hex.optimization_rounds = u;
     else if (key == "--hex-local-sweeps")
       o.hex.local_sweeps = u;
+    else if (key == "--hex-optimization-cycles")
+      o.hex.optimization_cycles = u;
     else
       o.hex.max_solver_iterations = u;
   } else if (key == "--hex-pillow-offset" || key == "--hex-target-scaled-jacobian" ||
@@ -346,6 +348,8 @@ void declare(dealii::ParameterHandler& prm) {
                     "Ceres iterations per round");
   prm.declare_entry("Local sweeps", text(h.local_sweeps), Anything(),
                     "Passes optimizing single vertices of bad cells after the rounds (0: none)");
+  prm.declare_entry("Optimization cycles", text(h.optimization_cycles), Anything(),
+                    "Cycles of global rounds and local passes");
   prm.declare_entry("Local threshold", text(h.local_threshold), Anything(),
                     "Cell corners below this scaled Jacobian get local passes");
   prm.declare_entry("Max feature displacement", text(h.max_feature_displacement), Anything(),
@@ -444,6 +448,7 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--hex-solver-iterations", prm.get("Solver iterations"));
   set("--hex-local-sweeps", prm.get("Local sweeps"));
   set("--hex-local-threshold", prm.get("Local threshold"));
+  set("--hex-optimization-cycles", prm.get("Optimization cycles"));
   set("--hex-max-feature-displacement", prm.get("Max feature displacement"));
   prm.leave_subsection();
 }

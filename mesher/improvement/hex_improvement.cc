@@ -197,7 +197,8 @@ std::string ImprovementReport::to_json() const {
     << ", \"patches_reduced\": " << optimization.patches_reduced
     << ", \"patches_reverted\": " << optimization.patches_reverted
     << ", \"local_sweeps\": " << optimization.local_sweeps
-    << ", \"local_moves\": " << optimization.local_moves << "}";
+    << ", \"local_moves\": " << optimization.local_moves << ", \"cycles\": " << optimization.cycles
+    << "}";
   o << ", \"cells_below_0_2\": " << cells_below_0_2 << ", \"cells_below_0_5\": " << cells_below_0_5
     << ", \"below_0_2_by_reason\": {";
   for (std::size_t i = 0; i < below_0_2_by_reason.size(); ++i)

@@ -43,6 +43,10 @@ struct HexImprovementParameters {
   // Then local passes: each vertex of a cell below local_threshold, worst cells first, optimized
   // alone over the cells around it (kept if their worst scaled Jacobian rises).
   unsigned int local_sweeps = 3;
+  // Cycles of (global rounds, local passes); after the first, one global round per cycle.
+  // Brodmann at 2 voxels, measured: 1 cycle 0.100 / 0.390 (min / p01), 2: 0.134 / 0.413, 4:
+  // 0.134 / 0.418, cells below 0.5 18,043 / 13,268 / 12,434; each later cycle costs less.
+  unsigned int optimization_cycles = 3;
   double local_threshold = 0.5;
   // In the local passes, curve (triple line) and corner vertices may leave their curve, within
   // this many mean edge lengths of where the optimization found them (0: they move along their

@@ -210,6 +210,24 @@ public:
       solve_round(sj, s);
     }
     local_passes(s);
+    ++s.cycles;
+    // Later cycles: a global round for the cells near the worst (small patches, moved jointly),
+    // then local passes again, which start from the new neighbours of the settled vertices.
+    for (; s.cycles < parameters_.optimization_cycles; ++s.cycles) {
+      std::vector<double> sj(mesh_.n_cells());
+      double worst = std::numeric_limits<double>::infinity();
+      for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
+        sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
+        worst = std::min(worst, sj[c]);
+      }
+      target_ = std::min(parameters_.target_scaled_jacobian, worst + parameters_.target_step);
+      ++s.rounds;
+      solve_round(sj, s);
+      const std::size_t moves = s.local_moves;
+      local_passes(s);
+      if (s.local_moves == moves)
+        break;
+    }
     return s;
   }
 

@@ -24,12 +24,14 @@
 // centre below local_threshold, worst cells first, each optimized alone over the cells around it
 // with the same residuals (Ceres, dim unknowns, target a step above that star's worst cell); a
 // move is kept, or halved down to 1/8, only if every cell stays valid and the star's worst scaled
-// Jacobian rises. In these passes curve and corner vertices are not held on their curve: they
-// move in all directions (box planes kept) within max_feature_displacement mean edge lengths of
-// their place at the start. The staircase curves of a label map are no truer than that, and the
-// worst cells sit at triple lines, where a move along the curve cannot open a flat angle of a
-// boundary quad. Vertices sharing no cell move in parallel (a fixed colouring: the result does
-// not depend on the thread count); a refused vertex is tried again only after its star changed.
+// Jacobian rises. optimization_cycles repeats the two: one more global round (the cells near the
+// worst: small patches moved jointly) and local passes again. In these passes curve and corner
+// vertices are not held on their curve: they move in all directions (box planes kept) within
+// max_feature_displacement mean edge lengths of their place at the start. The staircase curves of a
+// label map are no truer than that, and the worst cells sit at triple lines, where a move along the
+// curve cannot open a flat angle of a boundary quad. Vertices sharing no cell move in parallel (a
+// fixed colouring: the result does not depend on the thread count); a refused vertex is tried again
+// only after its star changed.
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
@@ -46,6 +48,7 @@ struct OptimizationStatistics {
   // Local passes: vertices moved alone over their star, and the passes made.
   std::size_t local_moves = 0;
   unsigned int local_sweeps = 0;
+  unsigned int cycles = 0; // of global rounds and local passes
 };
 
 template <int dim>

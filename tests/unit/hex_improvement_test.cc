@@ -148,15 +148,20 @@ TEST(HexImprovement, DeterministicForAnyThreadCount) {
   EXPECT_EQ(meshes[0].vertices, meshes[1].vertices);
 }
 
+// A small polycrystal, pillowed and smoothed: what the optimizer gets.
+CubeMesh<3> polycrystal_before_optimization() {
+  CubeMesh<3> mesh = mesh_cubes<3>(phantoms::voronoi_polycrystal(16, 6, 11), {});
+  hex::HexImprovementParameters before_optimization;
+  before_optimization.optimization = false;
+  hex::improve_cubes(mesh, before_optimization);
+  return mesh;
+}
+
 // In the local passes, curve and corner vertices leave their curve by at most
 // max_feature_displacement mean edge lengths, and that is what raises the worst cells at the
 // triple lines of a polycrystal; with 0, corners stay where they are.
 TEST(HexImprovement, FeatureVerticesMoveWithinTheirBall) {
-  const auto volume = phantoms::voronoi_polycrystal(16, 6, 11);
-  CubeMesh<3> start = mesh_cubes<3>(volume, {});
-  hex::HexImprovementParameters before_optimization;
-  before_optimization.optimization = false;
-  hex::improve_cubes(start, before_optimization);
+  const CubeMesh<3> start = polycrystal_before_optimization();
   const auto features = hex::classify_vertices(start);
   double length = 0;
   std::size_t edges = 0;
@@ -206,6 +211,34 @@ TEST(HexImprovement, FeatureVerticesMoveWithinTheirBall) {
               << " mean edge lengths\n";
   }
   EXPECT_GT(worst_for[0.3], worst_for[0.0] + 0.02);
+}
+
+// Later cycles (one global round near the worst cells, then local passes) only ever raise the
+// worst cell and the cells below 0.5 get fewer.
+TEST(HexImprovement, LaterCyclesRaiseTheWorstCells) {
+  const CubeMesh<3> start = polycrystal_before_optimization();
+  std::map<unsigned int, std::pair<double, std::size_t>> result; // worst, cells below 0.5
+  for (const unsigned int cycles : {1u, 3u}) {
+    CubeMesh<3> mesh = start;
+    hex::HexImprovementParameters parameters;
+    parameters.optimization_cycles = cycles;
+    const auto s = hex::optimize_jacobians(mesh, parameters);
+    EXPECT_LE(s.cycles, cycles);
+    EXPECT_GE(s.cycles, 1u);
+    double worst = 1;
+    std::size_t below = 0;
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+      const auto x = cell_points(mesh, c);
+      EXPECT_TRUE(cube_is_valid<3>(x));
+      worst = std::min(worst, cube_min_scaled_jacobian<3>(x));
+      below += cube_min_scaled_jacobian<3>(x) < 0.5;
+    }
+    result[cycles] = {worst, below};
+    std::cout << cycles << " cycles (" << s.cycles << " made): worst " << worst << ", " << below
+              << " cells below 0.5\n";
+  }
+  EXPECT_GE(result[3].first, result[1].first);
+  EXPECT_LT(result[3].second, result[1].second);
 }
 
 } // namespace
