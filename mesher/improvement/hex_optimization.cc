@@ -192,12 +192,8 @@ public:
     double previous_worst = -std::numeric_limits<double>::infinity();
     unsigned int stalled = 0;
     for (unsigned int round = 0; round < parameters_.optimization_rounds; ++round) {
-      std::vector<double> sj(mesh_.n_cells());
-      double worst = std::numeric_limits<double>::infinity();
-      for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
-        sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
-        worst = std::min(worst, sj[c]);
-      }
+      std::vector<double> sj;
+      const double worst = scaled_jacobians(sj);
       if (worst >= parameters_.target_scaled_jacobian)
         break;
       if (worst <= previous_worst + 1e-4 && ++stalled >= 2)
@@ -213,18 +209,15 @@ public:
     ++s.cycles;
     // Later cycles: a global round for the cells near the worst (small patches, moved jointly),
     // then local passes again, which start from the new neighbours of the settled vertices.
-    for (; s.cycles < parameters_.optimization_cycles; ++s.cycles) {
-      std::vector<double> sj(mesh_.n_cells());
-      double worst = std::numeric_limits<double>::infinity();
-      for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
-        sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
-        worst = std::min(worst, sj[c]);
-      }
+    while (s.cycles < parameters_.optimization_cycles) {
+      std::vector<double> sj;
+      const double worst = scaled_jacobians(sj);
       target_ = std::min(parameters_.target_scaled_jacobian, worst + parameters_.target_step);
       ++s.rounds;
       solve_round(sj, s);
       const std::size_t moves = s.local_moves;
       local_passes(s);
+      ++s.cycles;
       if (s.local_moves == moves)
         break;
     }
@@ -232,6 +225,17 @@ public:
   }
 
 private:
+  // Every cell's worst scaled Jacobian into sj; returns the smallest.
+  double scaled_jacobians(std::vector<double>& sj) const {
+    sj.resize(mesh_.n_cells());
+    double worst = std::numeric_limits<double>::infinity();
+    for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
+      sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
+      worst = std::min(worst, sj[c]);
+    }
+    return worst;
+  }
+
   // Local max-min passes: the global rounds lower a sum over many cells, which leaves single bad
   // cells behind (a surface quad with an angle near 180 degrees at one vertex). Here each vertex
   // of a cell below local_threshold, worst cells first, is optimized alone over its star (Ceres,
