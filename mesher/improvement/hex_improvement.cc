@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -49,19 +50,39 @@ CellNote note_of(const CubeMesh<dim>& mesh, std::size_t c, double sj,
   n.scaled_jacobian = sj;
   n.two_boundary_faces = defect[c];
   const PillowCell s = c < status.size() ? status[c] : PillowCell::shrink_set;
-  bool fixed = false;
-  for (const auto v : mesh.cells[c])
-    fixed = fixed || features.feature[v] == Feature::corner;
-  if (s == PillowCell::left_out)
+  // A cell left out of its shrink set that got a sheet of its own later is judged by its shape.
+  if (defect[c] && s == PillowCell::left_out)
     n.why = "left out of the shrink set";
-  else if (s == PillowCell::skipped)
+  else if (defect[c] && s == PillowCell::skipped)
     n.why = "region not pillowed";
   else if (defect[c])
     n.why = "two faces on the material boundary";
-  else if (fixed)
-    n.why = "fixed vertex";
-  else
-    n.why = "not raised by the optimization";
+  else {
+    // Where the worst corner is, and what holds its vertex: the optimizer keeps surface
+    // vertices on their interface, curve and corner vertices near their triple line or point,
+    // and box vertices on the box, so a cell worst there is bounded by that constraint.
+    const auto x = cell_points(mesh, c);
+    int worst = 0;
+    double w = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < static_cast<int>(x.size()); ++k) {
+      const double q = scaled_jacobian_of<double, dim>(cube_jacobian<dim, double>(x, k));
+      if (q < w) {
+        w = q;
+        worst = k;
+      }
+    }
+    const auto v = mesh.cells[c][worst];
+    if (features.box_mask[v])
+      n.why = "worst corner on the image box";
+    else if (features.feature[v] == Feature::corner)
+      n.why = "worst corner at a point where triple lines meet";
+    else if (features.feature[v] == Feature::curve)
+      n.why = "worst corner on a triple line";
+    else if (features.feature[v] == Feature::surface)
+      n.why = "worst corner on a material interface";
+    else
+      n.why = "worst corner inside its material";
+  }
   return n;
 }
 
@@ -76,18 +97,22 @@ void note_cells(const CubeMesh<dim>& mesh, const std::vector<PillowCell>& status
   std::vector<std::size_t> order(mesh.n_cells());
   std::iota(order.begin(), order.end(), std::size_t(0));
   std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return sj[a] < sj[b]; });
-  std::map<std::string, std::size_t> reasons;
+  std::map<std::string, std::size_t> reasons, reasons_0_5;
   for (const auto c : order) {
-    report.cells_below_0_5 += sj[c] < 0.5;
+    if (!(sj[c] < 0.5))
+      break;
+    ++report.cells_below_0_5;
+    CellNote n = note_of(mesh, c, sj[c], defect, status, features);
+    ++reasons_0_5[n.why];
     if (!(sj[c] < 0.2))
       continue;
     ++report.cells_below_0_2;
-    CellNote n = note_of(mesh, c, sj[c], defect, status, features);
     ++reasons[n.why];
     if (report.worst_cells.size() < 20)
       report.worst_cells.push_back(std::move(n));
   }
   report.below_0_2_by_reason.assign(reasons.begin(), reasons.end());
+  report.below_0_5_by_reason.assign(reasons_0_5.begin(), reasons_0_5.end());
   std::map<Label, std::size_t> by_material;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
     if (defect[c]) {
@@ -164,6 +189,23 @@ ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParamet
     report.optimization = optimize_jacobians(mesh, parameters);
     finish("optimization", seconds_since(t));
   }
+  // Cells pillow() could not give a sheet of their own (their raw shape allowed none) get one
+  // now, from their optimized shape, and local passes polish the new cells.
+  const auto left = count_boundary_defects(mesh);
+  if (parameters.pillowing && parameters.optimization &&
+      left.cells_with_two_boundary_faces + left.doublets > 0) {
+    const auto t = Clock::now();
+    report.pillowing.cells_pillowed_after_optimization = pillow_remaining_defects(mesh);
+    if (report.pillowing.cells_pillowed_after_optimization > 0) {
+      HexImprovementParameters local = parameters;
+      local.optimization_rounds = 0;
+      local.optimization_cycles = 1;
+      const auto s = optimize_jacobians(mesh, local);
+      report.optimization.local_sweeps += s.local_sweeps;
+      report.optimization.local_moves += s.local_moves;
+    }
+    finish("late pillowing", seconds_since(t));
+  }
   note_cells(mesh, report.pillowing.cell_status, report);
   return report;
 }
@@ -199,11 +241,36 @@ std::string ImprovementReport::to_json() const {
     << ", \"local_sweeps\": " << optimization.local_sweeps
     << ", \"local_moves\": " << optimization.local_moves << ", \"cycles\": " << optimization.cycles
     << "}";
+  // The quality goals of a hex mesh for FE use (worst scaled Jacobian, 1st percentile, no cell
+  // with two faces on one material boundary), whether this mesh meets them, and (below) where and
+  // why not: the worst cells and the reasons for those below 0.2.
+  if (!steps.empty()) {
+    const auto& last = steps.back();
+    const auto goal = [&](const char* name, double target, double value, bool met) {
+      o << "\"" << name << "\": {\"goal\": " << number(target) << ", \"value\": " << number(value)
+        << ", \"met\": " << (met ? "true" : "false") << "}";
+    };
+    o << ", \"goals\": {";
+    goal("min_scaled_jacobian", min_goal, last.min_scaled_jacobian,
+         last.min_scaled_jacobian >= min_goal);
+    o << ", ";
+    goal("p01_scaled_jacobian", p01_goal, last.p01_scaled_jacobian,
+         last.p01_scaled_jacobian >= p01_goal);
+    o << ", ";
+    goal("cells_with_two_boundary_faces", 0,
+         static_cast<double>(last.defects.cells_with_two_boundary_faces),
+         last.defects.cells_with_two_boundary_faces == 0 && last.defects.doublets == 0);
+    o << "}";
+  }
   o << ", \"cells_below_0_2\": " << cells_below_0_2 << ", \"cells_below_0_5\": " << cells_below_0_5
     << ", \"below_0_2_by_reason\": {";
   for (std::size_t i = 0; i < below_0_2_by_reason.size(); ++i)
     o << (i ? ", " : "") << "\"" << below_0_2_by_reason[i].first
       << "\": " << below_0_2_by_reason[i].second;
+  o << "}, \"below_0_5_by_reason\": {";
+  for (std::size_t i = 0; i < below_0_5_by_reason.size(); ++i)
+    o << (i ? ", " : "") << "\"" << below_0_5_by_reason[i].first
+      << "\": " << below_0_5_by_reason[i].second;
   o << "}, \"cells_with_two_boundary_faces_by_material\": {";
   for (std::size_t i = 0; i < defects_by_material.size(); ++i)
     o << (i ? ", " : "") << "\"" << defects_by_material[i].first
@@ -229,10 +296,24 @@ std::string ImprovementReport::to_text() const {
       << s.p01_scaled_jacobian << "  condition max " << s.max_condition
       << "  cells with 2 boundary faces " << s.defects.cells_with_two_boundary_faces
       << "  volume change " << 100 * s.max_volume_change << "%\n";
+  if (!steps.empty()) {
+    const auto& last = steps.back();
+    const bool min_met = last.min_scaled_jacobian >= min_goal;
+    const bool p01_met = last.p01_scaled_jacobian >= p01_goal;
+    const bool clean =
+        last.defects.cells_with_two_boundary_faces == 0 && last.defects.doublets == 0;
+    o << "  goals: worst scaled Jacobian >= " << min_goal << (min_met ? " met" : " NOT met")
+      << ", 1st percentile >= " << p01_goal << (p01_met ? " met" : " NOT met")
+      << ", no cell with two faces on one material boundary" << (clean ? " met" : " NOT met")
+      << "\n";
+  }
   o << "  " << cells_below_0_2 << " cells below scaled Jacobian 0.2";
   for (const auto& [why, n] : below_0_2_by_reason)
     o << ", " << n << " " << why;
-  o << "; " << cells_below_0_5 << " below 0.5\n";
+  o << "; " << cells_below_0_5 << " below 0.5";
+  for (const auto& [why, n] : below_0_5_by_reason)
+    o << ", " << n << " " << why;
+  o << "\n";
   for (std::size_t i = 0; i < std::min<std::size_t>(3, worst_cells.size()); ++i) {
     const auto& n = worst_cells[i];
     o << "    worst: material " << n.material << " at (" << n.centroid[0] << ", " << n.centroid[1]

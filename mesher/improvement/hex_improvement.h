@@ -37,8 +37,9 @@ struct CellNote {
   double scaled_jacobian = 0;
   bool two_boundary_faces = false;
   // "left out of the shrink set" (at a saddle vertex), "region not pillowed", "two faces on the
-  // material boundary", "fixed vertex" (a corner feature or a vertex without tangent plane never
-  // moves), "not raised by the optimization".
+  // material boundary", else where the cell's worst corner is ("worst corner on a triple line",
+  // "... where triple lines meet", "... on a material interface", "... on the image
+  // box", "... inside its material"): the constraint that bounds it.
   std::string why;
 };
 
@@ -49,11 +50,14 @@ struct ImprovementReport {
   // reason / material.
   std::vector<CellNote> worst_cells, defect_cells;
   std::size_t cells_below_0_2 = 0, cells_below_0_5 = 0;
-  std::vector<std::pair<std::string, std::size_t>> below_0_2_by_reason;
+  std::vector<std::pair<std::string, std::size_t>> below_0_2_by_reason, below_0_5_by_reason;
   std::vector<std::pair<Label, std::size_t>> defects_by_material;
   PillowStatistics pillowing;
   FlowStatistics flow;
   OptimizationStatistics optimization;
+
+  // The goals of issue 4 for the finished mesh; the report says whether they are met.
+  static constexpr double min_goal = 0.2, p01_goal = 0.5;
 
   std::string to_json() const;
   // One line per step: time, cells, min / p01 scaled Jacobian, max condition, defects.

@@ -103,6 +103,189 @@ BoundaryDefects defects(const CubeMesh<dim>& mesh, const CubeTopology<dim>& topo
   return d;
 }
 
+// A new cell flatter than this at a corner counts as inverted: a copy direction in the plane
+// of a boundary face passes "det J > 0" by rounding, and no later step can move it.
+constexpr double min_new_cell_quality = 0.01;
+
+// How acceptable a cell with corners x is for a new sheet: if it is valid (new cells: with a
+// scaled Jacobian above min_new_cell_quality), its worst scaled Jacobian or inverse condition
+// number, whichever is lower (a copy next to its original makes a thin cell, right-angled but
+// useless); else a negative value that rises towards validity (its smallest 27-point Jacobian
+// relative to its size).
+template <int dim>
+double points_score(const CubePoints<dim, double>& x, bool new_cell) {
+  constexpr int nv = 1 << dim;
+  double sj = std::numeric_limits<double>::infinity(), inverse_condition = sj;
+  for (int at = 0; at <= nv; ++at) {
+    const auto j = cube_jacobian<dim, double>(x, at);
+    const double s = scaled_jacobian_of<double, dim>(j);
+    sj = std::min(sj, std::isfinite(s) ? s : 0.0);
+    const double ic = inverse_condition_of<double, dim>(j);
+    inverse_condition = std::min(inverse_condition, std::isfinite(ic) ? ic : 0.0);
+  }
+  const double det = cube_min_subcell_jacobian<dim, double>(x);
+  if (det > 0 && (!new_cell || sj > min_new_cell_quality))
+    return std::min(sj, inverse_condition);
+  double length = 0;
+  for (int k = 0; k < nv; ++k)
+    for (int d = 0; d < dim; ++d)
+      if (!(k & (1 << d)))
+        length += (x[k | (1 << d)] - x[k]).norm() / (dim << (dim - 1));
+  return std::min(sj, 0.0) - 1 + std::tanh(det / std::pow(std::max(length, 1e-300), dim));
+}
+
+// One step of a compass search: x moves by move if that raises worst() above best.
+template <int dim, class Worst>
+bool keep_if_better(Point<dim>& x, const Point<dim>& move, const Worst& worst, double& best) {
+  const Point<dim> old = x;
+  x += move;
+  const double w = worst();
+  if (w > best + 1e-9) {
+    best = w;
+    return true;
+  }
+  x = old;
+  return false;
+}
+
+// The new cell on face f of a cell with vertices outer whose vertices become inner.
+template <int dim>
+typename CubeMesh<dim>::Cell sheet_cell(const typename CubeMesh<dim>::Cell& outer,
+                                        const typename CubeMesh<dim>::Cell& inner, int f) {
+  const auto& face = cube_faces<dim>()[f];
+  if constexpr (dim == 2) {
+    // (a, b) has the cell on its left: a b a' b' is right-handed.
+    return {outer[face[0]], outer[face[1]], inner[face[0]], inner[face[1]]};
+  } else {
+    // (a, b, c, d) is outward: the copies lie below, a' b' d' c' a b d c is right-handed.
+    const auto o = [&](int i) { return outer[face[i]]; };
+    const auto r = [&](int i) { return inner[face[i]]; };
+    return {r(0), r(1), r(3), r(2), o(0), o(1), o(3), o(2)};
+  }
+}
+
+// The cells still with two faces on their material boundary (left out of a shrink set, or in
+// a region that was given up) or in a doublet get a sheet of their own: a shrunk copy of the
+// cell inside it, and a new cell on each of its faces. Its faces stay where they were, so the
+// mesh stays conforming, and each new cell has at most one face on the material boundary.
+// Cells for which no shrink keeps all the new cells valid are left as they are (with search,
+// after a search for the inner corners). Brodmann at 2 voxels: 136 -> 1 such cells left, frog
+// at 3 mm: 351 -> 13 (measured).
+template <int dim>
+std::size_t pillow_cells_alone(CubeMesh<dim>& mesh, std::vector<std::uint8_t>& box_mask,
+                               bool search) {
+  constexpr int nv = 1 << dim, nf = 2 * dim;
+  using Cell = typename CubeMesh<dim>::Cell;
+  const CubeTopology<dim> topology(mesh);
+  std::vector<char> bad;
+  defects(mesh, topology, material_boundary_faces(mesh, topology), &bad);
+  std::size_t done = 0;
+  const std::size_t n_cells = mesh.n_cells();
+  for (std::size_t c = 0; c < n_cells; ++c) {
+    if (!bad[c])
+      continue;
+    const Cell outer = mesh.cells[c];
+    Cell inner;
+    const std::uint32_t first = static_cast<std::uint32_t>(mesh.n_vertices());
+    for (int k = 0; k < nv; ++k)
+      inner[k] = first + k;
+    std::vector<Cell> cells = {inner};
+    for (int f = 0; f < nf; ++f)
+      cells.push_back(sheet_cell<dim>(outer, inner, f));
+    mesh.vertices.resize(first + nv);
+    const auto all_valid = [&] {
+      for (const auto& cell : cells) {
+        CubePoints<dim, double> x;
+        for (int k = 0; k < nv; ++k)
+          x[k] = mesh.vertices[cell[k]];
+        if (!(cube_is_valid<dim>(x) && cube_min_scaled_jacobian<dim>(x) > min_new_cell_quality))
+          return false;
+      }
+      return true;
+    };
+    // Fewer unacceptable cells first, then a higher worst score (as for the copies).
+    const auto worst = [&] {
+      double w = std::numeric_limits<double>::infinity();
+      int unacceptable = 0;
+      for (const auto& cell : cells) {
+        CubePoints<dim, double> x;
+        for (int k = 0; k < nv; ++k)
+          x[k] = mesh.vertices[cell[k]];
+        const double score = points_score<dim>(x, true);
+        unacceptable += !(score > 0);
+        w = std::min(w, score);
+      }
+      return w - 4 * unacceptable;
+    };
+    bool ok = false;
+    double best = -std::numeric_limits<double>::infinity();
+    std::array<Point<dim>, nv> best_inner;
+    best_inner.fill(Point<dim>::Zero());
+    // The inner corners are the images of the corners of [t, 1 - t]^dim under the cell's
+    // multilinear map: on a warped face, scaling towards the centroid folds the new cell.
+    for (const double t : {0.25, 0.15, 0.35}) {
+      for (int k = 0; k < nv; ++k) {
+        Point<dim> y = Point<dim>::Zero();
+        for (int m = 0; m < nv; ++m) {
+          double weight = 1;
+          for (int d = 0; d < dim; ++d) {
+            const double xi = (k & (1 << d)) ? 1 - t : t;
+            weight *= (m & (1 << d)) ? xi : 1 - xi;
+          }
+          y += weight * mesh.vertices[outer[m]];
+        }
+        mesh.vertices[first + k] = y;
+      }
+      ok = all_valid();
+      if (ok)
+        break;
+      const double w = worst();
+      if (w > best) {
+        best = w;
+        for (int k = 0; k < nv; ++k)
+          best_inner[k] = mesh.vertices[first + k];
+      }
+    }
+    if (!ok && search) {
+      // No shrink works (a face warped against its neighbours): a compass search over the
+      // inner corners, from the best shrink, for the worst new cell.
+      for (int k = 0; k < nv; ++k)
+        mesh.vertices[first + k] = best_inner[k];
+      double length = 0;
+      for (int k = 0; k < nv; ++k)
+        for (int d = 0; d < dim; ++d)
+          if (!(k & (1 << d)))
+            length += (mesh.vertices[outer[k | (1 << d)]] - mesh.vertices[outer[k]]).norm() /
+                      (dim << (dim - 1));
+      double step = 0.1 * length;
+      for (int iteration = 0; iteration < 60 && step > 1e-3 * length; ++iteration) {
+        bool improved = false;
+        for (int k = 0; k < nv; ++k)
+          for (int d = 0; d < 2 * dim; ++d) {
+            Point<dim> move = Point<dim>::Zero();
+            move[d / 2] = d % 2 ? -step : step;
+            improved = keep_if_better(mesh.vertices[first + k], move, worst, best) || improved;
+          }
+        if (!improved)
+          step *= 0.5;
+      }
+      ok = all_valid();
+    }
+    if (!ok) {
+      mesh.vertices.resize(first);
+      continue;
+    }
+    mesh.cells[c] = inner;
+    for (std::size_t i = 1; i < cells.size(); ++i) {
+      mesh.cells.push_back(cells[i]);
+      mesh.materials.push_back(mesh.materials[c]);
+    }
+    box_mask.resize(mesh.n_vertices(), 0);
+    ++done;
+  }
+  return done;
+}
+
 template <int dim>
 class Pillower {
 public:
@@ -171,7 +354,7 @@ public:
         std::count(failed_nonmanifold.begin(), failed_nonmanifold.end(), 1));
     s.regions_skipped_invalid =
         static_cast<std::size_t>(std::count(failed_invalid.begin(), failed_invalid.end(), 1));
-    s.cells_pillowed_alone = pillow_cells_alone();
+    s.cells_pillowed_alone = pillow_cells_alone(mesh_, box_mask_, false);
     s.new_cells = mesh_.n_cells() - original.n_cells();
     s.new_vertices = mesh_.n_vertices() - original.n_vertices();
     rebuild_facets(mesh_, box_mask_);
@@ -247,7 +430,7 @@ private:
         Cell inner;
         for (int k = 0; k < nv; ++k)
           inner[k] = replacement[c * nv + k];
-        new_cells.push_back(sheet_cell(mesh_.cells[c], inner, f));
+        new_cells.push_back(sheet_cell<dim>(mesh_.cells[c], inner, f));
         new_materials.push_back(mesh_.materials[c]);
         new_region.push_back(region_[c]);
         new_source.push_back(static_cast<std::uint32_t>(c));
@@ -446,109 +629,9 @@ private:
     return true;
   }
 
-  // The new cell on face f of a cell with vertices outer whose vertices become inner.
-  static Cell sheet_cell(const Cell& outer, const Cell& inner, int f) {
-    const auto& face = cube_faces<dim>()[f];
-    if constexpr (dim == 2) {
-      // (a, b) has the cell on its left: a b a' b' is right-handed.
-      return {outer[face[0]], outer[face[1]], inner[face[0]], inner[face[1]]};
-    } else {
-      // (a, b, c, d) is outward: the copies lie below, a' b' d' c' a b d c is right-handed.
-      const auto o = [&](int i) { return outer[face[i]]; };
-      const auto r = [&](int i) { return inner[face[i]]; };
-      return {r(0), r(1), r(3), r(2), o(0), o(1), o(3), o(2)};
-    }
-  }
-
-  // The cells still with two faces on their material boundary (left out of a shrink set, or in
-  // a region that was given up) or in a doublet get a sheet of their own: a shrunk copy of the
-  // cell inside it, and a new cell on each of its faces. Its faces stay where they were, so the
-  // mesh stays conforming, and each new cell has at most one face on the material boundary.
-  // Cells for which no shrink keeps all the new cells valid are left as they are. Brodmann at
-  // 2 voxels: 136 -> 1 such cells left, frog at 3 mm: 351 -> 13 (measured).
-  std::size_t pillow_cells_alone() {
-    const CubeTopology<dim> topology(mesh_);
-    std::vector<char> bad;
-    defects(mesh_, topology, material_boundary_faces(mesh_, topology), &bad);
-    std::size_t done = 0;
-    const std::size_t n_cells = mesh_.n_cells();
-    for (std::size_t c = 0; c < n_cells; ++c) {
-      if (!bad[c])
-        continue;
-      const Cell outer = mesh_.cells[c];
-      Cell inner;
-      const std::uint32_t first = static_cast<std::uint32_t>(mesh_.n_vertices());
-      for (int k = 0; k < nv; ++k)
-        inner[k] = first + k;
-      std::vector<Cell> cells = {inner};
-      for (int f = 0; f < nf; ++f)
-        cells.push_back(sheet_cell(outer, inner, f));
-      mesh_.vertices.resize(first + nv);
-      bool ok = false;
-      // The inner corners are the images of the corners of [t, 1 - t]^dim under the cell's
-      // multilinear map: on a warped face, scaling towards the centroid folds the new cell.
-      for (const double t : {0.25, 0.15, 0.35}) {
-        for (int k = 0; k < nv; ++k) {
-          Point<dim> y = Point<dim>::Zero();
-          for (int m = 0; m < nv; ++m) {
-            double weight = 1;
-            for (int d = 0; d < dim; ++d) {
-              const double xi = (k & (1 << d)) ? 1 - t : t;
-              weight *= (m & (1 << d)) ? xi : 1 - xi;
-            }
-            y += weight * mesh_.vertices[outer[m]];
-          }
-          mesh_.vertices[first + k] = y;
-        }
-        ok = true;
-        for (std::size_t i = 0; i < cells.size() && ok; ++i) {
-          CubePoints<dim, double> x;
-          for (int k = 0; k < nv; ++k)
-            x[k] = mesh_.vertices[cells[i][k]];
-          ok = cube_is_valid<dim>(x) && cube_min_scaled_jacobian<dim>(x) > min_new_cell_quality;
-        }
-        if (ok)
-          break;
-      }
-      if (!ok) {
-        mesh_.vertices.resize(first);
-        continue;
-      }
-      mesh_.cells[c] = inner;
-      for (std::size_t i = 1; i < cells.size(); ++i) {
-        mesh_.cells.push_back(cells[i]);
-        mesh_.materials.push_back(mesh_.materials[c]);
-      }
-      box_mask_.resize(mesh_.n_vertices(), 0);
-      ++done;
-    }
-    return done;
-  }
-
-  // How acceptable cell c is for a new sheet: if it is valid (new cells: with a scaled Jacobian
-  // above min_new_cell_quality), its worst scaled Jacobian or inverse condition number, whichever
-  // is lower (a copy next to its original makes a thin cell, right-angled but useless); else a
-  // negative value that rises towards validity (its smallest 27-point Jacobian relative to its
-  // size).
+  // points_score of cell c (a new cell if c >= n_cells).
   double placement_score(std::uint32_t c, std::size_t n_cells) const {
-    const auto x = cell_points(mesh_, c);
-    double sj = std::numeric_limits<double>::infinity(), inverse_condition = sj;
-    for (int at = 0; at <= nv; ++at) {
-      const auto j = cube_jacobian<dim, double>(x, at);
-      const double s = scaled_jacobian_of<double, dim>(j);
-      sj = std::min(sj, std::isfinite(s) ? s : 0.0);
-      const double ic = inverse_condition_of<double, dim>(j);
-      inverse_condition = std::min(inverse_condition, std::isfinite(ic) ? ic : 0.0);
-    }
-    const double det = cube_min_subcell_jacobian<dim, double>(x);
-    if (det > 0 && (c < n_cells || sj > min_new_cell_quality))
-      return std::min(sj, inverse_condition);
-    double length = 0;
-    for (int k = 0; k < nv; ++k)
-      for (int d = 0; d < dim; ++d)
-        if (!(k & (1 << d)))
-          length += (x[k | (1 << d)] - x[k]).norm() / (dim << (dim - 1));
-    return std::min(sj, 0.0) - 1 + std::tanh(det / std::pow(std::max(length, 1e-300), dim));
+    return points_score<dim>(cell_points(mesh_, c), c >= n_cells);
   }
 
   // Compass search for the copies of the bad cells, one at a time in index order: each moves
@@ -614,16 +697,8 @@ private:
         else if ((x - mesh_.vertices[copy.original]).norm() > 0.25 * copy.offset.norm())
           move = 0.5 * (mesh_.vertices[copy.original] - x);
         move = project_to_planes<dim>(move, box_mask_[copy.original], plane_normal_);
-        if (!(move.norm() > 0))
-          continue;
-        const Point<dim> old = x;
-        x += move;
-        const double w = worst();
-        if (w > best + 1e-9) {
-          best = w;
-          improved = true;
-        } else
-          x = old;
+        if (move.norm() > 0)
+          improved = keep_if_better(x, move, worst, best);
       }
       if (!improved)
         step *= 0.5;
@@ -757,9 +832,6 @@ private:
     }
   }
 
-  // A new cell flatter than this at a corner counts as inverted: a copy direction in the plane
-  // of a boundary face passes "det J > 0" by rounding, and no later step can move it.
-  static constexpr double min_new_cell_quality = 0.01;
   // Rounds of the copy search before the cells of still bad ones leave the shrink set.
   static constexpr int placement_rounds = 8;
 
@@ -794,6 +866,15 @@ std::vector<char> boundary_defect_cells(const CubeMesh<dim>& mesh) {
 }
 
 template <int dim>
+std::size_t pillow_remaining_defects(CubeMesh<dim>& mesh) {
+  std::vector<std::uint8_t> box_mask = box_face_masks(mesh);
+  const std::size_t done = pillow_cells_alone(mesh, box_mask, true);
+  if (done > 0)
+    rebuild_facets(mesh, box_mask);
+  return done;
+}
+
+template <int dim>
 PillowStatistics pillow(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters) {
   Pillower<dim> pillower(mesh, parameters);
   return pillower.run();
@@ -813,9 +894,10 @@ std::string PillowStatistics::to_json() const {
     << ", \"regions_skipped_nonmanifold\": " << regions_skipped_nonmanifold
     << ", \"regions_skipped_invalid\": " << regions_skipped_invalid
     << ", \"regions_adjusted\": " << regions_adjusted << ", \"cells_left_out\": " << cells_left_out
-    << ", \"cells_pillowed_alone\": " << cells_pillowed_alone << ", \"new_cells\": " << new_cells
-    << ", \"new_vertices\": " << new_vertices << ", \"before\": " << d(before)
-    << ", \"after\": " << d(after) << "}";
+    << ", \"cells_pillowed_alone\": " << cells_pillowed_alone
+    << ", \"cells_pillowed_after_optimization\": " << cells_pillowed_after_optimization
+    << ", \"new_cells\": " << new_cells << ", \"new_vertices\": " << new_vertices
+    << ", \"before\": " << d(before) << ", \"after\": " << d(after) << "}";
   return o.str();
 }
 
@@ -823,6 +905,8 @@ template BoundaryDefects count_boundary_defects<2>(const CubeMesh<2>&);
 template BoundaryDefects count_boundary_defects<3>(const CubeMesh<3>&);
 template std::vector<char> boundary_defect_cells<2>(const CubeMesh<2>&);
 template std::vector<char> boundary_defect_cells<3>(const CubeMesh<3>&);
+template std::size_t pillow_remaining_defects<2>(CubeMesh<2>&);
+template std::size_t pillow_remaining_defects<3>(CubeMesh<3>&);
 template PillowStatistics pillow<2>(CubeMesh<2>&, const HexImprovementParameters&);
 template PillowStatistics pillow<3>(CubeMesh<3>&, const HexImprovementParameters&);
 

@@ -66,6 +66,8 @@ struct PillowStatistics {
   // Cells left with two faces on their material boundary (or in a doublet) that got a sheet of
   // their own at the end (a shrunk copy and a new cell per face).
   std::size_t cells_pillowed_alone = 0;
+  // Those still left after the optimization that got one then (pillow_remaining_defects).
+  std::size_t cells_pillowed_after_optimization = 0;
   std::size_t new_cells = 0, new_vertices = 0;
   // Per input cell: in a pillowed shrink set, left out of it, or in a region needing a sheet that
   // was skipped (untouched: in a region that needed none).
@@ -75,5 +77,13 @@ struct PillowStatistics {
 
 template <int dim>
 PillowStatistics pillow(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters);
+
+// After the optimization: every cell still with two faces on its material boundary (or in a
+// doublet) gets a sheet of its own, as at the end of pillow(), its inner corners searched where no
+// shrink of the cell is valid. The optimized cells are far better starts than the raw ones (frog
+// at 3 mm: the 13 cells pillow() leaves had a worst new cell of 0.01 to 0.06 when searched there).
+// Returns how many cells got a sheet.
+template <int dim>
+std::size_t pillow_remaining_defects(CubeMesh<dim>& mesh);
 
 } // namespace labelmesh::hex

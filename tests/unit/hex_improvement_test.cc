@@ -57,9 +57,20 @@ hex::ImprovementReport expect_improved(const std::string& name, const LabelVolum
   for (const auto& [why, n] : report.below_0_2_by_reason)
     below += n;
   EXPECT_EQ(below, report.cells_below_0_2) << name;
+  below = 0;
+  for (const auto& [why, n] : report.below_0_5_by_reason)
+    below += n;
+  EXPECT_EQ(below, report.cells_below_0_5) << name;
   if (last.min_scaled_jacobian < 0.2)
     EXPECT_FALSE(report.worst_cells.empty()) << name;
   EXPECT_EQ(last.defects.doublets, 0u) << name;
+  // The report says whether the goals are met, and for each cell below 0.2 where it is worst.
+  const bool goals_met = last.min_scaled_jacobian >= 0.2 && last.p01_scaled_jacobian >= 0.5 &&
+                         last.defects.cells_with_two_boundary_faces == 0;
+  EXPECT_EQ(report.to_text().find("NOT met") == std::string::npos, goals_met) << name;
+  EXPECT_EQ(report.to_json().find("\"met\": false") == std::string::npos, goals_met) << name;
+  for (const auto& note : report.worst_cells)
+    EXPECT_FALSE(note.why.empty()) << name;
   EXPECT_GE(last.min_scaled_jacobian, expected.min_scaled_jacobian) << name;
   EXPECT_GE(last.p01_scaled_jacobian, expected.p01_scaled_jacobian) << name;
   // Volumes against the voxels, for regions over 1000 voxels.
@@ -239,6 +250,32 @@ TEST(HexImprovement, LaterCyclesRaiseTheWorstCells) {
   }
   EXPECT_GE(result[3].first, result[1].first);
   EXPECT_LT(result[3].second, result[1].second);
+}
+
+// A sheet of its own for every cell with two faces on its material boundary, on an optimized but
+// unpillowed mesh: every such cell gets one, the mesh stays valid and conforming, no cell keeps two
+// boundary faces, and the material volumes stay as they were (the cells' faces do not move, so the
+// seven new cells fill the old one exactly).
+TEST(HexPillowing, RemainingDefectsGetASheetOfTheirOwn) {
+  CubeMesh<3> mesh = mesh_cubes<3>(phantoms::nested_spheres<3>(24), {});
+  hex::HexImprovementParameters no_pillowing;
+  no_pillowing.pillowing = false;
+  hex::improve_cubes(mesh, no_pillowing);
+  const std::size_t defects = hex::count_boundary_defects(mesh).cells_with_two_boundary_faces;
+  ASSERT_GT(defects, 10u);
+  const auto before = compute_statistics(mesh).materials;
+  const std::size_t cells = mesh.n_cells();
+  EXPECT_EQ(hex::pillow_remaining_defects(mesh), defects);
+  EXPECT_EQ(mesh.n_cells(), cells + 6 * defects);
+  EXPECT_EQ(hex::count_boundary_defects(mesh).cells_with_two_boundary_faces, 0u);
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    ASSERT_TRUE(cube_is_valid<3>(cell_points(mesh, c))) << c;
+  const auto conformity = check_conformity(mesh);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+  const auto after = compute_statistics(mesh).materials;
+  ASSERT_EQ(after.size(), before.size());
+  for (const auto& [label, m] : before)
+    EXPECT_NEAR(after.at(label).volume, m.volume, 1e-9 * m.volume) << "label " << label;
 }
 
 } // namespace
