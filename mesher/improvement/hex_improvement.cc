@@ -75,7 +75,8 @@ CellNote note_of(const CubeMesh<dim>& mesh, std::size_t c, double sj,
     if (features.box_mask[v])
       n.why = "worst corner on the image box";
     else if (features.feature[v] == Feature::corner)
-      n.why = "worst corner at a point where triple lines meet";
+      n.why = dim == 3 ? "worst corner at a point where triple lines meet"
+                       : "worst corner at a triple point";
     else if (features.feature[v] == Feature::curve)
       n.why = "worst corner on a triple line";
     else if (features.feature[v] == Feature::surface)

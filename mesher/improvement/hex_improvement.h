@@ -38,8 +38,9 @@ struct CellNote {
   bool two_boundary_faces = false;
   // "left out of the shrink set" (at a saddle vertex), "region not pillowed", "two faces on the
   // material boundary", else where the cell's worst corner is ("worst corner on a triple line",
-  // "... where triple lines meet", "... on a material interface", "... on the image
-  // box", "... inside its material"): the constraint that bounds it.
+  // "... at a point where triple lines meet" (2D: "... at a triple point"), "... on a material
+  // interface", "... on the image box", "... inside its material"): the constraint that bounds
+  // it.
   std::string why;
 };
 

@@ -240,16 +240,19 @@ private:
   // cells behind (a surface quad with an angle near 180 degrees at one vertex). Here each vertex
   // of a cell below local_threshold, worst cells first, is optimized alone over its star (Ceres,
   // target a step above the star's worst cell) and the move is kept only if the star's worst
-  // scaled Jacobian rises and every cell stays valid.
+  // scaled Jacobian rises and every cell stays valid. Thin cells (thin_threshold) are bad too:
+  // a move next to one may instead thicken it, if the star's worst scaled Jacobian stays.
+  // Brodmann at 2 voxels: cells with a condition number above 1000 28 -> 0, max 1.0e4 -> 244.
   void local_passes(OptimizationStatistics& s) {
     // A vertex whose move was refused is tried again only after a vertex of its star moved.
     std::vector<char> settled(mesh_.n_vertices(), 0);
     for (unsigned int sweep = 0; sweep < parameters_.local_sweeps; ++sweep) {
-      std::vector<double> sj(mesh_.n_cells());
+      std::vector<double> sj(mesh_.n_cells()), ic(mesh_.n_cells());
       std::vector<std::uint32_t> bad;
       for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
         sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
-        if (sj[c] < parameters_.local_threshold)
+        ic[c] = min_inverse_condition(cell_points(mesh_, c));
+        if (sj[c] < parameters_.local_threshold || ic[c] < thin_threshold)
           bad.push_back(static_cast<std::uint32_t>(c));
       }
       std::stable_sort(bad.begin(), bad.end(),
@@ -272,7 +275,7 @@ private:
             for (int d = 0; d < dim; ++d)
               list(mesh_.cells[c][at ^ (1 << d)]);
           }
-        if (q.at[nv].scaled_jacobian < parameters_.local_threshold)
+        if (q.at[nv].scaled_jacobian < parameters_.local_threshold || ic[c] < thin_threshold)
           for (const auto v : mesh_.cells[c])
             list(v);
       }
@@ -301,7 +304,7 @@ private:
         std::vector<char> result(group.size(), 0);
         parallel_for_chunks(group.size(), threads, [&](std::size_t b, std::size_t e, unsigned int) {
           for (std::size_t i = b; i < e; ++i)
-            result[i] = improve_vertex(group[i], sj);
+            result[i] = improve_vertex(group[i], sj, ic);
         });
         for (std::size_t i = 0; i < group.size(); ++i) {
           const auto v = group[i];
@@ -322,7 +325,27 @@ private:
     }
   }
 
-  bool improve_vertex(std::uint32_t v, std::vector<double>& sj) {
+  // The smallest inverse condition number of the cell with corners x (corners and centre).
+  static double min_inverse_condition(const CubePoints<dim, double>& x) {
+    double m = std::numeric_limits<double>::infinity();
+    for (int at = 0; at <= nv; ++at) {
+      const double q = inverse_condition_of<double, dim>(cube_jacobian<dim, double>(x, at));
+      m = std::min(m, std::isfinite(q) ? q : 0.0);
+    }
+    return m;
+  }
+  // How thick the cell is, summed over its corners and centre up to thin_threshold: one vertex
+  // moves only some corners, so a thin cell's smallest value could not rise by one move.
+  static double thickness(const CubePoints<dim, double>& x) {
+    double sum = 0;
+    for (int at = 0; at <= nv; ++at) {
+      const double q = inverse_condition_of<double, dim>(cube_jacobian<dim, double>(x, at));
+      sum += std::clamp(std::isfinite(q) ? q : 0.0, 0.0, thin_threshold);
+    }
+    return sum;
+  }
+
+  bool improve_vertex(std::uint32_t v, std::vector<double>& sj, std::vector<double>& ic) {
     // Curve and corner vertices move freely here, within a ball around their place at the
     // start: a line of the staircase curve is no better a constraint than that ball.
     const bool loose =
@@ -334,8 +357,16 @@ private:
       return false;
     const auto begin = topology_.cells_begin(v), end = topology_.cells_end(v);
     double before = std::numeric_limits<double>::infinity();
-    for (auto it = begin; it != end; ++it)
+    double thinnest = before;
+    for (auto it = begin; it != end; ++it) {
       before = std::min(before, sj[*it]);
+      thinnest = std::min(thinnest, ic[*it]);
+    }
+    const bool thin = thinnest < thin_threshold;
+    double thick_before = 0;
+    if (thin)
+      for (auto it = begin; it != end; ++it)
+        thick_before += thickness(cell_points(mesh_, *it));
     const double target =
         std::min(parameters_.target_scaled_jacobian, before + parameters_.target_step);
     const Point<dim> start = mesh_.vertices[v];
@@ -346,7 +377,8 @@ private:
     for (auto it = begin; it != end; ++it) {
       auto* functor = new CellAroundVertex<dim>;
       functor->target = target;
-      functor->condition_weight = parameters_.condition_weight;
+      // Next to a thin cell the condition number leads: its angles can be right.
+      functor->condition_weight = thin ? 1.0 : parameters_.condition_weight;
       functor->oddy_weight = parameters_.oddy_weight;
       functor->fixed = cell_points(mesh_, *it);
       while (mesh_.cells[*it][functor->slot] != v)
@@ -375,16 +407,28 @@ private:
         if (offset.norm() > radius)
           mesh_.vertices[v] = original_[v] + offset * (radius / offset.norm());
       }
-      double after = std::numeric_limits<double>::infinity();
+      double after = std::numeric_limits<double>::infinity(), thinnest_after = after;
+      double thick_after = 0;
       bool valid = true;
       for (auto it = begin; it != end && valid; ++it) {
         const auto q = cell_points(mesh_, *it);
         valid = cube_is_valid<dim>(q);
         after = std::min(after, cube_min_scaled_jacobian<dim>(q));
+        thinnest_after = std::min(thinnest_after, min_inverse_condition(q));
+        if (thin)
+          thick_after += thickness(q);
       }
-      if (valid && after > before + 1e-6) {
-        for (auto it = begin; it != end; ++it)
+      // The star's worst scaled Jacobian rises and no cell becomes thin(ner), or its thin cells
+      // get thicker and the worst scaled Jacobian stays (up to local_threshold).
+      const bool better =
+          (after > before + 1e-6 && thinnest_after >= std::min(thinnest, thin_threshold) - 1e-12) ||
+          (thin && thick_after > thick_before + 1e-3 * thin_threshold &&
+           after >= std::min(before, parameters_.local_threshold) - 1e-12);
+      if (valid && better) {
+        for (auto it = begin; it != end; ++it) {
           sj[*it] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, *it));
+          ic[*it] = min_inverse_condition(cell_points(mesh_, *it));
+        }
         return true;
       }
     }
@@ -629,6 +673,11 @@ private:
         ++s.patches_reverted;
     }
   }
+
+  // In the local passes a cell with an inverse condition number below this (condition above 50)
+  // is bad even with right angles: a sheet cell whose copy stayed next to its original is flat
+  // in one direction, with a scaled Jacobian near 1. Frog at 1 voxel: condition up to 2.6e13.
+  static constexpr double thin_threshold = 0.02;
 
   CubeMesh<dim>& mesh_;
   const HexImprovementParameters& parameters_;

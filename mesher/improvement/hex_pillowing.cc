@@ -237,7 +237,7 @@ std::size_t pillow_cells_alone(CubeMesh<dim>& mesh, std::vector<std::uint8_t>& b
         mesh.vertices[first + k] = y;
       }
       ok = all_valid();
-      if (ok)
+      if (ok && !search)
         break;
       const double w = worst();
       if (w > best) {
@@ -246,9 +246,11 @@ std::size_t pillow_cells_alone(CubeMesh<dim>& mesh, std::vector<std::uint8_t>& b
           best_inner[k] = mesh.vertices[first + k];
       }
     }
-    if (!ok && search) {
-      // No shrink works (a face warped against its neighbours): a compass search over the
-      // inner corners, from the best shrink, for the worst new cell.
+    if (search) {
+      // A compass search over the inner corners, from the best shrink, for the worst new cell:
+      // where no shrink is valid (a face warped against its neighbours), and where one is, for
+      // the inner cell, which inherits the cell's worst angle. Brodmann at 1 mm, the 12 new cells
+      // of 2 cells: worst 0.14 with the shrink alone -> ? (measured).
       for (int k = 0; k < nv; ++k)
         mesh.vertices[first + k] = best_inner[k];
       double length = 0;

@@ -99,7 +99,8 @@ QualitySummary summarize_quality(const CubeMesh<dim>& mesh) {
   s.figures.push_back(summarize_values("min_jacobian", jacobian, {{0.}, {}, 0., 0., 20}));
   s.figures.push_back(
       summarize_values("scaled_jacobian", scaled, {{0.1, 0.2, 0.3, 0.5}, {}, 0., 1., 20}));
-  s.figures.push_back(summarize_values("condition", condition, {{}, {2., 3., 5.}, 1., 5., 20}));
+  s.figures.push_back(
+      summarize_values("condition", condition, {{}, {2., 3., 5., 10., 100., 1000.}, 1., 5., 20}));
   s.figures.push_back(summarize_values("oddy", oddy, {{}, {1., 5., 10.}, 0., 20., 20}));
   return s;
 }

@@ -278,5 +278,50 @@ TEST(HexPillowing, RemainingDefectsGetASheetOfTheirOwn) {
     EXPECT_NEAR(after.at(label).volume, m.volume, 1e-9 * m.volume) << "label " << label;
 }
 
+// A layer of cells squashed to a thousandth of their width keeps right angles (scaled Jacobian 1),
+// so only the condition number sees it; the local passes thicken it. Before they judged cells by
+// the scaled Jacobian alone and left such cells (frog at 1 voxel: condition up to 2.6e13).
+TEST(HexOptimization, ThinCellsGetThicker) {
+  LabelVolume<3> volume;
+  volume.size = {8, 8, 8};
+  volume.spacing = {1, 1, 1};
+  volume.labels.assign(512, 1);
+  CubeMesh<3> mesh = mesh_cubes<3>(volume, {});
+  // The vertex planes x = const, and one in the middle with the one below it.
+  std::vector<double> planes;
+  for (const auto& x : mesh.vertices)
+    planes.push_back(x[0]);
+  std::sort(planes.begin(), planes.end());
+  planes.erase(std::unique(planes.begin(), planes.end(),
+                           [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+               planes.end());
+  ASSERT_GT(planes.size(), 4u);
+  const double plane = planes[planes.size() / 2], below = planes[planes.size() / 2 - 1];
+  std::size_t moved = 0;
+  for (auto& x : mesh.vertices)
+    if (std::abs(x[0] - plane) < 1e-9) {
+      x[0] = below + 0.001 * (plane - below);
+      ++moved;
+    }
+  ASSERT_GT(moved, 10u);
+  const auto max_condition = [](const CubeMesh<3>& m) {
+    double worst = 0;
+    for (std::size_t c = 0; c < m.n_cells(); ++c) {
+      EXPECT_TRUE(cube_is_valid<3>(cell_points(m, c)));
+      worst = std::max(worst, cube_quality<3>(cell_points(m, c)).max_condition);
+    }
+    return worst;
+  };
+  const double before = max_condition(mesh);
+  ASSERT_GT(before, 100.0);
+  hex::HexImprovementParameters parameters;
+  parameters.optimization_rounds = 0; // the local passes only
+  parameters.optimization_cycles = 1;
+  hex::optimize_jacobians(mesh, parameters);
+  const double after = max_condition(mesh);
+  std::cout << "squashed layer: max condition " << before << " -> " << after << "\n";
+  EXPECT_LT(after, 10.0);
+}
+
 } // namespace
 } // namespace labelmesh
