@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Hex benchmark: labelmesh --elements hex on the bundled real label maps, with the time and the
 # quality before and after every improvement step (input, pillowing, geometric flow, Ceres
-# optimization) and the phases of the whole run. Not part of the ctest run.
+# optimization, late pillowing) and the phases of the whole run. Not part of the ctest run.
 #
 #   tests/benchmarks/run_hex_benchmarks.sh [options]
 #
