@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
-#include <limits>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -61,16 +60,11 @@ CellNote note_of(const CubeMesh<dim>& mesh, std::size_t c, double sj,
     // Where the worst corner is, and what holds its vertex: the optimizer keeps surface
     // vertices on their interface, curve and corner vertices near their triple line or point,
     // and box vertices on the box, so a cell worst there is bounded by that constraint.
-    const auto x = cell_points(mesh, c);
+    const auto q = cube_quality<dim>(cell_points(mesh, c));
     int worst = 0;
-    double w = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < static_cast<int>(x.size()); ++k) {
-      const double q = scaled_jacobian_of<double, dim>(cube_jacobian<dim, double>(x, k));
-      if (q < w) {
-        w = q;
+    for (int k = 1; k < static_cast<int>(mesh.cells[c].size()); ++k)
+      if (q.at[k].scaled_jacobian < q.at[worst].scaled_jacobian)
         worst = k;
-      }
-    }
     const auto v = mesh.cells[c][worst];
     if (features.box_mask[v])
       n.why = "worst corner on the image box";
@@ -192,7 +186,7 @@ ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParamet
   }
   // Cells pillow() could not give a sheet of their own (their raw shape allowed none) get one
   // now, from their optimized shape, and local passes polish the new cells.
-  const auto left = count_boundary_defects(mesh);
+  const auto& left = report.steps.back().defects; // as the optimization left them
   if (parameters.pillowing && parameters.optimization &&
       left.cells_with_two_boundary_faces + left.doublets > 0) {
     const auto t = Clock::now();
@@ -209,6 +203,18 @@ ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParamet
   }
   note_cells(mesh, report.pillowing.cell_status, report);
   return report;
+}
+
+ImprovementReport::Goals ImprovementReport::goals() const {
+  Goals met;
+  if (steps.empty())
+    return met;
+  const auto& last = steps.back();
+  met.min_scaled_jacobian = last.min_scaled_jacobian >= min_goal;
+  met.p01_scaled_jacobian = last.p01_scaled_jacobian >= p01_goal;
+  met.no_two_boundary_faces =
+      last.defects.cells_with_two_boundary_faces == 0 && last.defects.doublets == 0;
+  return met;
 }
 
 std::string ImprovementReport::to_json() const {
@@ -247,20 +253,19 @@ std::string ImprovementReport::to_json() const {
   // why not: the worst cells and the reasons for those below 0.2.
   if (!steps.empty()) {
     const auto& last = steps.back();
-    const auto goal = [&](const char* name, double target, double value, bool met) {
+    const Goals met = goals();
+    const auto goal = [&](const char* name, double target, double value, bool ok) {
       o << "\"" << name << "\": {\"goal\": " << number(target) << ", \"value\": " << number(value)
-        << ", \"met\": " << (met ? "true" : "false") << "}";
+        << ", \"met\": " << (ok ? "true" : "false") << "}";
     };
     o << ", \"goals\": {";
-    goal("min_scaled_jacobian", min_goal, last.min_scaled_jacobian,
-         last.min_scaled_jacobian >= min_goal);
+    goal("min_scaled_jacobian", min_goal, last.min_scaled_jacobian, met.min_scaled_jacobian);
     o << ", ";
-    goal("p01_scaled_jacobian", p01_goal, last.p01_scaled_jacobian,
-         last.p01_scaled_jacobian >= p01_goal);
+    goal("p01_scaled_jacobian", p01_goal, last.p01_scaled_jacobian, met.p01_scaled_jacobian);
     o << ", ";
     goal("cells_with_two_boundary_faces", 0,
          static_cast<double>(last.defects.cells_with_two_boundary_faces),
-         last.defects.cells_with_two_boundary_faces == 0 && last.defects.doublets == 0);
+         met.no_two_boundary_faces);
     o << "}";
   }
   o << ", \"cells_below_0_2\": " << cells_below_0_2 << ", \"cells_below_0_5\": " << cells_below_0_5
@@ -298,14 +303,11 @@ std::string ImprovementReport::to_text() const {
       << "  cells with 2 boundary faces " << s.defects.cells_with_two_boundary_faces
       << "  volume change " << 100 * s.max_volume_change << "%\n";
   if (!steps.empty()) {
-    const auto& last = steps.back();
-    const bool min_met = last.min_scaled_jacobian >= min_goal;
-    const bool p01_met = last.p01_scaled_jacobian >= p01_goal;
-    const bool clean =
-        last.defects.cells_with_two_boundary_faces == 0 && last.defects.doublets == 0;
-    o << "  goals: worst scaled Jacobian >= " << min_goal << (min_met ? " met" : " NOT met")
-      << ", 1st percentile >= " << p01_goal << (p01_met ? " met" : " NOT met")
-      << ", no cell with two faces on one material boundary" << (clean ? " met" : " NOT met")
+    const Goals met = goals();
+    const auto said = [](bool ok) { return ok ? " met" : " NOT met"; };
+    o << "  goals: worst scaled Jacobian >= " << min_goal << said(met.min_scaled_jacobian)
+      << ", 1st percentile >= " << p01_goal << said(met.p01_scaled_jacobian)
+      << ", no cell with two faces on one material boundary" << said(met.no_two_boundary_faces)
       << "\n";
   }
   o << "  " << cells_below_0_2 << " cells below scaled Jacobian 0.2";

@@ -59,6 +59,11 @@ struct ImprovementReport {
 
   // The goals of issue 4 for the finished mesh; the report says whether they are met.
   static constexpr double min_goal = 0.2, p01_goal = 0.5;
+  struct Goals {
+    bool min_scaled_jacobian = false, p01_scaled_jacobian = false, no_two_boundary_faces = false;
+  };
+  // Whether the last step meets them (none without steps).
+  Goals goals() const;
 
   std::string to_json() const;
   // One line per step: time, cells, min / p01 scaled Jacobian, max condition, defects.

@@ -250,8 +250,9 @@ private:
       std::vector<double> sj(mesh_.n_cells()), ic(mesh_.n_cells());
       std::vector<std::uint32_t> bad;
       for (std::size_t c = 0; c < mesh_.n_cells(); ++c) {
-        sj[c] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, c));
-        ic[c] = min_inverse_condition(cell_points(mesh_, c));
+        const CellShape shape = shape_of(cell_points(mesh_, c));
+        sj[c] = shape.scaled_jacobian;
+        ic[c] = shape.inverse_condition;
         if (sj[c] < parameters_.local_threshold || ic[c] < thin_threshold)
           bad.push_back(static_cast<std::uint32_t>(c));
       }
@@ -325,24 +326,27 @@ private:
     }
   }
 
-  // The smallest inverse condition number of the cell with corners x (corners and centre).
-  static double min_inverse_condition(const CubePoints<dim, double>& x) {
-    double m = std::numeric_limits<double>::infinity();
+  // What the local passes judge a cell by, from one evaluation of its Jacobians at the corners
+  // and the centre: the smallest scaled Jacobian (as cube_min_scaled_jacobian) and inverse
+  // condition number, and how thick it is, the inverse condition numbers summed up to
+  // thin_threshold (one vertex moves only some corners, so a thin cell's smallest value could
+  // not rise by one move).
+  struct CellShape {
+    double scaled_jacobian, inverse_condition, thickness;
+  };
+  static CellShape shape_of(const CubePoints<dim, double>& x) {
+    CellShape shape{std::numeric_limits<double>::infinity(),
+                    std::numeric_limits<double>::infinity(), 0};
     for (int at = 0; at <= nv; ++at) {
-      const double q = inverse_condition_of<double, dim>(cube_jacobian<dim, double>(x, at));
-      m = std::min(m, std::isfinite(q) ? q : 0.0);
+      const auto j = cube_jacobian<dim, double>(x, at);
+      const double s = scaled_jacobian_of<double, dim>(j);
+      shape.scaled_jacobian = std::min(shape.scaled_jacobian, std::isfinite(s) ? s : 0.0);
+      double q = inverse_condition_of<double, dim>(j);
+      q = std::isfinite(q) ? q : 0.0;
+      shape.inverse_condition = std::min(shape.inverse_condition, q);
+      shape.thickness += std::clamp(q, 0.0, thin_threshold);
     }
-    return m;
-  }
-  // How thick the cell is, summed over its corners and centre up to thin_threshold: one vertex
-  // moves only some corners, so a thin cell's smallest value could not rise by one move.
-  static double thickness(const CubePoints<dim, double>& x) {
-    double sum = 0;
-    for (int at = 0; at <= nv; ++at) {
-      const double q = inverse_condition_of<double, dim>(cube_jacobian<dim, double>(x, at));
-      sum += std::clamp(std::isfinite(q) ? q : 0.0, 0.0, thin_threshold);
-    }
-    return sum;
+    return shape;
   }
 
   bool improve_vertex(std::uint32_t v, std::vector<double>& sj, std::vector<double>& ic) {
@@ -366,7 +370,7 @@ private:
     double thick_before = 0;
     if (thin)
       for (auto it = begin; it != end; ++it)
-        thick_before += thickness(cell_points(mesh_, *it));
+        thick_before += shape_of(cell_points(mesh_, *it)).thickness;
     const double target =
         std::min(parameters_.target_scaled_jacobian, before + parameters_.target_step);
     const Point<dim> start = mesh_.vertices[v];
@@ -378,7 +382,7 @@ private:
       auto* functor = new CellAroundVertex<dim>;
       functor->target = target;
       // Next to a thin cell the condition number leads: its angles can be right.
-      functor->condition_weight = thin ? 1.0 : parameters_.condition_weight;
+      functor->condition_weight = thin ? thin_condition_weight : parameters_.condition_weight;
       functor->oddy_weight = parameters_.oddy_weight;
       functor->fixed = cell_points(mesh_, *it);
       while (mesh_.cells[*it][functor->slot] != v)
@@ -399,6 +403,7 @@ private:
     options.function_tolerance = 1e-3;
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
+    std::vector<CellShape> shapes; // of the star's cells, at the trial place
     for (double t = 1; t > 0.1; t *= 0.5) {
       for (int d = 0; d < dim; ++d)
         mesh_.vertices[v][d] = start[d] + t * (x[d] - start[d]);
@@ -410,13 +415,14 @@ private:
       double after = std::numeric_limits<double>::infinity(), thinnest_after = after;
       double thick_after = 0;
       bool valid = true;
+      shapes.clear();
       for (auto it = begin; it != end && valid; ++it) {
         const auto q = cell_points(mesh_, *it);
         valid = cube_is_valid<dim>(q);
-        after = std::min(after, cube_min_scaled_jacobian<dim>(q));
-        thinnest_after = std::min(thinnest_after, min_inverse_condition(q));
-        if (thin)
-          thick_after += thickness(q);
+        shapes.push_back(shape_of(q));
+        after = std::min(after, shapes.back().scaled_jacobian);
+        thinnest_after = std::min(thinnest_after, shapes.back().inverse_condition);
+        thick_after += shapes.back().thickness;
       }
       // The star's worst scaled Jacobian rises and no cell becomes thin(ner), or its thin cells
       // get thicker and the worst scaled Jacobian stays (up to local_threshold).
@@ -425,9 +431,10 @@ private:
           (thin && thick_after > thick_before + 1e-3 * thin_threshold &&
            after >= std::min(before, parameters_.local_threshold) - 1e-12);
       if (valid && better) {
-        for (auto it = begin; it != end; ++it) {
-          sj[*it] = cube_min_scaled_jacobian<dim>(cell_points(mesh_, *it));
-          ic[*it] = min_inverse_condition(cell_points(mesh_, *it));
+        std::size_t i = 0;
+        for (auto it = begin; it != end; ++it, ++i) {
+          sj[*it] = shapes[i].scaled_jacobian;
+          ic[*it] = shapes[i].inverse_condition;
         }
         return true;
       }
@@ -678,6 +685,8 @@ private:
   // is bad even with right angles: a sheet cell whose copy stayed next to its original is flat
   // in one direction, with a scaled Jacobian near 1. Frog at 1 voxel: condition up to 2.6e13.
   static constexpr double thin_threshold = 0.02;
+  // The condition weight of the Ceres solve next to a thin cell (else condition_weight).
+  static constexpr double thin_condition_weight = 1.0;
 
   CubeMesh<dim>& mesh_;
   const HexImprovementParameters& parameters_;

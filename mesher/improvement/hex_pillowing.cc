@@ -126,11 +126,7 @@ double points_score(const CubePoints<dim, double>& x, bool new_cell) {
   const double det = cube_min_subcell_jacobian<dim, double>(x);
   if (det > 0 && (!new_cell || sj > min_new_cell_quality))
     return std::min(sj, inverse_condition);
-  double length = 0;
-  for (int k = 0; k < nv; ++k)
-    for (int d = 0; d < dim; ++d)
-      if (!(k & (1 << d)))
-        length += (x[k | (1 << d)] - x[k]).norm() / (dim << (dim - 1));
+  const double length = cube_mean_edge_length<dim>(x);
   return std::min(sj, 0.0) - 1 + std::tanh(det / std::pow(std::max(length, 1e-300), dim));
 }
 
@@ -253,12 +249,7 @@ std::size_t pillow_cells_alone(CubeMesh<dim>& mesh, std::vector<std::uint8_t>& b
       // of 2 cells: worst 0.140 with the shrink alone, 0.155 searched (measured).
       for (int k = 0; k < nv; ++k)
         mesh.vertices[first + k] = best_inner[k];
-      double length = 0;
-      for (int k = 0; k < nv; ++k)
-        for (int d = 0; d < dim; ++d)
-          if (!(k & (1 << d)))
-            length += (mesh.vertices[outer[k | (1 << d)]] - mesh.vertices[outer[k]]).norm() /
-                      (dim << (dim - 1));
+      const double length = cube_mean_edge_length<dim>(cell_points(mesh, c));
       double step = 0.1 * length;
       for (int iteration = 0; iteration < 60 && step > 1e-3 * length; ++iteration) {
         bool improved = false;

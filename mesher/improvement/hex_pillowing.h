@@ -79,10 +79,10 @@ template <int dim>
 PillowStatistics pillow(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters);
 
 // After the optimization: every cell still with two faces on its material boundary (or in a
-// doublet) gets a sheet of its own, as at the end of pillow(), its inner corners searched where no
-// shrink of the cell is valid. The optimized cells are far better starts than the raw ones (frog
-// at 3 mm: the 13 cells pillow() leaves had a worst new cell of 0.01 to 0.06 when searched there).
-// Returns how many cells got a sheet.
+// doublet) gets a sheet of its own, as at the end of pillow(), its inner corners searched for the
+// best worst new cell. The optimized cells are far better starts than the raw ones (frog at 3 mm:
+// searched there, the 13 cells pillow() leaves had a worst new cell of 0.008 to 0.06, and 2 had
+// no valid one). Returns how many cells got a sheet.
 template <int dim>
 std::size_t pillow_remaining_defects(CubeMesh<dim>& mesh);
 

@@ -103,6 +103,17 @@ struct CubeQuality {
 template <int dim>
 CubeQuality<dim> cube_quality(const CubePoints<dim, double>& x);
 
+// The mean length of the cell's dim 2^(dim-1) edges: a length scale for searches and tolerances.
+template <int dim>
+double cube_mean_edge_length(const CubePoints<dim, double>& x) {
+  double length = 0;
+  for (int k = 0; k < (1 << dim); ++k)
+    for (int d = 0; d < dim; ++d)
+      if (!(k & (1 << d)))
+        length += (x[k | (1 << d)] - x[k]).norm() / (dim << (dim - 1));
+  return length;
+}
+
 // The cheap figures the repair and the optimizer steer by.
 template <int dim>
 double cube_min_jacobian(const CubePoints<dim, double>& x);
