@@ -242,7 +242,7 @@ private:
   // target a step above the star's worst cell) and the move is kept only if the star's worst
   // scaled Jacobian rises and every cell stays valid. Thin cells (thin_threshold) are bad too:
   // a move next to one may instead thicken it, if the star's worst scaled Jacobian stays.
-  // Brodmann at 2 voxels: cells with a condition number above 1000 28 -> 0, max 1.0e4 -> 244.
+  // Brodmann at 2 voxels: cells with a condition number above 1000 28 -> 0, max 1.0e4 -> 55.
   void local_passes(OptimizationStatistics& s) {
     // A vertex whose move was refused is tried again only after a vertex of its star moved.
     std::vector<char> settled(mesh_.n_vertices(), 0);
@@ -349,6 +349,41 @@ private:
     return shape;
   }
 
+  // Vertex v's place that Ceres finds best for the cells around it (the move basis holds it on
+  // its surface or curve).
+  std::array<double, dim> solve_star(std::uint32_t v, const std::vector<double>& basis,
+                                     double target, double condition_weight) const {
+    std::array<double, dim> x;
+    for (int d = 0; d < dim; ++d)
+      x[d] = mesh_.vertices[v][d];
+    ceres::Problem problem;
+    for (auto it = topology_.cells_begin(v); it != topology_.cells_end(v); ++it) {
+      auto* functor = new CellAroundVertex<dim>;
+      functor->target = target;
+      functor->condition_weight = condition_weight;
+      functor->oddy_weight = parameters_.oddy_weight;
+      functor->fixed = cell_points(mesh_, *it);
+      while (mesh_.cells[*it][functor->slot] != v)
+        ++functor->slot;
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<CellAroundVertex<dim>, CellResiduals<dim>::n_residuals,
+                                          dim>(functor),
+          nullptr, x.data());
+    }
+    if (static_cast<int>(basis.size()) < dim * dim)
+      problem.SetManifold(x.data(), new Subspace(dim, basis));
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.max_num_iterations = 10;
+    options.num_threads = 1;
+    options.logging_type = ceres::SILENT;
+    // A few digits suffice: the move is judged by the star's worst cell, not by the cost.
+    options.function_tolerance = 1e-3;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    return x;
+  }
+
   bool improve_vertex(std::uint32_t v, std::vector<double>& sj, std::vector<double>& ic) {
     // Curve and corner vertices move freely here, within a ball around their place at the
     // start: a line of the staircase curve is no better a constraint than that ball.
@@ -374,72 +409,51 @@ private:
     const double target =
         std::min(parameters_.target_scaled_jacobian, before + parameters_.target_step);
     const Point<dim> start = mesh_.vertices[v];
-    std::array<double, dim> x;
-    for (int d = 0; d < dim; ++d)
-      x[d] = start[d];
-    ceres::Problem problem;
-    for (auto it = begin; it != end; ++it) {
-      auto* functor = new CellAroundVertex<dim>;
-      functor->target = target;
-      // Next to a thin cell the condition number leads: its angles can be right.
-      functor->condition_weight = thin ? thin_condition_weight : parameters_.condition_weight;
-      functor->oddy_weight = parameters_.oddy_weight;
-      functor->fixed = cell_points(mesh_, *it);
-      while (mesh_.cells[*it][functor->slot] != v)
-        ++functor->slot;
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<CellAroundVertex<dim>, CellResiduals<dim>::n_residuals,
-                                          dim>(functor),
-          nullptr, x.data());
-    }
-    if (static_cast<int>(basis.size()) < dim * dim)
-      problem.SetManifold(x.data(), new Subspace(dim, basis));
-    ceres::Solver::Options options;
-    options.linear_solver_type = ceres::DENSE_QR;
-    options.max_num_iterations = 10;
-    options.num_threads = 1;
-    options.logging_type = ceres::SILENT;
-    // A few digits suffice: the move is judged by the star's worst cell, not by the cost.
-    options.function_tolerance = 1e-3;
-    ceres::Solver::Summary summary;
-    ceres::Solve(options, &problem, &summary);
-    std::vector<CellShape> shapes; // of the star's cells, at the trial place
-    for (double t = 1; t > 0.1; t *= 0.5) {
-      for (int d = 0; d < dim; ++d)
-        mesh_.vertices[v][d] = start[d] + t * (x[d] - start[d]);
-      if (loose) {
-        const Point<dim> offset = mesh_.vertices[v] - original_[v];
-        if (offset.norm() > radius)
-          mesh_.vertices[v] = original_[v] + offset * (radius / offset.norm());
-      }
-      double after = std::numeric_limits<double>::infinity(), thinnest_after = after;
-      double thick_after = 0;
-      bool valid = true;
-      shapes.clear();
-      for (auto it = begin; it != end && valid; ++it) {
-        const auto q = cell_points(mesh_, *it);
-        valid = cube_is_valid<dim>(q);
-        shapes.push_back(shape_of(q));
-        after = std::min(after, shapes.back().scaled_jacobian);
-        thinnest_after = std::min(thinnest_after, shapes.back().inverse_condition);
-        thick_after += shapes.back().thickness;
-      }
-      // The star's worst scaled Jacobian rises and no cell becomes thin(ner), or its thin cells
-      // get thicker and the worst scaled Jacobian stays (up to local_threshold).
-      const bool better =
-          (after > before + 1e-6 && thinnest_after >= std::min(thinnest, thin_threshold) - 1e-12) ||
-          (thin && thick_after > thick_before + 1e-3 * thin_threshold &&
-           after >= std::min(before, parameters_.local_threshold) - 1e-12);
-      if (valid && better) {
-        std::size_t i = 0;
-        for (auto it = begin; it != end; ++it, ++i) {
-          sj[*it] = shapes[i].scaled_jacobian;
-          ic[*it] = shapes[i].inverse_condition;
+    // Next to a thin cell the condition number leads first (its angles can be right); if that
+    // move is refused, the scaled Jacobian leads, as elsewhere: a cell can be thin because one
+    // corner is nearly flat, and weighting the condition alone then stalls it.
+    const double weights[2] = {thin ? thin_condition_weight : parameters_.condition_weight,
+                               parameters_.condition_weight};
+    for (int attempt = 0; attempt < (thin && weights[0] != weights[1] ? 2 : 1); ++attempt) {
+      const std::array<double, dim> x = solve_star(v, basis, target, weights[attempt]);
+      std::vector<CellShape> shapes; // of the star's cells, at the trial place
+      for (double t = 1; t > 0.1; t *= 0.5) {
+        for (int d = 0; d < dim; ++d)
+          mesh_.vertices[v][d] = start[d] + t * (x[d] - start[d]);
+        if (loose) {
+          const Point<dim> offset = mesh_.vertices[v] - original_[v];
+          if (offset.norm() > radius)
+            mesh_.vertices[v] = original_[v] + offset * (radius / offset.norm());
         }
-        return true;
+        double after = std::numeric_limits<double>::infinity(), thinnest_after = after;
+        double thick_after = 0;
+        bool valid = true;
+        shapes.clear();
+        for (auto it = begin; it != end && valid; ++it) {
+          const auto q = cell_points(mesh_, *it);
+          valid = cube_is_valid<dim>(q);
+          shapes.push_back(shape_of(q));
+          after = std::min(after, shapes.back().scaled_jacobian);
+          thinnest_after = std::min(thinnest_after, shapes.back().inverse_condition);
+          thick_after += shapes.back().thickness;
+        }
+        // The star's worst scaled Jacobian rises and no cell becomes thin(ner), or its thin cells
+        // get thicker and the worst scaled Jacobian stays (up to local_threshold).
+        const bool better = (after > before + 1e-6 &&
+                             thinnest_after >= std::min(thinnest, thin_threshold) - 1e-12) ||
+                            (thin && thick_after > thick_before + 1e-3 * thin_threshold &&
+                             after >= std::min(before, parameters_.local_threshold) - 1e-12);
+        if (valid && better) {
+          std::size_t i = 0;
+          for (auto it = begin; it != end; ++it, ++i) {
+            sj[*it] = shapes[i].scaled_jacobian;
+            ic[*it] = shapes[i].inverse_condition;
+          }
+          return true;
+        }
       }
+      mesh_.vertices[v] = start;
     }
-    mesh_.vertices[v] = start;
     return false;
   }
 
@@ -685,8 +699,10 @@ private:
   // is bad even with right angles: a sheet cell whose copy stayed next to its original is flat
   // in one direction, with a scaled Jacobian near 1. Frog at 1 voxel: condition up to 2.6e13.
   static constexpr double thin_threshold = 0.02;
-  // The condition weight of the Ceres solve next to a thin cell (else condition_weight).
-  static constexpr double thin_condition_weight = 1.0;
+  // The condition weight of the first Ceres solve next to a thin cell (else condition_weight).
+  // MNI152 at 1.47 mm, worst scaled Jacobian / condition number: one solve at weight 1
+  // 0.021 / 1741; first 0.3, then condition_weight: 0.074 / 85.
+  static constexpr double thin_condition_weight = 0.3;
 
   CubeMesh<dim>& mesh_;
   const HexImprovementParameters& parameters_;
