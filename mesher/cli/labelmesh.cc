@@ -688,6 +688,7 @@ int run_cubes(const Options& o) {
     log.begin("hex improvement");
     hex::HexImprovementParameters parameters = o.hex;
     parameters.threads = o.mesh.threads;
+    parameters.progress = [&log](const std::string& line) { log.note(line); };
     improvement = hex::improve_cubes(mesh, parameters);
     report.sections.emplace_back("hex_improvement", improvement->to_json());
   }

@@ -163,24 +163,31 @@ ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParamet
             std::max(q.max_volume_change, std::abs(v.first / it->second.first - 1));
     }
     report.steps.push_back(q);
+    if (parameters.progress)
+      parameters.progress(q.to_text());
   };
   using Clock = std::chrono::steady_clock;
   const auto seconds_since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
+  const auto begin = [&](const std::string& step) {
+    if (parameters.progress)
+      parameters.progress(step + " ...");
+    return Clock::now();
+  };
   finish("input", 0);
   if (parameters.pillowing) {
-    const auto t = Clock::now();
+    const auto t = begin("pillowing");
     report.pillowing = pillow(mesh, parameters);
     finish("pillowing", seconds_since(t));
   }
   if (parameters.flow_iterations > 0) {
-    const auto t = Clock::now();
+    const auto t = begin("geometric flow");
     report.flow = smooth_by_geometric_flow(mesh, parameters);
     finish("geometric flow", seconds_since(t));
   }
   if (parameters.optimization) {
-    const auto t = Clock::now();
+    const auto t = begin("optimization");
     report.optimization = optimize_jacobians(mesh, parameters);
     finish("optimization", seconds_since(t));
   }
@@ -189,12 +196,16 @@ ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParamet
   const auto& left = report.steps.back().defects; // as the optimization left them
   if (parameters.pillowing && parameters.optimization &&
       left.cells_with_two_boundary_faces + left.doublets > 0) {
-    const auto t = Clock::now();
+    const auto t = begin("late pillowing");
     report.pillowing.cells_pillowed_after_optimization = pillow_remaining_defects(mesh);
     if (report.pillowing.cells_pillowed_after_optimization > 0) {
       HexImprovementParameters local = parameters;
       local.optimization_rounds = 0;
       local.optimization_cycles = 1;
+      if (parameters.progress)
+        local.progress = [&](const std::string& line) {
+          parameters.progress("late pillowing: " + line);
+        };
       const auto s = optimize_jacobians(mesh, local);
       report.optimization.local_sweeps += s.local_sweeps;
       report.optimization.local_moves += s.local_moves;
@@ -291,17 +302,24 @@ std::string ImprovementReport::to_json() const {
   return o.str();
 }
 
+std::string StepQuality::to_text() const {
+  std::ostringstream o;
+  o.imbue(std::locale::classic());
+  o << std::left << std::setw(15) << step << std::right << std::setw(7) << std::fixed
+    << std::setprecision(2) << seconds << " s" << std::defaultfloat << std::setprecision(3)
+    << "  cells " << cells << "  scaled Jacobian min " << min_scaled_jacobian << " p01 "
+    << p01_scaled_jacobian << "  condition max " << max_condition
+    << "  cells with 2 boundary faces " << defects.cells_with_two_boundary_faces
+    << "  volume change " << 100 * max_volume_change << "%";
+  return o.str();
+}
+
 std::string ImprovementReport::to_text() const {
   std::ostringstream o;
   o.imbue(std::locale::classic());
   o << std::setprecision(3);
   for (const auto& s : steps)
-    o << "  " << std::left << std::setw(15) << s.step << std::right << std::setw(7) << std::fixed
-      << std::setprecision(2) << s.seconds << " s" << std::defaultfloat << std::setprecision(3)
-      << "  cells " << s.cells << "  scaled Jacobian min " << s.min_scaled_jacobian << " p01 "
-      << s.p01_scaled_jacobian << "  condition max " << s.max_condition
-      << "  cells with 2 boundary faces " << s.defects.cells_with_two_boundary_faces
-      << "  volume change " << 100 * s.max_volume_change << "%\n";
+    o << "  " << s.to_text() << "\n";
   if (!steps.empty()) {
     const Goals met = goals();
     const auto said = [](bool ok) { return ok ? " met" : " NOT met"; };

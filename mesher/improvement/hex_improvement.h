@@ -24,6 +24,9 @@ struct StepQuality {
   // Largest relative volume change of a material against the input (materials of 100+ cells).
   double max_volume_change = 0;
   BoundaryDefects defects;
+
+  // One line: step, time, cells, min / p01 scaled Jacobian, max condition, defects, volume change.
+  std::string to_text() const;
 };
 
 template <int dim>

@@ -2,6 +2,9 @@
 // Jacobian optimization with Ceres (parameters/*.prm "Hex improvement" in the CLI).
 #pragma once
 
+#include <functional>
+#include <string>
+
 namespace labelmesh::hex {
 
 struct HexImprovementParameters {
@@ -56,7 +59,9 @@ struct HexImprovementParameters {
   bool grow_patches = false;
 
   unsigned int threads = 1;
-  bool verbose = false;
+  // Where progress lines of a long run go (each step's quality, each optimization round and
+  // local sweep); empty: nowhere.
+  std::function<void(const std::string&)> progress;
 };
 
 } // namespace labelmesh::hex

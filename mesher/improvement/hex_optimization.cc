@@ -10,9 +10,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <iomanip>
 #include <iostream>
 #include <limits>
+#include <locale>
 #include <numeric>
+#include <sstream>
 
 namespace labelmesh::hex {
 
@@ -203,6 +206,7 @@ public:
       // The target of this round lies a step above the worst cell: the shortfalls of the worst
       // cells dominate, so the minimum rises (rather than the sum over many mediocre cells).
       target_ = std::min(parameters_.target_scaled_jacobian, worst + parameters_.target_step);
+      say_round(s, worst);
       solve_round(sj, s);
     }
     local_passes(s);
@@ -214,6 +218,7 @@ public:
       const double worst = scaled_jacobians(sj);
       target_ = std::min(parameters_.target_scaled_jacobian, worst + parameters_.target_step);
       ++s.rounds;
+      say_round(s, worst);
       solve_round(sj, s);
       const std::size_t moves = s.local_moves;
       local_passes(s);
@@ -225,6 +230,18 @@ public:
   }
 
 private:
+  void say(const std::string& line) const {
+    if (parameters_.progress)
+      parameters_.progress(line);
+  }
+  void say_round(const OptimizationStatistics& s, double worst) const {
+    std::ostringstream o;
+    o.imbue(std::locale::classic());
+    o << std::setprecision(3) << "optimization cycle " << s.cycles + 1 << ", global round "
+      << s.rounds << ": worst scaled Jacobian " << worst << ", target " << target_;
+    say(o.str());
+  }
+
   // Every cell's worst scaled Jacobian into sj; returns the smallest.
   double scaled_jacobians(std::vector<double>& sj) const {
     sj.resize(mesh_.n_cells());
@@ -321,6 +338,9 @@ private:
       }
       s.local_moves += moved;
       ++s.local_sweeps;
+      say("optimization cycle " + std::to_string(s.cycles + 1) + ", local sweep " +
+          std::to_string(sweep + 1) + ": " + std::to_string(bad.size()) + " bad cells, " +
+          std::to_string(moved) + " of " + std::to_string(order.size()) + " vertices moved");
       if (moved == 0)
         break;
     }

@@ -124,8 +124,17 @@ steps = [s["step"] for s in r["hex_improvement"]["steps"]]
 if r["mesh"]["cell_type"] != "hexahedron" or steps != ["input", "pillowing", "geometric flow"]:
     fail("cell type %s, steps %s" % (r["mesh"]["cell_type"], steps))
 '
-run_ok "mesh with h.prm and --hex-optimization true" mesh "$BRODMANN" -o "$W/h2.vtu" --quiet \
+run_ok "mesh with h.prm and --hex-optimization true" mesh "$BRODMANN" -o "$W/h2.vtu" \
   --parameters "$W/h.prm" --hex-optimization true --hex-pillowing false --report "$W/h2.json"
+# Without --quiet a long hex run shows its progress: each step's quality, each optimization round
+# and local sweep.
+if grep -q '^labelmesh:   geometric flow .* s  cells [0-9]*  scaled Jacobian min ' "$ERR" &&
+  grep -q '^labelmesh:   optimization cycle 1, global round 1: worst scaled Jacobian ' "$ERR" &&
+  grep -q '^labelmesh:   optimization cycle 1, local sweep 1: [0-9]* bad cells, ' "$ERR"; then
+  pass "hex improvement progress: steps, global rounds, local sweeps"
+else
+  fail "hex improvement progress: steps, global rounds, local sweeps" "$(last_stderr)"
+fi
 json_check "flags override the Hex improvement section" "$W/h2.json" '
 steps = [s["step"] for s in r["hex_improvement"]["steps"]]
 if steps != ["input", "geometric flow", "optimization"]:
