@@ -3,6 +3,7 @@
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/simplex_builder.h"
 #include "mesher/improvement/tet_improvement.h"
+#include "mesher/volume/crop_volume.h"
 #include "mesher/volume/read_label_volume.h"
 
 #include <deal.II/base/mpi.h>
@@ -14,8 +15,8 @@
 #include <deal.II/grid/tria_iterator.h>
 
 #include <filesystem>
-#include <thread>
 #include <iostream>
+#include <thread>
 #include <unordered_map>
 
 namespace labelmesh::fem {
@@ -66,8 +67,7 @@ void MeshSettings::declare_parameters(dealii::ParameterHandler& prm,
   prm.leave_subsection();
 }
 
-void MeshSettings::parse_parameters(dealii::ParameterHandler& prm,
-                                    const std::string& search_root) {
+void MeshSettings::parse_parameters(dealii::ParameterHandler& prm, const std::string& search_root) {
   prm.enter_subsection("Mesh");
   input = prm.get("Input");
   if (!input.empty() && !std::filesystem::path(input).is_absolute() &&
@@ -101,40 +101,6 @@ MeshingParameters MeshSettings::meshing_parameters() const {
   return p;
 }
 
-template <int dim>
-LabelVolume<dim> crop_volume(const LabelVolume<dim>& volume, const std::array<std::size_t, dim>& lo,
-                             const std::array<std::size_t, dim>& hi) {
-  LabelVolume<dim> out;
-  Point<dim> lo_index;
-  for (int d = 0; d < dim; ++d) {
-    if (lo[d] >= hi[d] || hi[d] > volume.size[d])
-      throw Error("crop box [" + std::to_string(lo[d]) + ", " + std::to_string(hi[d]) +
-                  ") is empty or leaves the image (axis " + std::to_string(d) + " has " +
-                  std::to_string(volume.size[d]) + " voxels)");
-    out.size[d] = hi[d] - lo[d];
-    lo_index[d] = double(lo[d]);
-  }
-  out.spacing = volume.spacing;
-  out.direction = volume.direction;
-  out.origin = volume.to_world(lo_index);
-  out.fraction_labels = volume.fraction_labels;
-  out.labels.resize(out.n_points());
-  out.fractions.assign(volume.fractions.size(), std::vector<float>(out.n_points()));
-  for (std::size_t p = 0; p < out.n_points(); ++p) {
-    std::array<std::ptrdiff_t, dim> i;
-    std::size_t rest = p;
-    for (int d = 0; d < dim; ++d) {
-      i[d] = std::ptrdiff_t(rest % out.size[d] + lo[d]);
-      rest /= out.size[d];
-    }
-    const std::size_t q = volume.linear_index(i);
-    out.labels[p] = volume.labels[q];
-    for (std::size_t m = 0; m < volume.fractions.size(); ++m)
-      out.fractions[m][p] = volume.fractions[m][q];
-  }
-  return out;
-}
-
 TetMesh mesh_label_map(const MeshSettings& settings, const bool verbose) {
   LabelVolume<3> volume = read_label_volume<3>(settings.input);
   if (!settings.crop.empty())
@@ -146,8 +112,7 @@ TetMesh mesh_label_map(const MeshSettings& settings, const bool verbose) {
   if (verbose)
     std::cout << "  labelmesh: " << volume.size[0] << " x " << volume.size[1] << " x "
               << volume.size[2] << " voxels -> " << mesh.n_cells() << " tetrahedra, "
-              << mesh.n_vertices() << " vertices, leaf size " << statistics.leaf_size
-              << std::endl;
+              << mesh.n_vertices() << " vertices, leaf size " << statistics.leaf_size << std::endl;
   if (settings.improve) {
     TetImprovementParameters improvement;
     improvement.threads = parameters.threads;
@@ -308,10 +273,6 @@ std::size_t n_global_cells(const dealii::Triangulation<dim>& tria) {
   return dealii::Utilities::MPI::sum(n, tria.get_communicator());
 }
 
-template LabelVolume<2> crop_volume<2>(const LabelVolume<2>&, const std::array<std::size_t, 2>&,
-                                       const std::array<std::size_t, 2>&);
-template LabelVolume<3> crop_volume<3>(const LabelVolume<3>&, const std::array<std::size_t, 3>&,
-                                       const std::array<std::size_t, 3>&);
 template std::unique_ptr<dealii::Triangulation<2>>
 make_triangulation<2>(const MPI_Comm, const std::function<void(dealii::Triangulation<2>&)>&);
 template std::unique_ptr<dealii::Triangulation<3>>

@@ -42,11 +42,6 @@ struct MeshSettings {
 // Reads settings.input, crops, meshes and improves it with labelmesh (verbose prints a summary).
 TetMesh mesh_label_map(const MeshSettings& settings, bool verbose = false);
 
-// The voxel box [lo, hi) of volume as a volume of its own (same geometry, fractions kept).
-template <int dim>
-LabelVolume<dim> crop_volume(const LabelVolume<dim>& volume, const std::array<std::size_t, dim>& lo,
-                             const std::array<std::size_t, dim>& hi);
-
 // The mesh a problem runs on. With one rank: the serial Triangulation that generate fills. With
 // several: a parallel::fullydistributed::Triangulation; generate runs on rank 0 only (the whole
 // mesh exists on that rank alone, briefly), METIS partitions it, and every rank receives its

@@ -434,9 +434,9 @@ private:
     // corner is nearly flat, and weighting the condition alone then stalls it.
     const double weights[2] = {thin ? thin_condition_weight : parameters_.condition_weight,
                                parameters_.condition_weight};
+    std::vector<CellShape> shapes; // of the star's cells, at the trial place
     for (int attempt = 0; attempt < (thin && weights[0] != weights[1] ? 2 : 1); ++attempt) {
       const std::array<double, dim> x = solve_star(v, basis, target, weights[attempt]);
-      std::vector<CellShape> shapes; // of the star's cells, at the trial place
       for (double t = 1; t > 0.1; t *= 0.5) {
         for (int d = 0; d < dim; ++d)
           mesh_.vertices[v][d] = start[d] + t * (x[d] - start[d]);

@@ -5,6 +5,7 @@
 #include "mesher/elements/hex_conformity.h"
 #include "mesher/improvement/hex_improvement.h"
 #include "mesher/quality/hex_quality.h"
+#include "mesher/volume/crop_volume.h"
 #include "mesher/volume/read_label_volume.h"
 
 #include <gtest/gtest.h>
@@ -13,27 +14,6 @@
 
 namespace labelmesh {
 namespace {
-
-// The index box [begin, begin + n) of a volume, with its world position kept.
-LabelVolume<3> crop(const LabelVolume<3>& volume, const std::array<std::size_t, 3>& begin,
-                    std::size_t n) {
-  LabelVolume<3> part;
-  part.size = {n, n, n};
-  part.spacing = volume.spacing;
-  part.direction = volume.direction;
-  Point<3> offset;
-  for (int d = 0; d < 3; ++d)
-    offset[d] = double(begin[d]) * volume.spacing[d];
-  part.origin = volume.origin + volume.direction * offset;
-  part.labels.reserve(n * n * n);
-  for (std::size_t k = 0; k < n; ++k)
-    for (std::size_t j = 0; j < n; ++j)
-      for (std::size_t i = 0; i < n; ++i)
-        part.labels.push_back(volume.labels[volume.linear_index({std::ptrdiff_t(begin[0] + i),
-                                                                 std::ptrdiff_t(begin[1] + j),
-                                                                 std::ptrdiff_t(begin[2] + k)})]);
-  return part;
-}
 
 // Sheet cells next to a cell with a nearly flat corner are thin as well. When the local passes
 // let the condition number lead every move next to a thin cell, such a corner was never raised:
@@ -44,7 +24,7 @@ TEST(RealMapHex, MniCerebellumCornersAreRaisedNextToThinCells) {
   const auto volume =
       read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/mni152_pveseg/mni152_pveseg.nii.gz");
   ASSERT_EQ(volume.size[0], 207u);
-  const auto part = crop(volume, {6, 28, 0}, 48);
+  const auto part = crop_volume<3>(volume, {6, 28, 0}, {54, 76, 48});
   MeshingParameters parameters;
   parameters.threads = 2;
   parameters.size = 2 * part.spacing[0];
