@@ -118,6 +118,12 @@ long parse_integer(const std::string& option, const std::string& text) {
   bad_option(option + " expects an integer, got '" + text + "'");
 }
 
+bool parse_bool(const std::string& option, const std::string& text) {
+  if (text != "true" && text != "false")
+    bad_option(option + " expects true or false, got '" + text + "'");
+  return text == "true";
+}
+
 Label parse_label(const std::string& option, const std::string& text) {
   const long x = parse_integer(option, text);
   if (x < std::numeric_limits<Label>::min() || x > std::numeric_limits<Label>::max())
@@ -165,7 +171,7 @@ void apply(Options& o, const std::string& key, const std::string& value) {
   } else if (key == "--background")
     o.mesh.background_label = parse_label(key, value);
   else if (key == "--mesh-background")
-    o.mesh.mesh_background = value == "true";
+    o.mesh.mesh_background = parse_bool(key, value);
   else if (key == "--spacing") {
     std::vector<double> spacing;
     for (const auto& s : split(value)) {
@@ -189,7 +195,7 @@ void apply(Options& o, const std::string& key, const std::string& value) {
     o.mesh.indicator_smoothing_passes = static_cast<unsigned int>(n);
     o.smoothing_given = true;
   } else if (key == "--smoothed-positions")
-    o.mesh.smoothed_interface_positions = value == "true";
+    o.mesh.smoothed_interface_positions = parse_bool(key, value);
   else if (key == "--threads") {
     const long n = parse_integer(key, value);
     if (n < 1 || n > 1024)
@@ -212,15 +218,15 @@ void apply(Options& o, const std::string& key, const std::string& value) {
     if (!(o.mesh.min_relative_volume > 0 && o.mesh.min_relative_volume <= 0.5))
       bad_option("minimum relative volume must lie in (0, 0.5]");
   } else if (key == "--check")
-    o.check = value == "true";
+    o.check = parse_bool(key, value);
   else if (key == "--improve")
-    o.improve = value == "true";
+    o.improve = parse_bool(key, value);
   else if (key == "--edge-contraction")
-    o.improvement.edge_contraction = value == "true";
+    o.improvement.edge_contraction = parse_bool(key, value);
   else if (key == "--geometric-flow")
-    o.improvement.geometric_flow = value == "true";
+    o.improvement.geometric_flow = parse_bool(key, value);
   else if (key == "--sliver-optimization")
-    o.improvement.sliver_optimization = value == "true";
+    o.improvement.sliver_optimization = parse_bool(key, value);
   else if (key == "--edge-ratio") {
     o.improvement.edge_ratio_threshold = parse_number(key, value);
     if (!(o.improvement.edge_ratio_threshold > 1))
@@ -240,9 +246,11 @@ void apply(Options& o, const std::string& key, const std::string& value) {
      : key == "--max-feature-displacement" ? o.improvement.max_feature_displacement
                                            : o.hex.max_feature_displacement) = x;
   } else if (key == "--hex-pillowing")
-    o.hex.pillowing = value == "true";
+    o.hex.pillowing = parse_bool(key, value);
   else if (key == "--hex-optimization")
-    o.hex.optimization = value == "true";
+    o.hex.optimization = parse_bool(key, value);
+  else if (key == "--hex-shortfall-moves")
+    o.hex.shortfall_moves = parse_bool(key, value);
   else if (key == "--hex-pillow-adjustments" || key == "--hex-flow-iterations" ||
            key == "--hex-optimization-rounds" || key == "--hex-solver-iterations" ||
            key == "--hex-local-sweeps" || key == "--hex-optimization-cycles") {
@@ -352,6 +360,9 @@ void declare(dealii::ParameterHandler& prm) {
                     "Cycles of global rounds and local passes");
   prm.declare_entry("Local threshold", text(h.local_threshold), Anything(),
                     "Cell corners below this scaled Jacobian get local passes");
+  prm.declare_entry("Shortfall moves", h.shortfall_moves ? "true" : "false", Bool(),
+                    "Where a vertex cannot raise its star's worst cell, raise the others "
+                    "towards the target (the worst kept)");
   prm.declare_entry("Max feature displacement", text(h.max_feature_displacement), Anything(),
                     "How far curve and corner vertices may leave their curve in the local "
                     "passes, in mean edge lengths (0: along the curve only)");
@@ -448,6 +459,7 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--hex-solver-iterations", prm.get("Solver iterations"));
   set("--hex-local-sweeps", prm.get("Local sweeps"));
   set("--hex-local-threshold", prm.get("Local threshold"));
+  set("--hex-shortfall-moves", prm.get("Shortfall moves"), true);
   set("--hex-optimization-cycles", prm.get("Optimization cycles"));
   set("--hex-max-feature-displacement", prm.get("Max feature displacement"));
   prm.leave_subsection();

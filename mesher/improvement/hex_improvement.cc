@@ -152,6 +152,8 @@ StepQuality measure_step(const CubeMesh<dim>& mesh, const std::string& step) {
 template <int dim>
 ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters) {
   ImprovementReport report;
+  report.parameters = parameters;
+  report.parameters.progress = nullptr;
   const auto input_volumes = material_volumes(mesh);
   const auto finish = [&](const std::string& step, double seconds) {
     StepQuality q = measure_step(mesh, step);
@@ -259,6 +261,22 @@ std::string ImprovementReport::to_json() const {
     << ", \"local_sweeps\": " << optimization.local_sweeps
     << ", \"local_moves\": " << optimization.local_moves << ", \"cycles\": " << optimization.cycles
     << "}";
+  const auto& p = parameters;
+  const auto flag = [](bool b) { return b ? "true" : "false"; };
+  o << ", \"parameters\": {\"pillowing\": " << flag(p.pillowing)
+    << ", \"pillow_offset\": " << number(p.pillow_offset)
+    << ", \"pillow_adjustments\": " << p.pillow_adjustments
+    << ", \"flow_iterations\": " << p.flow_iterations
+    << ", \"flow_quality_floor\": " << number(p.flow_quality_floor)
+    << ", \"optimization\": " << flag(p.optimization)
+    << ", \"target_scaled_jacobian\": " << number(p.target_scaled_jacobian)
+    << ", \"optimization_rounds\": " << p.optimization_rounds
+    << ", \"max_solver_iterations\": " << p.max_solver_iterations
+    << ", \"local_sweeps\": " << p.local_sweeps
+    << ", \"optimization_cycles\": " << p.optimization_cycles
+    << ", \"local_threshold\": " << number(p.local_threshold)
+    << ", \"shortfall_moves\": " << flag(p.shortfall_moves)
+    << ", \"max_feature_displacement\": " << number(p.max_feature_displacement) << "}";
   // The quality goals of a hex mesh for FE use (worst scaled Jacobian, 1st percentile, no cell
   // with two faces on one material boundary), whether this mesh meets them, and (below) where and
   // why not: the worst cells and the reasons for those below 0.2.

@@ -59,6 +59,8 @@ struct ImprovementReport {
   PillowStatistics pillowing;
   FlowStatistics flow;
   OptimizationStatistics optimization;
+  // What the mesh was improved with (progress is not kept).
+  HexImprovementParameters parameters;
 
   // The goals of issue 4 for the finished mesh; the report says whether they are met.
   static constexpr double min_goal = 0.2, p01_goal = 0.5;

@@ -51,6 +51,11 @@ struct HexImprovementParameters {
   // 0.134 / 0.418, cells below 0.5 18,043 / 13,268 / 12,434; each later cycle costs less.
   unsigned int optimization_cycles = 3;
   double local_threshold = 0.5;
+  // In the local passes, where no move of a vertex raises its star's worst cell (worst at a
+  // corner the vertex does not shape), move it to raise the star's other cells towards
+  // target_scaled_jacobian, if the worst stays. Brodmann at 2 voxels, measured (min / p01, cells
+  // below 0.5): without 0.143 / 0.426, 11,732; with 0.242 / 0.457, 6,817.
+  bool shortfall_moves = true;
   // In the local passes, curve (triple line) and corner vertices may leave their curve, within
   // this many mean edge lengths of where the optimization found them (0: they move along their
   // curve only, corners not at all). Brodmann at 2 voxels: 547 -> 13 cells below 0.2 (measured).

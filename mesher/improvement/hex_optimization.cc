@@ -404,6 +404,29 @@ private:
     return x;
   }
 
+  // What a trial place of a vertex does to its star.
+  struct StarShape {
+    double worst = std::numeric_limits<double>::infinity();    // smallest scaled Jacobian
+    double thinnest = std::numeric_limits<double>::infinity(); // smallest inverse condition
+    double thickness = 0;                                      // summed CellShape::thickness
+    double shortfall = 0; // sum of (target_scaled_jacobian - scaled Jacobian)_+^2 over cells
+  };
+  template <typename Iterator>
+  StarShape star_shape(Iterator begin, Iterator end, const std::vector<double>& sj,
+                       const std::vector<double>& ic) const {
+    StarShape star;
+    for (auto it = begin; it != end; ++it) {
+      star.worst = std::min(star.worst, sj[*it]);
+      star.thinnest = std::min(star.thinnest, ic[*it]);
+      star.shortfall += shortfall_of(sj[*it]);
+    }
+    return star;
+  }
+  double shortfall_of(double scaled_jacobian) const {
+    const double s = std::max(0.0, parameters_.target_scaled_jacobian - scaled_jacobian);
+    return s * s;
+  }
+
   bool improve_vertex(std::uint32_t v, std::vector<double>& sj, std::vector<double>& ic) {
     // Curve and corner vertices move freely here, within a ball around their place at the
     // start: a line of the staircase curve is no better a constraint than that ball.
@@ -415,28 +438,16 @@ private:
     if (basis.empty())
       return false;
     const auto begin = topology_.cells_begin(v), end = topology_.cells_end(v);
-    double before = std::numeric_limits<double>::infinity();
-    double thinnest = before;
-    for (auto it = begin; it != end; ++it) {
-      before = std::min(before, sj[*it]);
-      thinnest = std::min(thinnest, ic[*it]);
-    }
-    const bool thin = thinnest < thin_threshold;
-    double thick_before = 0;
+    StarShape before = star_shape(begin, end, sj, ic);
+    const bool thin = before.thinnest < thin_threshold;
     if (thin)
       for (auto it = begin; it != end; ++it)
-        thick_before += shape_of(cell_points(mesh_, *it)).thickness;
-    const double target =
-        std::min(parameters_.target_scaled_jacobian, before + parameters_.target_step);
+        before.thickness += shape_of(cell_points(mesh_, *it)).thickness;
     const Point<dim> start = mesh_.vertices[v];
-    // Next to a thin cell the condition number leads first (its angles can be right); if that
-    // move is refused, the scaled Jacobian leads, as elsewhere: a cell can be thin because one
-    // corner is nearly flat, and weighting the condition alone then stalls it.
-    const double weights[2] = {thin ? thin_condition_weight : parameters_.condition_weight,
-                               parameters_.condition_weight};
     std::vector<CellShape> shapes; // of the star's cells, at the trial place
-    for (int attempt = 0; attempt < (thin && weights[0] != weights[1] ? 2 : 1); ++attempt) {
-      const std::array<double, dim> x = solve_star(v, basis, target, weights[attempt]);
+    // Moves v towards x, the whole way or part of it (down to 1/8); keeps the first place that
+    // leaves every cell valid and that better() accepts, and updates sj and ic there.
+    const auto try_move = [&](const std::array<double, dim>& x, const auto& better) {
       for (double t = 1; t > 0.1; t *= 0.5) {
         for (int d = 0; d < dim; ++d)
           mesh_.vertices[v][d] = start[d] + t * (x[d] - start[d]);
@@ -445,25 +456,19 @@ private:
           if (offset.norm() > radius)
             mesh_.vertices[v] = original_[v] + offset * (radius / offset.norm());
         }
-        double after = std::numeric_limits<double>::infinity(), thinnest_after = after;
-        double thick_after = 0;
+        StarShape after;
         bool valid = true;
         shapes.clear();
         for (auto it = begin; it != end && valid; ++it) {
           const auto q = cell_points(mesh_, *it);
           valid = cube_is_valid<dim>(q);
           shapes.push_back(shape_of(q));
-          after = std::min(after, shapes.back().scaled_jacobian);
-          thinnest_after = std::min(thinnest_after, shapes.back().inverse_condition);
-          thick_after += shapes.back().thickness;
+          after.worst = std::min(after.worst, shapes.back().scaled_jacobian);
+          after.thinnest = std::min(after.thinnest, shapes.back().inverse_condition);
+          after.thickness += shapes.back().thickness;
+          after.shortfall += shortfall_of(shapes.back().scaled_jacobian);
         }
-        // The star's worst scaled Jacobian rises and no cell becomes thin(ner), or its thin cells
-        // get thicker and the worst scaled Jacobian stays (up to local_threshold).
-        const bool better = (after > before + 1e-6 &&
-                             thinnest_after >= std::min(thinnest, thin_threshold) - 1e-12) ||
-                            (thin && thick_after > thick_before + 1e-3 * thin_threshold &&
-                             after >= std::min(before, parameters_.local_threshold) - 1e-12);
-        if (valid && better) {
+        if (valid && better(after)) {
           std::size_t i = 0;
           for (auto it = begin; it != end; ++it, ++i) {
             sj[*it] = shapes[i].scaled_jacobian;
@@ -473,8 +478,39 @@ private:
         }
       }
       mesh_.vertices[v] = start;
-    }
-    return false;
+      return false;
+    };
+    const auto no_thinner = [&](const StarShape& after) {
+      return after.thinnest >= std::min(before.thinnest, thin_threshold) - 1e-12;
+    };
+    // Max-min: the star's worst scaled Jacobian rises and no cell becomes thin(ner), or its thin
+    // cells get thicker and the worst scaled Jacobian stays (up to local_threshold).
+    const auto raises_worst = [&](const StarShape& after) {
+      return (after.worst > before.worst + 1e-6 && no_thinner(after)) ||
+             (thin && after.thickness > before.thickness + 1e-3 * thin_threshold &&
+              after.worst >= std::min(before.worst, parameters_.local_threshold) - 1e-12);
+    };
+    const double target =
+        std::min(parameters_.target_scaled_jacobian, before.worst + parameters_.target_step);
+    // Next to a thin cell the condition number leads first (its angles can be right); if that
+    // move is refused, the scaled Jacobian leads, as elsewhere: a cell can be thin because one
+    // corner is nearly flat, and weighting the condition alone then stalls it.
+    const double weights[2] = {thin ? thin_condition_weight : parameters_.condition_weight,
+                               parameters_.condition_weight};
+    for (int attempt = 0; attempt < (thin && weights[0] != weights[1] ? 2 : 1); ++attempt)
+      if (try_move(solve_star(v, basis, target, weights[attempt]), raises_worst))
+        return true;
+    // The star's worst cell may be worst at a corner v does not shape, so no move of v raises
+    // it; then v may still raise the star's other bad cells, aiming at the target: kept if the
+    // worst stays, no cell becomes thin(ner), and the star's shortfall below the target drops.
+    if (!parameters_.shortfall_moves || before.shortfall <= 0)
+      return false;
+    return try_move(
+        solve_star(v, basis, parameters_.target_scaled_jacobian, parameters_.condition_weight),
+        [&](const StarShape& after) {
+          return after.worst >= before.worst - 1e-12 && no_thinner(after) &&
+                 after.shortfall < (1 - 1e-3) * before.shortfall;
+        });
   }
 
   // The basis of the moves allowed to vertex v (column-major dim x k), k = 0 for a fixed vertex;

@@ -24,7 +24,10 @@
 // centre below local_threshold, worst cells first, each optimized alone over the cells around it
 // with the same residuals (Ceres, dim unknowns, target a step above that star's worst cell); a
 // move is kept, or halved down to 1/8, only if every cell stays valid and the star's worst scaled
-// Jacobian rises. optimization_cycles repeats the two: one more global round (the cells near the
+// Jacobian rises. Where it cannot rise (the star is worst at a corner the vertex does not
+// shape), a shortfall move may raise the star's other cells: Ceres aims at the target, and the
+// move is kept if the star's worst stays and its sum of (target - scaled Jacobian)_+^2 drops
+// (shortfall_moves). optimization_cycles repeats the two: one more global round (the cells near the
 // worst: small patches moved jointly) and local passes again. In these passes curve and corner
 // vertices are not held on their curve: they move in all directions (box planes kept) within
 // max_feature_displacement mean edge lengths of their place at the start. The staircase curves of a

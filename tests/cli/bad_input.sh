@@ -211,6 +211,9 @@ expect_error "--threads 0" "threads" -- mesh "$BRODMANN" -o "$O/x.vtu" --threads
 new_case
 expect_error "unknown option" "frobnicate" -- mesh "$BRODMANN" -o "$O/x.vtu" --frobnicate
 new_case
+expect_error "--hex-shortfall-moves maybe" "true or false" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --elements hex --hex-shortfall-moves maybe
+new_case
 expect_error "option without its value" "output" -- mesh "$BRODMANN" -o
 new_case
 expect_error "no output given" "output" -- mesh "$BRODMANN"

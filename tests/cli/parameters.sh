@@ -115,6 +115,7 @@ end
 subsection Hex improvement
   set Optimization = false
   set Flow iterations = 2
+  set Shortfall moves = false
 end
 EOF2
 run_ok "mesh with h.prm (hex, no optimization)" mesh "$BRODMANN" -o "$W/h.vtu" --quiet \
@@ -123,6 +124,9 @@ json_check "h.prm: hexes, pillowing and flow but no optimization step" "$W/h.jso
 steps = [s["step"] for s in r["hex_improvement"]["steps"]]
 if r["mesh"]["cell_type"] != "hexahedron" or steps != ["input", "pillowing", "geometric flow"]:
     fail("cell type %s, steps %s" % (r["mesh"]["cell_type"], steps))
+p = r["hex_improvement"]["parameters"]
+if p["optimization"] or p["flow_iterations"] != 2 or p["shortfall_moves"]:
+    fail("the report does not hold h.prm: %s" % p)
 '
 run_ok "mesh with h.prm and --hex-optimization true" mesh "$BRODMANN" -o "$W/h2.vtu" \
   --parameters "$W/h.prm" --hex-optimization true --hex-pillowing false --report "$W/h2.json"

@@ -540,24 +540,38 @@ TEST(HexP4est, ImprovedPhantomsOnDistributedTriangulation) {
 // Meshes written by the CLI (not part of the test run: LABELMESH_HEX_CHECK_FILES=a.msh,b.msh, run
 // it serially and on 2 ranks): deal.II reads each with check_for_distorted_cells = true, and the
 // mesh goes onto p4est, where the cells left of the 10th percentile of cell centres are refined.
+// Rank 0 reads with the distortion check, the others without, and each drops its serial
+// triangulation before p4est gets the mesh: every rank holds the whole coarse mesh there, and at
+// 8 M hexes (MNI152 at the voxel size) two copies per rank do not fit in 24 GiB on 2 ranks.
 TEST(HexP4est, FilesFromEnvironment) {
   const char* files = std::getenv("LABELMESH_HEX_CHECK_FILES");
   if (files == nullptr)
     GTEST_SKIP() << "LABELMESH_HEX_CHECK_FILES not set";
-  for_each_msh_file(files, [&](const std::string& file, dealii::Triangulation<3>& tria) {
-    const auto mesh = cube_mesh_from_dealii(tria);
+  const bool root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+  std::stringstream list(files);
+  for (std::string file; std::getline(list, file, ',');) {
+    SCOPED_TRACE(file);
+    CubeMesh<3> mesh;
+    {
+      dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, root);
+      dealii::GridIn<3> in(tria);
+      std::ifstream stream(file);
+      ASSERT_TRUE(stream) << "cannot read " << file;
+      ASSERT_NO_THROW(in.read_msh(stream));
+      mesh = cube_mesh_from_dealii(tria);
+    }
     std::size_t non_positive = 0;
     for (std::size_t c = 0; c < mesh.n_cells(); ++c)
       non_positive += !cube_is_valid<3>(cell_points(mesh, c));
     EXPECT_EQ(non_positive, 0u);
-    if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    if (root)
       std::cout << file << ": " << mesh.n_cells() << " hexahedra accepted with the distortion check"
                 << std::endl;
     check_p4est(mesh, 0.1);
-    if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    if (root)
       std::cout << file << ": p4est on " << dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)
                 << " ranks, refined with hanging nodes" << std::endl;
-  });
+  }
 }
 
 TEST(HexP4est, RealMapsOnDistributedTriangulation) {
