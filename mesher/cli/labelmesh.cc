@@ -67,7 +67,9 @@ materials) into one conforming mesh whose cell material ids are the image's labe
                         --improvement-rounds N (4) tune them; hex / quad: --no-improve skips
                         pillowing, flow and Ceres optimization, the .prm file's "Hex
                         improvement" section (or --hex-pillowing false, --hex-flow-iterations N,
-                        --hex-optimization false, --hex-target-scaled-jacobian X, ...) tunes them
+                        --hex-optimization false, --hex-target-scaled-jacobian X, ...) tunes them;
+                        --hex-one-piece-blocks false keeps grid points where a material touches
+                        itself at a junction of three labels (default: relabelled, as folds are)
 
   --parameters F.prm    read options from a deal.II parameter file (flags override it)
   --quiet               no progress output
@@ -217,7 +219,9 @@ void apply(Options& o, const std::string& key, const std::string& value) {
     o.mesh.min_relative_volume = parse_number(key, value);
     if (!(o.mesh.min_relative_volume > 0 && o.mesh.min_relative_volume <= 0.5))
       bad_option("minimum relative volume must lie in (0, 0.5]");
-  } else if (key == "--check")
+  } else if (key == "--hex-one-piece-blocks")
+    o.mesh.one_piece_blocks = parse_bool(key, value);
+  else if (key == "--check")
     o.check = parse_bool(key, value);
   else if (key == "--improve")
     o.improve = parse_bool(key, value);
@@ -310,6 +314,8 @@ void declare(dealii::ParameterHandler& prm) {
                     "Fraction of a cell kept free between a minimizer and the cell faces");
   prm.declare_entry("Minimum relative volume", "0.02", Anything(),
                     "Smallest element volume, relative to its volume at cell centres");
+  prm.declare_entry("One piece blocks", "true", Bool(),
+                    "Hex / quad: relabel grid points so each material is one piece at junctions");
   prm.declare_entry("Threads", "0", Anything(), "Worker threads (0: all cores)");
   prm.leave_subsection();
   prm.enter_subsection("Output");
@@ -428,6 +434,7 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--qef-truncation", prm.get("QEF truncation"));
   set("--cell-margin", prm.get("Cell margin"));
   set("--min-relative-volume", prm.get("Minimum relative volume"));
+  set("--hex-one-piece-blocks", prm.get("One piece blocks"), true);
   if (prm.get("Threads") != "0")
     set("--threads", prm.get("Threads"));
   prm.leave_subsection();

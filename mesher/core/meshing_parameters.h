@@ -42,6 +42,12 @@ struct MeshingParameters {
   // all its minimizers sit at cell centres; minimizers of smaller ones are pulled back.
   double min_relative_volume = 0.02;
 
+  // Hexahedra (quads): grid points are relabelled so that in every leaf block holding three or
+  // more labels each material is one face-connected piece, not only a manifold boundary
+  // (make_point_labels_manifold). A material touching itself at such a junction leaves convex
+  // corners whose sheet cells stay below a scaled Jacobian of 0.58. False keeps those touches.
+  bool one_piece_blocks = true;
+
   unsigned int threads = 1;
   bool verbose = false;
 };

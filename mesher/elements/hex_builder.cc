@@ -48,7 +48,8 @@ public:
     log_.begin("hermite data");
     // Folded material boundaries cannot be pillowed: relabel the few grid points that fold them.
     const auto unfold = [&](std::vector<Label>& labels, const std::array<std::size_t, dim>& n) {
-      const ManifoldRepairStatistics r = make_point_labels_manifold<dim>(labels, n, meshed_labels);
+      const ManifoldRepairStatistics r =
+          make_point_labels_manifold<dim>(labels, n, meshed_labels, parameters_.one_piece_blocks);
       statistics_.n_relabelled_points = r.relabelled_points;
       statistics_.n_folded_blocks = r.folded_blocks_after;
     };

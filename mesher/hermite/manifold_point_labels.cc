@@ -24,44 +24,51 @@ unsigned int component_of(unsigned int set, unsigned int seed) {
   return found;
 }
 
+int first_corner(unsigned int set) {
+  int k = 0;
+  while (!(set & (1u << k)))
+    ++k;
+  return k;
+}
+
 template <int dim>
 bool folded_uncached(unsigned int inside, unsigned int mask) {
   mask &= inside;
   for (unsigned int rest = mask; rest;) {
-    int seed = 0;
-    while (!(rest & (1u << seed)))
-      ++seed;
-    const unsigned int group = component_of<dim>(mask, seed);
+    const unsigned int group = component_of<dim>(mask, first_corner(rest));
     rest &= ~group;
     const unsigned int others = inside & ~group;
-    if (!others)
-      continue;
-    int first = 0;
-    while (!(others & (1u << first)))
-      ++first;
-    if (component_of<dim>(others, first) != others)
+    if (others && component_of<dim>(others, first_corner(others)) != others)
       return true;
   }
   return false;
 }
 
 template <int dim>
-struct FoldTable {
+bool split_uncached(unsigned int inside, unsigned int mask) {
+  mask &= inside;
+  return mask && component_of<dim>(mask, first_corner(mask)) != mask;
+}
+
+// Per (inside, mask): bit 0 folded, bit 1 split.
+template <int dim>
+struct BlockTable {
   static constexpr unsigned int n = 1u << (1 << dim);
-  std::vector<char> folded;
-  FoldTable() : folded(n * n) {
+  std::vector<unsigned char> bits;
+  BlockTable() : bits(n * n) {
     for (unsigned int inside = 0; inside < n; ++inside)
       for (unsigned int mask = 0; mask < n; ++mask)
-        folded[inside * n + mask] = folded_uncached<dim>(inside, mask);
+        bits[inside * n + mask] = static_cast<unsigned char>(
+            folded_uncached<dim>(inside, mask) | (split_uncached<dim>(inside, mask) << 1));
   }
-  bool operator()(unsigned int inside, unsigned int mask) const {
-    return folded[inside * n + (mask & inside)];
+  unsigned int operator()(unsigned int inside, unsigned int mask) const {
+    return bits[inside * n + (mask & inside)];
   }
 };
 
 template <int dim>
-const FoldTable<dim>& fold_table() {
-  static const FoldTable<dim> table;
+const BlockTable<dim>& block_table() {
+  static const BlockTable<dim> table;
   return table;
 }
 
@@ -72,8 +79,9 @@ public:
   using Index = std::ptrdiff_t;
 
   Repair(std::vector<Label>& labels, const std::array<std::size_t, dim>& n,
-         const std::vector<Label>& meshed)
-      : labels_(labels), n_(n), meshed_(meshed), table_(fold_table<dim>()) {
+         const std::vector<Label>& meshed, bool one_piece)
+      : labels_(labels), n_(n), meshed_(meshed), table_(block_table<dim>()),
+        bad_bits_(one_piece ? 3u : 1u) {
     n_blocks_ = 1;
     for (int d = 0; d < dim; ++d) {
       block_stride_[d] = n_blocks_;
@@ -141,7 +149,7 @@ private:
 
   bool meshed(Label l) const { return std::binary_search(meshed_.begin(), meshed_.end(), l); }
 
-  // The number of meshed materials whose boundary the block folds.
+  // The number of meshed materials whose boundary the block folds (or that it splits).
   int cost(std::size_t b) const {
     const auto i = block_index(b);
     unsigned int inside = 0;
@@ -153,7 +161,9 @@ private:
         label[k] = labels_[p];
       }
     }
-    int folded = 0;
+    std::array<unsigned int, n_corners> masks{};
+    std::array<Label, n_corners> labels{};
+    int n_labels = 0;
     unsigned int done = 0;
     for (int k = 0; k < n_corners; ++k) {
       if (!(inside & (1u << k)) || (done & (1u << k)))
@@ -163,9 +173,17 @@ private:
         if ((inside & (1u << j)) && label[j] == label[k])
           mask |= 1u << j;
       done |= mask;
-      if (meshed(label[k]) && table_(inside, mask))
-        ++folded;
+      masks[n_labels] = mask;
+      labels[n_labels++] = label[k];
     }
+    // A split counts where the material's pieces are kept apart by two or more labels (a
+    // junction, whose vertex is held): against one other label the pieces' vertices can move,
+    // and joining them would thicken thin diagonal sheets.
+    const unsigned int bad = n_labels >= 3 ? bad_bits_ : 1u;
+    int folded = 0;
+    for (int m = 0; m < n_labels; ++m)
+      if (meshed(labels[m]) && (table_(inside, masks[m]) & bad))
+        ++folded;
     return folded;
   }
 
@@ -289,7 +307,8 @@ private:
   std::vector<Label>& labels_;
   std::array<std::size_t, dim> n_;
   const std::vector<Label>& meshed_;
-  const FoldTable<dim>& table_;
+  const BlockTable<dim>& table_;
+  unsigned int bad_bits_;
   std::size_t n_blocks_ = 0;
   std::array<std::size_t, dim> block_stride_{}, point_stride_{};
 };
@@ -298,24 +317,31 @@ private:
 
 template <int dim>
 bool folded_block(unsigned int inside, unsigned int mask) {
-  return fold_table<dim>()(inside, mask);
+  return block_table<dim>()(inside, mask) & 1u;
 }
 
 template <int dim>
-ManifoldRepairStatistics make_point_labels_manifold(std::vector<Label>& labels,
-                                                    const std::array<std::size_t, dim>& n,
-                                                    const std::vector<Label>& meshed) {
-  Repair<dim> repair(labels, n, meshed);
+bool split_block(unsigned int inside, unsigned int mask) {
+  return block_table<dim>()(inside, mask) & 2u;
+}
+
+template <int dim>
+ManifoldRepairStatistics
+make_point_labels_manifold(std::vector<Label>& labels, const std::array<std::size_t, dim>& n,
+                           const std::vector<Label>& meshed, bool one_piece) {
+  Repair<dim> repair(labels, n, meshed, one_piece);
   return repair.run();
 }
 
 template bool folded_block<2>(unsigned int, unsigned int);
 template bool folded_block<3>(unsigned int, unsigned int);
+template bool split_block<2>(unsigned int, unsigned int);
+template bool split_block<3>(unsigned int, unsigned int);
 template ManifoldRepairStatistics make_point_labels_manifold<2>(std::vector<Label>&,
                                                                 const std::array<std::size_t, 2>&,
-                                                                const std::vector<Label>&);
+                                                                const std::vector<Label>&, bool);
 template ManifoldRepairStatistics make_point_labels_manifold<3>(std::vector<Label>&,
                                                                 const std::array<std::size_t, 3>&,
-                                                                const std::vector<Label>&);
+                                                                const std::vector<Label>&, bool);
 
 } // namespace labelmesh

@@ -107,6 +107,7 @@ std::string to_json(const MeshReport<dim>& r) {
     << ", \"qef_truncation\": " << number(p.qef_truncation)
     << ", \"cell_margin\": " << number(p.cell_margin)
     << ", \"min_relative_volume\": " << number(p.min_relative_volume)
+    << ", \"one_piece_blocks\": " << (p.one_piece_blocks ? "true" : "false")
     << ", \"threads\": " << p.threads << "},\n";
 
   const auto& b = r.build;

@@ -214,6 +214,9 @@ new_case
 expect_error "--hex-shortfall-moves maybe" "true or false" -- \
   mesh "$BRODMANN" -o "$O/x.vtu" --elements hex --hex-shortfall-moves maybe
 new_case
+expect_error "--hex-one-piece-blocks 2" "true or false" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --elements hex --hex-one-piece-blocks 2
+new_case
 expect_error "option without its value" "output" -- mesh "$BRODMANN" -o
 new_case
 expect_error "no output given" "output" -- mesh "$BRODMANN"

@@ -111,6 +111,7 @@ cat >"$W/h.prm" <<'EOF2'
 subsection Mesh
   set Elements = hex
   set Size = 8
+  set One piece blocks = false
 end
 subsection Hex improvement
   set Optimization = false
@@ -127,6 +128,8 @@ if r["mesh"]["cell_type"] != "hexahedron" or steps != ["input", "pillowing", "ge
 p = r["hex_improvement"]["parameters"]
 if p["optimization"] or p["flow_iterations"] != 2 or p["shortfall_moves"]:
     fail("the report does not hold h.prm: %s" % p)
+if r["parameters"]["one_piece_blocks"]:
+    fail("the report does not hold h.prm: one_piece_blocks %s" % r["parameters"])
 '
 run_ok "mesh with h.prm and --hex-optimization true" mesh "$BRODMANN" -o "$W/h2.vtu" \
   --parameters "$W/h.prm" --hex-optimization true --hex-pillowing false --report "$W/h2.json"
@@ -154,7 +157,7 @@ if [[ -f $PRM_DIR/default.prm ]]; then
 p = r["parameters"]
 want = {"mesh_background": False, "indicator_smoothing_passes": 1,
         "smoothed_interface_positions": False, "qef_truncation": 0.1, "cell_margin": 0.02,
-        "min_relative_volume": 0.02}
+        "min_relative_volume": 0.02, "one_piece_blocks": True}
 bad = {k: p[k] for k in want if p[k] != want[k]}
 if bad or "conformity" not in r:
     fail("differs from the defaults: %s" % bad)

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <iostream>
 #include <map>
 
@@ -20,13 +21,14 @@ namespace {
 // The raw hexes of a box of voxels [lo, hi) of a shipped map, at 2 voxels.
 CubeMesh<3> hexes_of_crop(const std::string& map, unsigned int size_x,
                           const std::array<std::size_t, 3>& lo,
-                          const std::array<std::size_t, 3>& hi) {
+                          const std::array<std::size_t, 3>& hi, bool one_piece_blocks = true) {
   const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + map);
   EXPECT_EQ(volume.size[0], size_x) << map << " is not the shipped map";
   const auto part = crop_volume<3>(volume, lo, hi);
   MeshingParameters parameters;
   parameters.threads = 2;
   parameters.size = 2 * part.spacing[0];
+  parameters.one_piece_blocks = one_piece_blocks;
   return mesh_cubes<3>(part, parameters);
 }
 
@@ -54,6 +56,63 @@ TEST(RealMapHex, MniCerebellumCornersAreRaisedNextToThinCells) {
   EXPECT_GT(worst, 0.1);
   EXPECT_LT(max_condition, 100.0);
   EXPECT_EQ(hex::count_boundary_defects(mesh).cells_with_two_boundary_faces, 0u);
+}
+
+// Thin grey matter at 2 voxels touches itself at many junctions of CSF, grey and white matter
+// (grid points of one material on diagonals of a leaf block holding three labels). Each piece
+// there is a convex corner whose sheet cells share one inward edge, below 0.58 even when
+// right-angled: in this crop 591 of the 1,028 cells below 0.5 had their worst corner at such a
+// point. Relabelling grid points until every material is one piece in such blocks leaves 562
+// cells below 0.5, 8 of them worst there, the worst cell as before (0.169), and the volumes as
+// close to the voxels (grey matter -11.9% -> -7.4% at this coarse size).
+TEST(RealMapHex, MniOnePieceBlocksRemoveTheBadCornerCells) {
+  std::map<bool, hex::ImprovementReport> reports;
+  std::map<bool, double> worst, volume_error;
+  for (const bool one_piece : {false, true}) {
+    CubeMesh<3> mesh = hexes_of_crop("mni152_pveseg/mni152_pveseg.nii.gz", 207, {6, 28, 0},
+                                     {54, 76, 48}, one_piece);
+    hex::HexImprovementParameters improvement;
+    improvement.threads = 2;
+    reports[one_piece] = hex::improve_cubes(mesh, improvement);
+    EXPECT_TRUE(check_conformity(mesh).ok());
+    EXPECT_EQ(hex::count_boundary_defects(mesh).cells_with_two_boundary_faces, 0u);
+    worst[one_piece] = 1;
+    std::map<Label, double> volume;
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+      const auto x = cell_points(mesh, c);
+      ASSERT_TRUE(cube_is_valid<3>(x)) << c;
+      worst[one_piece] = std::min(worst[one_piece], cube_min_scaled_jacobian<3>(x));
+      volume[mesh.materials[c]] += cell_measure(mesh, c);
+    }
+    // Against the voxels of the crop (each 0.7375^3), materials with over 1000 voxels.
+    const auto crop = crop_volume<3>(read_label_volume<3>(std::string(LABELMESH_DATA_DIR) +
+                                                          "/mni152_pveseg/mni152_pveseg.nii.gz"),
+                                     {6, 28, 0}, {54, 76, 48});
+    std::map<Label, std::size_t> voxels;
+    for (const Label l : crop.labels)
+      ++voxels[l];
+    volume_error[one_piece] = 0;
+    for (const auto& [label, v] : volume)
+      if (voxels[label] > 1000)
+        volume_error[one_piece] =
+            std::max(volume_error[one_piece],
+                     std::abs(v / (voxels[label] * std::pow(crop.spacing[0], 3)) - 1));
+    std::cout << "one piece blocks " << one_piece << ": " << mesh.n_cells() << " hexahedra, worst "
+              << worst[one_piece] << ", " << reports[one_piece].cells_below_0_5
+              << " below 0.5, largest volume difference " << volume_error[one_piece] << "\n"
+              << reports[one_piece].to_text();
+  }
+  const auto at_junctions = [&](bool one_piece) {
+    for (const auto& [why, n] : reports[one_piece].below_0_5_by_reason)
+      if (why.find("triple lines meet") != std::string::npos)
+        return n;
+    return std::size_t(0);
+  };
+  EXPECT_GT(at_junctions(false), 200u);
+  EXPECT_LT(at_junctions(true), at_junctions(false) / 10);
+  EXPECT_LT(reports[true].cells_below_0_5, 0.8 * reports[false].cells_below_0_5);
+  EXPECT_GT(worst[true], worst[false] - 0.01);
+  EXPECT_LE(volume_error[true], volume_error[false] + 0.01);
 }
 
 // Brodmann areas at 2 voxels: many cells below 0.5 sit in a star whose worst cell is worst at a

@@ -1,6 +1,7 @@
 // Folded blocks (a material's boundary touching itself at a point or along an edge of the grid)
-// are found, and the relabelling removes them with few flips; on a checkerboard-rich phantom the
-// hex pillowing then leaves no cell with two faces on its material boundary.
+// and split ones (a material in two pieces) are found, and the relabelling removes them with few
+// flips; on a checkerboard-rich phantom the hex pillowing then leaves no cell with two faces on
+// its material boundary.
 #include "mesher/elements/hex_builder.h"
 #include "mesher/hermite/manifold_point_labels.h"
 #include "mesher/improvement/hex_improvement.h"
@@ -8,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 namespace labelmesh {
@@ -30,6 +32,21 @@ TEST(FoldedBlock, Configurations3D) {
   EXPECT_FALSE(folded_block<3>(0x0f, 0x0f & ~0x09));       // the other diagonal
 }
 
+TEST(SplitBlock, Configurations) {
+  EXPECT_FALSE(split_block<3>(all3, 0x00));
+  EXPECT_FALSE(split_block<3>(all3, 0x01));
+  EXPECT_FALSE(split_block<3>(all3, 0x0f));
+  EXPECT_FALSE(split_block<3>(all3, 0x17));        // a corner and its three face neighbours
+  EXPECT_TRUE(split_block<3>(all3, 0x81));         // opposite corners: touching at a point
+  EXPECT_TRUE(split_block<3>(all3, 0x09));         // face diagonal: touching along an edge
+  EXPECT_TRUE(split_block<3>(all3, 0x68));         // three corners, pairwise diagonal
+  EXPECT_FALSE(split_block<3>(0x0f, 0x03));        // half a block on the box face, one piece
+  EXPECT_TRUE(split_block<3>(0x0f, 0x09));         // its diagonal: two pieces
+  EXPECT_FALSE(split_block<3>(0x0e, 0x06 | 0x08)); // corner 0 outside: 1-3 and 2-3 join
+  EXPECT_TRUE(split_block<2>(all2, 0x9));
+  EXPECT_FALSE(split_block<2>(all2, 0xe));
+}
+
 TEST(FoldedBlock, Configurations2D) {
   EXPECT_FALSE(folded_block<2>(all2, 0x1));
   EXPECT_FALSE(folded_block<2>(all2, 0x9)); // a diagonal pair: two groups
@@ -37,9 +54,11 @@ TEST(FoldedBlock, Configurations2D) {
   EXPECT_FALSE(folded_block<2>(all2, 0xe));
 }
 
+// Blocks folding some meshed material (or, with one_piece, splitting one where the block holds
+// three or more labels).
 template <int dim>
 std::size_t count_folded(const std::vector<Label>& labels, const std::array<std::size_t, dim>& n,
-                         const std::vector<Label>& meshed) {
+                         const std::vector<Label>& meshed, bool one_piece) {
   std::size_t folded = 0;
   std::array<std::size_t, dim> b{};
   std::size_t total = 1;
@@ -67,13 +86,22 @@ std::size_t count_folded(const std::vector<Label>& labels, const std::array<std:
         label[k] = labels[p];
       }
     }
+    std::vector<Label> present;
+    for (int k = 0; k < (1 << dim); ++k)
+      if (inside & (1u << k))
+        present.push_back(label[k]);
+    std::sort(present.begin(), present.end());
+    const bool junction = std::unique(present.begin(), present.end()) - present.begin() >= 3;
+    bool bad = false;
     for (const Label m : meshed) {
       unsigned int mask = 0;
       for (int k = 0; k < (1 << dim); ++k)
         if ((inside & (1u << k)) && label[k] == m)
           mask |= 1u << k;
-      folded += mask && folded_block<dim>(inside, mask);
+      bad = bad || (mask && (folded_block<dim>(inside, mask) ||
+                             (one_piece && junction && split_block<dim>(inside, mask))));
     }
+    folded += bad;
   }
   return folded;
 }
@@ -81,23 +109,26 @@ std::size_t count_folded(const std::vector<Label>& labels, const std::array<std:
 TEST(ManifoldPointLabels, RandomLabelsLoseEveryFold) {
   const std::array<std::size_t, 3> n = {20, 17, 15};
   std::mt19937 random(7);
-  std::vector<Label> labels(n[0] * n[1] * n[2]);
-  for (auto& l : labels)
+  std::vector<Label> noise(n[0] * n[1] * n[2]);
+  for (auto& l : noise)
     l = static_cast<Label>(random() % 2 + (random() % 4 == 0 ? 1 : 0)); // 0, 1, 2
   const std::vector<Label> meshed = {0, 1, 2};
-  const std::size_t before = count_folded<3>(labels, n, meshed);
-  ASSERT_GT(before, 100u);
-  const std::vector<Label> original = labels;
-  const auto s = make_point_labels_manifold<3>(labels, n, meshed);
-  EXPECT_EQ(s.folded_blocks_before, before);
-  EXPECT_EQ(count_folded<3>(labels, n, meshed), s.folded_blocks_after);
-  std::size_t changed = 0;
-  for (std::size_t p = 0; p < labels.size(); ++p)
-    changed += labels[p] != original[p];
-  EXPECT_GT(changed, 0u);
-  EXPECT_LE(changed, s.relabelled_points); // a point may be relabelled twice
-  // Noise is the worst case; a few folds may stay, most go.
-  EXPECT_LT(s.folded_blocks_after, before / 10);
+  for (const bool one_piece : {false, true}) {
+    SCOPED_TRACE(one_piece ? "one piece" : "manifold");
+    std::vector<Label> labels = noise;
+    const std::size_t before = count_folded<3>(labels, n, meshed, one_piece);
+    ASSERT_GT(before, 100u);
+    const auto s = make_point_labels_manifold<3>(labels, n, meshed, one_piece);
+    EXPECT_EQ(s.folded_blocks_before, before);
+    EXPECT_EQ(count_folded<3>(labels, n, meshed, one_piece), s.folded_blocks_after);
+    std::size_t changed = 0;
+    for (std::size_t p = 0; p < labels.size(); ++p)
+      changed += labels[p] != noise[p];
+    EXPECT_GT(changed, 0u);
+    EXPECT_LE(changed, s.relabelled_points); // a point may be relabelled twice
+    // Noise is the worst case; a few folds may stay, most go.
+    EXPECT_LT(s.folded_blocks_after, before / 10);
+  }
 }
 
 TEST(ManifoldPointLabels, SmoothLabelsAreLeftAlone) {
@@ -105,11 +136,13 @@ TEST(ManifoldPointLabels, SmoothLabelsAreLeftAlone) {
   std::array<std::size_t, 3> n;
   for (int d = 0; d < 3; ++d)
     n[d] = volume.size[d];
-  std::vector<Label> labels = volume.labels;
-  const auto s = make_point_labels_manifold<3>(labels, n, {1, 2});
-  EXPECT_EQ(s.folded_blocks_before, 0u);
-  EXPECT_EQ(s.relabelled_points, 0u);
-  EXPECT_EQ(labels, volume.labels);
+  for (const bool one_piece : {false, true}) {
+    std::vector<Label> labels = volume.labels;
+    const auto s = make_point_labels_manifold<3>(labels, n, {1, 2}, one_piece);
+    EXPECT_EQ(s.folded_blocks_before, 0u);
+    EXPECT_EQ(s.relabelled_points, 0u);
+    EXPECT_EQ(labels, volume.labels);
+  }
 }
 
 // Two interleaved materials on a diagonal pattern: many blocks where a material's complement
