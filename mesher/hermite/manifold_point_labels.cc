@@ -80,8 +80,7 @@ public:
 
   Repair(std::vector<Label>& labels, const std::array<std::size_t, dim>& n,
          const std::vector<Label>& meshed, bool one_piece)
-      : labels_(labels), n_(n), meshed_(meshed), table_(block_table<dim>()),
-        bad_bits_(one_piece ? 3u : 1u) {
+      : labels_(labels), n_(n), meshed_(meshed), table_(block_table<dim>()), one_piece_(one_piece) {
     n_blocks_ = 1;
     for (int d = 0; d < dim; ++d) {
       block_stride_[d] = n_blocks_;
@@ -179,11 +178,13 @@ private:
     // A split counts where the material's pieces are kept apart by two or more labels (a
     // junction, whose vertex is held): against one other label the pieces' vertices can move,
     // and joining them would thicken thin diagonal sheets.
-    const unsigned int bad = n_labels >= 3 ? bad_bits_ : 1u;
+    const bool junction = one_piece_ && n_labels >= 3;
     int folded = 0;
-    for (int m = 0; m < n_labels; ++m)
-      if (meshed(labels[m]) && (table_(inside, masks[m]) & bad))
+    for (int m = 0; m < n_labels; ++m) {
+      const unsigned int bits = table_(inside, masks[m]);
+      if (meshed(labels[m]) && ((bits & 1u) || (junction && (bits & 2u))))
         ++folded;
+    }
     return folded;
   }
 
@@ -308,7 +309,7 @@ private:
   std::array<std::size_t, dim> n_;
   const std::vector<Label>& meshed_;
   const BlockTable<dim>& table_;
-  unsigned int bad_bits_;
+  bool one_piece_;
   std::size_t n_blocks_ = 0;
   std::array<std::size_t, dim> block_stride_{}, point_stride_{};
 };
