@@ -18,18 +18,27 @@
 namespace labelmesh {
 namespace {
 
-// The raw hexes of a box of voxels [lo, hi) of a shipped map, at 2 voxels.
-CubeMesh<3> hexes_of_crop(const std::string& map, unsigned int size_x,
-                          const std::array<std::size_t, 3>& lo,
-                          const std::array<std::size_t, 3>& hi, bool one_piece_blocks = true) {
+// A box of voxels [lo, hi) of a shipped map.
+LabelVolume<3> crop_of(const std::string& map, unsigned int size_x,
+                       const std::array<std::size_t, 3>& lo, const std::array<std::size_t, 3>& hi) {
   const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + map);
   EXPECT_EQ(volume.size[0], size_x) << map << " is not the shipped map";
-  const auto part = crop_volume<3>(volume, lo, hi);
+  return crop_volume<3>(volume, lo, hi);
+}
+
+// Its raw hexes at 2 voxels.
+CubeMesh<3> hexes_of(const LabelVolume<3>& part, bool one_piece_blocks = true) {
   MeshingParameters parameters;
   parameters.threads = 2;
   parameters.size = 2 * part.spacing[0];
   parameters.one_piece_blocks = one_piece_blocks;
   return mesh_cubes<3>(part, parameters);
+}
+
+CubeMesh<3> hexes_of_crop(const std::string& map, unsigned int size_x,
+                          const std::array<std::size_t, 3>& lo,
+                          const std::array<std::size_t, 3>& hi) {
+  return hexes_of(crop_of(map, size_x, lo, hi));
 }
 
 // Sheet cells next to a cell with a nearly flat corner are thin as well. When the local passes
@@ -68,9 +77,12 @@ TEST(RealMapHex, MniCerebellumCornersAreRaisedNextToThinCells) {
 TEST(RealMapHex, MniOnePieceBlocksRemoveTheBadCornerCells) {
   std::map<bool, hex::ImprovementReport> reports;
   std::map<bool, double> worst, volume_error;
+  const auto crop = crop_of("mni152_pveseg/mni152_pveseg.nii.gz", 207, {6, 28, 0}, {54, 76, 48});
+  std::map<Label, std::size_t> voxels;
+  for (const Label l : crop.labels)
+    ++voxels[l];
   for (const bool one_piece : {false, true}) {
-    CubeMesh<3> mesh = hexes_of_crop("mni152_pveseg/mni152_pveseg.nii.gz", 207, {6, 28, 0},
-                                     {54, 76, 48}, one_piece);
+    CubeMesh<3> mesh = hexes_of(crop, one_piece);
     hex::HexImprovementParameters improvement;
     improvement.threads = 2;
     reports[one_piece] = hex::improve_cubes(mesh, improvement);
@@ -85,12 +97,6 @@ TEST(RealMapHex, MniOnePieceBlocksRemoveTheBadCornerCells) {
       volume[mesh.materials[c]] += cell_measure(mesh, c);
     }
     // Against the voxels of the crop (each 0.7375^3), materials with over 1000 voxels.
-    const auto crop = crop_volume<3>(read_label_volume<3>(std::string(LABELMESH_DATA_DIR) +
-                                                          "/mni152_pveseg/mni152_pveseg.nii.gz"),
-                                     {6, 28, 0}, {54, 76, 48});
-    std::map<Label, std::size_t> voxels;
-    for (const Label l : crop.labels)
-      ++voxels[l];
     volume_error[one_piece] = 0;
     for (const auto& [label, v] : volume)
       if (voxels[label] > 1000)

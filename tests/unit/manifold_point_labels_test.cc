@@ -106,6 +106,28 @@ std::size_t count_folded(const std::vector<Label>& labels, const std::array<std:
   return folded;
 }
 
+// One block of 2^3 grid points: material 1 on a face diagonal of the lower layer (two pieces
+// touching along an edge), the unmeshed label 2 elsewhere. Against 2 alone the split stays (a thin
+// diagonal sheet would otherwise thicken; against a meshed label it would be a fold of that label);
+// with a third label in the block (a junction) one_piece joins it.
+TEST(ManifoldPointLabels, OnePieceRepairsSplitsAtJunctionsOnly) {
+  const std::array<std::size_t, 3> n = {2, 2, 2};
+  for (const Label third : {Label(2), Label(3)}) {
+    SCOPED_TRACE(third == 3 ? "junction" : "two labels");
+    // x fastest: points 0 (000) and 3 (110) are material 1, point 2 (010) is `third`.
+    const std::vector<Label> start = {1, 2, third, 1, 2, 2, 2, 2};
+    for (const bool one_piece : {false, true}) {
+      std::vector<Label> labels = start;
+      const auto s = make_point_labels_manifold<3>(labels, n, {1, 3}, one_piece);
+      const bool joined = one_piece && third == 3;
+      // The full block and the box-face block of the lower layer hold the split.
+      EXPECT_EQ(s.folded_blocks_before, joined ? 2u : 0u) << one_piece;
+      EXPECT_EQ(s.folded_blocks_after, 0u) << one_piece;
+      EXPECT_EQ(labels != start, joined) << one_piece;
+    }
+  }
+}
+
 TEST(ManifoldPointLabels, RandomLabelsLoseEveryFold) {
   const std::array<std::size_t, 3> n = {20, 17, 15};
   std::mt19937 random(7);
