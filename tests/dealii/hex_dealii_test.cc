@@ -12,6 +12,7 @@
 #include "mesher/quality/hex_quality.h"
 #include "mesher/volume/phantoms.h"
 #include "mesher/volume/read_label_volume.h"
+#include "tests/dealii/hex_test_meshes.h"
 
 #include <deal.II/base/geometry_info.h>
 #include <deal.II/base/mpi.h>
@@ -39,6 +40,9 @@
 
 namespace labelmesh {
 namespace {
+
+using test::improved;
+using test::with_background;
 
 namespace fs = std::filesystem;
 
@@ -146,22 +150,6 @@ void expect_accepted(const CubeMesh<dim>& mesh) {
                 report.misoriented_boundary_facets + report.unmatched_boundary_facets,
             0u)
       << report.summary();
-}
-
-MeshingParameters with_background() {
-  MeshingParameters parameters;
-  parameters.mesh_background = true;
-  return parameters;
-}
-
-// The mesh after pillowing, geometric flow and the Jacobian optimization (one thread: the same
-// mesh on every MPI rank).
-template <int dim>
-CubeMesh<dim> improved(CubeMesh<dim> mesh) {
-  hex::HexImprovementParameters parameters;
-  parameters.threads = 1;
-  hex::improve_cubes(mesh, parameters);
-  return mesh;
 }
 
 TEST(HexDealII, PhantomsAreAcceptedWithDistortionCheck) {
@@ -546,38 +534,26 @@ TEST(HexP4est, ImprovedPhantomsOnDistributedTriangulation) {
 
 // Meshes written by the CLI (not part of the test run: LABELMESH_HEX_CHECK_FILES=a.msh,b.msh, run
 // it serially and on 2 ranks): deal.II reads each with check_for_distorted_cells = true, and the
-// mesh goes onto p4est, where the cells left of the 10th percentile of cell centres are refined.
-// Rank 0 reads with the distortion check, the others without, and each drops its serial
-// triangulation before p4est gets the mesh: every rank holds the whole coarse mesh there, and at
-// 8 M hexes (MNI152 at the voxel size) two copies per rank do not fit in 24 GiB on 2 ranks.
+// mesh goes onto p4est, where the cells left of the 10th percentile of cell centres (at most
+// 100,000) are refined. Rank 0 reads with the distortion check, the others without, and each
+// drops its serial triangulation before p4est gets the mesh: every rank holds the whole coarse
+// mesh there. At 8 M hexes (MNI152 at the voxel size) that does not fit on this machine: see
+// HexP4est.DirectForestFromEnvironmentFiles in p4est_forest_test.cc.
 TEST(HexP4est, FilesFromEnvironment) {
   const char* files = std::getenv("LABELMESH_HEX_CHECK_FILES");
   if (files == nullptr)
     GTEST_SKIP() << "LABELMESH_HEX_CHECK_FILES not set";
-  const bool root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
-  std::stringstream list(files);
-  for (std::string file; std::getline(list, file, ',');) {
-    SCOPED_TRACE(file);
-    CubeMesh<3> mesh;
-    {
-      dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, root);
-      read_msh_file(file, tria);
-      if (HasFatalFailure())
-        return;
-      mesh = cube_mesh_from_dealii(tria);
-    }
+  test::for_each_listed_msh(files, [](const std::string& file, const CubeMesh<3>& mesh) {
     std::size_t non_positive = 0;
     for (std::size_t c = 0; c < mesh.n_cells(); ++c)
       non_positive += !cube_is_valid<3>(cell_points(mesh, c));
     EXPECT_EQ(non_positive, 0u);
-    if (root)
-      std::cout << file << ": " << mesh.n_cells() << " hexahedra accepted with the distortion check"
-                << std::endl;
-    check_p4est(mesh, 0.1);
-    if (root)
+    // Enough for hanging nodes; the children of 10% of 8 M cells would add 6 M cells on one rank.
+    check_p4est(mesh, std::min(0.1, 1e5 / static_cast<double>(mesh.n_cells())));
+    if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
       std::cout << file << ": p4est on " << dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)
                 << " ranks, refined with hanging nodes" << std::endl;
-  }
+  });
 }
 
 TEST(HexP4est, RealMapsOnDistributedTriangulation) {

@@ -1,0 +1,71 @@
+// Mesh helpers shared by the deal.II and p4est tests of the hex pipeline.
+#pragma once
+
+#include "mesher/core/meshing_parameters.h"
+#include "mesher/dealii/to_dealii.h"
+#include "mesher/elements/cube_mesh.h"
+#include "mesher/improvement/hex_improvement.h"
+
+#include <deal.II/base/mpi.h>
+#include <deal.II/grid/grid_in.h>
+#include <deal.II/grid/tria.h>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace labelmesh::test {
+
+// The label 0 background meshed as a material too.
+inline MeshingParameters with_background() {
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  return parameters;
+}
+
+// The mesh after pillowing, geometric flow and the Jacobian optimization (one thread: the same
+// mesh on every MPI rank).
+template <int dim>
+CubeMesh<dim> improved(CubeMesh<dim> mesh) {
+  hex::HexImprovementParameters parameters;
+  parameters.threads = 1;
+  hex::improve_cubes(mesh, parameters);
+  return mesh;
+}
+
+// A .msh file written by the CLI, read by deal.II (with check_for_distorted_cells if
+// distortion_check) and returned as a CubeMesh. The triangulation is gone on return, so a large
+// mesh is held once. Throws if the file cannot be opened or deal.II rejects it.
+inline CubeMesh<3> read_msh_as_cube_mesh(const std::string& file, bool distortion_check) {
+  dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, distortion_check);
+  dealii::GridIn<3> in(tria);
+  std::ifstream stream(file);
+  if (!stream)
+    throw std::runtime_error("cannot read " + file);
+  in.read_msh(stream);
+  return cube_mesh_from_dealii(tria);
+}
+
+// For the measurement tests on CLI output: f(file, mesh) for each file of the comma-separated
+// list, read by read_msh_as_cube_mesh with the distortion check on MPI rank 0 only (one check is
+// enough, and the check's copy of a mesh of millions of cells would be held on every rank).
+template <typename F>
+void for_each_listed_msh(const std::string& files, const F& f) {
+  const bool root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+  std::stringstream list(files);
+  for (std::string file; std::getline(list, file, ',');) {
+    SCOPED_TRACE(file);
+    CubeMesh<3> mesh;
+    ASSERT_NO_THROW(mesh = read_msh_as_cube_mesh(file, root));
+    if (root)
+      std::cout << file << ": " << mesh.n_cells() << " hexahedra accepted with the distortion check"
+                << std::endl;
+    f(file, std::move(mesh));
+  }
+}
+
+} // namespace labelmesh::test
