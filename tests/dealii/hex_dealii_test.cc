@@ -423,19 +423,10 @@ void check_p4est(const CubeMesh<dim>& mesh, double refined_fraction = 0.5) {
   if (n_ranks > 1) {
     EXPECT_LT(tria.n_locally_owned_active_cells(), mesh.n_cells());
   }
-  // Refine the cells left of the median cell centre: hanging nodes between them and the rest.
-  std::vector<double> xs;
-  for (const auto& cell : mesh.cells) {
-    double x = 0;
-    for (const auto v : cell)
-      x += mesh.vertices[v][0] / cell.size();
-    xs.push_back(x);
-  }
-  const auto at = xs.begin() + static_cast<std::ptrdiff_t>(refined_fraction * (xs.size() - 1));
-  std::nth_element(xs.begin(), at, xs.end());
-  const double median = *at;
+  // Coarse cell c is mesh cell c.
+  const auto refine = test::cells_left_of(mesh, refined_fraction);
   for (const auto& cell : tria.active_cell_iterators())
-    if (cell->is_locally_owned() && cell->center()[0] < median)
+    if (cell->is_locally_owned() && refine[cell->index()])
       cell->set_refine_flag();
   unsigned long n_refined = 0;
   for (const auto& cell : tria.active_cell_iterators())

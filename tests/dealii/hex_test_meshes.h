@@ -12,11 +12,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace labelmesh::test {
 
@@ -35,6 +37,26 @@ CubeMesh<dim> improved(CubeMesh<dim> mesh) {
   parameters.threads = 1;
   hex::improve_cubes(mesh, parameters);
   return mesh;
+}
+
+// Per cell: does its centre (the vertex mean) lie left of the given fraction of all cell centres
+// in x? Refining those gives hanging nodes between them and the rest.
+template <int dim>
+std::vector<char> cells_left_of(const CubeMesh<dim>& mesh, double fraction) {
+  std::vector<double> xs;
+  for (const auto& cell : mesh.cells) {
+    double x = 0;
+    for (const auto v : cell)
+      x += mesh.vertices[v][0] / cell.size();
+    xs.push_back(x);
+  }
+  std::vector<double> sorted = xs;
+  const auto at = sorted.begin() + static_cast<std::ptrdiff_t>(fraction * (sorted.size() - 1));
+  std::nth_element(sorted.begin(), at, sorted.end());
+  std::vector<char> refine(xs.size());
+  for (std::size_t c = 0; c < xs.size(); ++c)
+    refine[c] = xs[c] < *at;
+  return refine;
 }
 
 // A .msh file written by the CLI, read by deal.II (with check_for_distorted_cells if

@@ -36,6 +36,7 @@
 namespace labelmesh {
 namespace {
 
+using test::cells_left_of;
 using test::improved;
 using test::with_background;
 
@@ -112,25 +113,6 @@ ForestCounts forest_counts(CubeMesh<dim> mesh, const std::vector<char>& refine) 
   P::ghost_destroy(ghost);
   P::destroy(forest);
   return counts;
-}
-
-// Cells whose centre lies left of the given fraction of all cell centres (in x).
-template <int dim>
-std::vector<char> cells_left_of(const CubeMesh<dim>& mesh, double fraction) {
-  std::vector<double> xs;
-  for (const auto& cell : mesh.cells) {
-    double x = 0;
-    for (const auto v : cell)
-      x += mesh.vertices[v][0] / cell.size();
-    xs.push_back(x);
-  }
-  std::vector<double> sorted = xs;
-  const auto at = sorted.begin() + static_cast<std::ptrdiff_t>(fraction * (sorted.size() - 1));
-  std::nth_element(sorted.begin(), at, sorted.end());
-  std::vector<char> refine(xs.size());
-  for (std::size_t c = 0; c < xs.size(); ++c)
-    refine[c] = xs[c] < *at;
-  return refine;
 }
 
 // The mesh's interior faces, counted by their vertex sets after the pinch split p4est sees.
