@@ -10,6 +10,7 @@
 #include "mesher/elements/hex_pinches.h"
 #include "mesher/improvement/hex_improvement.h"
 #include "mesher/volume/phantoms.h"
+#include "mesher/volume/read_label_volume.h"
 #include "tests/dealii/hex_test_meshes.h"
 
 #include <deal.II/base/mpi.h>
@@ -220,6 +221,16 @@ TEST(HexP4est, DirectForestMatchesTheDistributedTriangulation) {
   {
     SCOPED_TRACE("random noise 2D");
     expect_same_forest_as_dealii(mesh_quadrilaterals(phantoms::random_noise<2>(24, 4, 3), {}));
+  }
+  {
+    // Three tissues against the background, with many junctions and islands.
+    SCOPED_TRACE("MNI152 at 4 voxels");
+    const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) +
+                                             "/mni152_pveseg/mni152_pveseg.nii.gz");
+    MeshingParameters parameters;
+    parameters.threads = 1;
+    parameters.size = 4 * volume.spacing[0];
+    expect_same_forest_as_dealii(mesh_hexahedra(volume, parameters));
   }
 }
 
