@@ -24,6 +24,9 @@ P4estConnectivity<dim> to_p4est_connectivity(CubeMesh<dim> mesh) {
   constexpr int nv = CubeMesh<dim>::vertices_per_cell, nf = CubeMesh<dim>::facets_per_cell;
   if (mesh.n_cells() == 0)
     throw Error("cannot hand an empty mesh to p4est");
+  if (mesh.materials.size() != mesh.n_cells())
+    throw Error("mesh has " + std::to_string(mesh.n_cells()) + " cells but " +
+                std::to_string(mesh.materials.size()) + " materials");
   for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
     for (const std::uint32_t v : mesh.cells[c])
       if (v >= mesh.n_vertices())

@@ -5,8 +5,9 @@
 // triangulation of the whole coarse mesh on every rank, with per-vertex and per-edge lists of
 // cell iterators and a hierarchical reordering (SparsityTools::reorder_hierarchical) of all coarse
 // cells. For coarse meshes of millions of cells that costs far more memory and time than p4est
-// itself (measured in deal.II 9.4.1, README "p4est"). Here p4est derives faces, edges and corners
-// from the cells' vertices (p8est_connectivity_complete): a few hundred bytes per tree.
+// itself (measured with deal.II 9.4.1: README, "p4est for meshes of millions of hexes"). Here
+// p4est derives faces, edges and corners from the cells' vertices (p8est_connectivity_complete):
+// about 200 bytes per tree.
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
@@ -42,8 +43,8 @@ using P4estConnectivity =
 // p4est's corner order), with the vertex coordinates. Vertices where cells touch only at a point
 // or along an edge are split first, as to_dealii does for p4est (split_pinched_vertices), so the
 // connectivity's vertices are the mesh's followed by the copies. Throws Error for an empty mesh,
-// a vertex index out of range, more cells or vertices than p4est indexes, or a cell that is not
-// cube_is_valid.
+// a material count other than the cell count, a vertex index out of range, more cells or
+// vertices than p4est indexes, or a cell that is not cube_is_valid.
 template <int dim>
 P4estConnectivity<dim> to_p4est_connectivity(CubeMesh<dim> mesh);
 

@@ -177,6 +177,9 @@ TEST(P4estConnectivity, RejectsBadMeshes) {
   EXPECT_THROW(to_p4est_connectivity(CubeMesh<3>{}), Error);
   auto mesh = mesh_hexahedra(phantoms::nested_spheres<3>(8), {});
   ASSERT_GT(mesh.n_cells(), 0u);
+  mesh.materials.pop_back();
+  EXPECT_THROW(to_p4est_connectivity(mesh), Error);
+  mesh.materials.push_back(mesh.materials.back());
   std::swap(mesh.cells[0][0], mesh.cells[0][1]); // left-handed
   EXPECT_THROW(to_p4est_connectivity(mesh), Error);
   mesh.cells[0][0] = static_cast<std::uint32_t>(mesh.n_vertices());
