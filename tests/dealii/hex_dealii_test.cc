@@ -366,14 +366,6 @@ TEST(HexDealII, FoldedCellIsRejectedBeforeRefinement) {
   EXPECT_NO_THROW(to_dealii(mesh, tria));
 }
 
-// A .msh file written by the CLI, read by deal.II into tria.
-void read_msh_file(const std::string& file, dealii::Triangulation<3>& tria) {
-  dealii::GridIn<3> in(tria);
-  std::ifstream stream(file);
-  ASSERT_TRUE(stream) << "cannot read " << file;
-  ASSERT_NO_THROW(in.read_msh(stream));
-}
-
 // Each .msh file of the comma-separated list, read by deal.II with the distortion check on.
 template <typename F>
 void for_each_msh_file(const std::string& files, const F& f) {
@@ -381,9 +373,7 @@ void for_each_msh_file(const std::string& files, const F& f) {
   for (std::string file; std::getline(list, file, ',');) {
     SCOPED_TRACE(file);
     dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, true);
-    read_msh_file(file, tria);
-    if (testing::Test::HasFatalFailure())
-      return;
+    ASSERT_NO_THROW(test::read_msh(file, tria));
     f(file, tria);
   }
 }

@@ -59,16 +59,21 @@ std::vector<char> cells_left_of(const CubeMesh<dim>& mesh, double fraction) {
   return refine;
 }
 
-// A .msh file written by the CLI, read by deal.II (with check_for_distorted_cells if
-// distortion_check) and returned as a CubeMesh. The triangulation is gone on return, so a large
-// mesh is held once. Throws if the file cannot be opened or deal.II rejects it.
-inline CubeMesh<3> read_msh_as_cube_mesh(const std::string& file, bool distortion_check) {
-  dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, distortion_check);
+// A .msh file written by the CLI, read by deal.II into tria (whose check_for_distorted_cells
+// applies). Throws if the file cannot be opened or deal.II rejects it.
+inline void read_msh(const std::string& file, dealii::Triangulation<3>& tria) {
   dealii::GridIn<3> in(tria);
   std::ifstream stream(file);
   if (!stream)
     throw std::runtime_error("cannot read " + file);
   in.read_msh(stream);
+}
+
+// The same, returned as a CubeMesh (with check_for_distorted_cells if distortion_check). The
+// triangulation is gone on return, so a large mesh is held once.
+inline CubeMesh<3> read_msh_as_cube_mesh(const std::string& file, bool distortion_check) {
+  dealii::Triangulation<3> tria(dealii::Triangulation<3>::none, distortion_check);
+  read_msh(file, tria);
   return cube_mesh_from_dealii(tria);
 }
 
