@@ -2,6 +2,8 @@
 // segmentation), meshes all its materials at once and writes the mesh, a report and, on request,
 // the interface surfaces. Run `labelmesh --help` for the options; a deal.II ParameterHandler file
 // (--parameters, see parameters/*.prm) sets the same options, and flags override it.
+#include "mesher/cli/distinct_files.h"
+#include "mesher/cli/parameter_file_check.h"
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
@@ -11,12 +13,15 @@
 #include "mesher/improvement/tet_improvement.h"
 
 #include "mesher/output/atomic_file.h"
+#include "mesher/output/removal_on_signal.h"
 #include "mesher/output/surface_writer.h"
 #include "mesher/output/write_mesh.h"
 #include "mesher/quality/hex_quality.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/report/cross_section.h"
+#include "mesher/report/memory_budget.h"
 #include "mesher/report/mesh_report.h"
+#include "mesher/report/watchdog.h"
 #include "mesher/volume/read_label_volume.h"
 
 #include <deal.II/base/parameter_handler.h>
@@ -71,6 +76,8 @@ materials) into one conforming mesh whose cell material ids are the image's labe
                         --hex-one-piece-blocks false keeps grid points where a material touches
                         itself at a junction of three labels (default: relabelled, as folds are)
 
+  --fraction-tolerance T  fractions must lie in [0, 1] and sum to 1 within T per voxel (0.01)
+  --time-limit S        stop cleanly after S seconds (no output is left; exit status 124)
   --parameters F.prm    read options from a deal.II parameter file (flags override it)
   --quiet               no progress output
   --help, --version
@@ -86,6 +93,8 @@ struct Options {
   std::string interfaces;
   bool check = true;
   bool quiet = false;
+  double time_limit = 0;                    // seconds, 0: none
+  std::vector<std::string> parameter_files; // read, so never written
   ReadOptions read;
   MeshingParameters mesh;
   bool smoothing_given = false;
@@ -203,6 +212,14 @@ void apply(Options& o, const std::string& key, const std::string& value) {
     if (n < 1 || n > 1024)
       bad_option("--threads must be between 1 and 1024, got '" + value + "'");
     o.mesh.threads = static_cast<unsigned int>(n);
+  } else if (key == "--time-limit") {
+    o.time_limit = parse_number(key, value);
+    if (!(o.time_limit >= 0 && o.time_limit <= 1e7))
+      bad_option("--time-limit must be a number of seconds (0: none), got '" + value + "'");
+  } else if (key == "--fraction-tolerance") {
+    o.read.fraction_sum_tolerance = parse_number(key, value);
+    if (!(o.read.fraction_sum_tolerance >= 0 && o.read.fraction_sum_tolerance <= 1))
+      bad_option("--fraction-tolerance must lie in [0, 1], got '" + value + "'");
   } else if (key == "--report")
     o.report = value;
   else if (key == "--interfaces")
@@ -299,6 +316,8 @@ void declare(dealii::ParameterHandler& prm) {
   prm.declare_entry("Background label", "0", Anything(), "The background label");
   prm.declare_entry("Fraction files", "", Anything(), "Soft segmentation: one file per material");
   prm.declare_entry("Fraction labels", "", Anything(), "The label of each fraction channel");
+  prm.declare_entry("Fraction sum tolerance", "0.01", Anything(),
+                    "Fractions must lie in [0, 1] and sum to 1 within this, per voxel");
   prm.leave_subsection();
   prm.enter_subsection("Mesh");
   prm.declare_entry("Elements", "auto", Anything(),
@@ -317,6 +336,8 @@ void declare(dealii::ParameterHandler& prm) {
   prm.declare_entry("One piece blocks", "true", Bool(),
                     "Hex / quad: relabel grid points so each material is one piece at junctions");
   prm.declare_entry("Threads", "0", Anything(), "Worker threads (0: all cores)");
+  prm.declare_entry("Time limit", "0", Anything(),
+                    "Stop cleanly after this many seconds, leaving no output (0: no limit)");
   prm.leave_subsection();
   prm.enter_subsection("Output");
   prm.declare_entry("Report", "", Anything(), "JSON report file (and its .svg histograms)");
@@ -402,6 +423,7 @@ std::string dealii_message(const std::string& what) {
 }
 
 void read_parameter_file(Options& o, const std::string& filename) {
+  o.parameter_files = check_parameter_file(filename);
   dealii::ParameterHandler prm;
   declare(prm);
   std::ifstream in(filename);
@@ -424,6 +446,7 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--background", prm.get("Background label"));
   set("--fractions", prm.get("Fraction files"));
   set("--fraction-labels", prm.get("Fraction labels"));
+  set("--fraction-tolerance", prm.get("Fraction sum tolerance"));
   prm.leave_subsection();
   prm.enter_subsection("Mesh");
   set("--elements", prm.get("Elements"));
@@ -437,6 +460,7 @@ void read_parameter_file(Options& o, const std::string& filename) {
   set("--hex-one-piece-blocks", prm.get("One piece blocks"), true);
   if (prm.get("Threads") != "0")
     set("--threads", prm.get("Threads"));
+  set("--time-limit", prm.get("Time limit"));
   prm.leave_subsection();
   prm.enter_subsection("Output");
   set("--report", prm.get("Report"));
@@ -555,18 +579,30 @@ void check_writable(const std::string& filename) {
   AtomicFile probe(filename); // removed again when it goes out of scope
 }
 
-// The files of one run: either all of them are written, or none is left behind.
+// The files of one run: either all of them are written, or none is left behind (also when the
+// run is interrupted or stopped by its time limit between two files).
 class OutputFiles {
 public:
-  void written(const std::string& filename) { files_.push_back(filename); }
-  void keep() { files_.clear(); }
+  void written(const std::string& filename) {
+    files_.push_back(filename);
+    handles_.push_back(remove_on_signal(filename));
+  }
+  void keep() {
+    for (const int h : handles_)
+      forget_file(h);
+    files_.clear();
+    handles_.clear();
+  }
   ~OutputFiles() {
     for (const auto& f : files_)
       std::remove(f.c_str());
+    for (const int h : handles_)
+      forget_file(h);
   }
 
 private:
   std::vector<std::string> files_;
+  std::vector<int> handles_;
 };
 
 template <int dim>
@@ -606,6 +642,106 @@ void write_interfaces(const SimplexMesh<dim>& mesh, const std::string& pattern,
   }
 }
 
+// Peak memory of meshing and improving, from the leaf lattice and the share of meshed voxels.
+// Measured on Brodmann at 2 and 4 mm (2.0 M and 0.25 M tets): about 12 tets per meshed leaf
+// grid point and 190 bytes per tet through improvement, quality and writing; hexes: about 1.5
+// cells per meshed point after pillowing and 520 bytes each (MNI152 at the voxel size: 8.1 M
+// hexes in 4.1 GiB). The labels are already in memory when this is asked.
+template <int dim>
+std::uint64_t meshing_bytes(const LabelVolume<dim>& volume, double meshed_share, unsigned int level,
+                            bool cubes) {
+  double points = 1;
+  for (int d = 0; d < dim; ++d)
+    points *= double((volume.size[d] + (std::size_t(1) << level) - 1) >> level) + 1;
+  const double per_point =
+      dim == 3 ? (cubes ? 1.5 * 520 : 12 * 190) : (cubes ? 1.5 * 200 : 4 * 120);
+  return static_cast<std::uint64_t>(points * meshed_share * per_point + 64.0 * (1 << 20));
+}
+
+// Refuses a run that cannot fit, naming the size that would.
+template <int dim>
+void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                          bool cubes) {
+  const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
+  std::size_t n_meshed = 0;
+  Label last = volume.labels.front();
+  bool last_meshed = std::binary_search(meshed.begin(), meshed.end(), last);
+  for (const Label l : volume.labels) {
+    if (l != last) {
+      last = l;
+      last_meshed = std::binary_search(meshed.begin(), meshed.end(), l);
+    }
+    n_meshed += last_meshed;
+  }
+  // Interfaces need elements on both sides: never count less than a tenth of the box.
+  const double share = std::max(0.1, double(n_meshed) / double(volume.n_points()));
+  const unsigned int level = leaf_level_for_size(volume, parameters.size);
+  const std::uint64_t need = meshing_bytes(volume, share, level, cubes);
+  const std::uint64_t available = available_memory_bytes();
+  if (need <= available)
+    return;
+  std::string advice = "; no --size fits: use a machine with more memory";
+  double voxel = 1;
+  for (int d = 0; d < dim; ++d)
+    voxel *= volume.spacing[d];
+  voxel = std::pow(voxel, 1.0 / dim);
+  for (unsigned int l = level + 1; l < 20 && (std::size_t(1) << l) < volume.size[0] * 2; ++l) {
+    const std::uint64_t smaller = meshing_bytes(volume, share, l, cubes);
+    if (smaller <= available) {
+      std::ostringstream text;
+      text << "; --size " << voxel * double(1 << l) << " needs about " << memory_text(smaller);
+      advice = text.str();
+      break;
+    }
+  }
+  std::ostringstream what;
+  what << "meshing at leaf size " << voxel * double(1 << level) << " ("
+       << (cubes ? "hexahedra" : "tetrahedra") << ")";
+  require_memory(need, what.str(), advice);
+}
+
+// The meshed labels that have no cell in materials, with their voxel counts.
+template <int dim>
+std::string vanished_labels(const LabelVolume<dim>& volume, const std::vector<Label>& meshed,
+                            const std::vector<Label>& materials) {
+  std::set<Label> present(materials.begin(), materials.end());
+  std::map<Label, std::size_t> voxels;
+  for (const Label l : meshed)
+    if (!present.count(l))
+      voxels[l] = 0;
+  if (voxels.empty())
+    return "";
+  for (const Label l : volume.labels)
+    if (const auto it = voxels.find(l); it != voxels.end())
+      ++it->second;
+  std::string text;
+  std::size_t n = 0;
+  for (const auto& [label, count] : voxels) {
+    if (++n > 8) {
+      text += ", and " + std::to_string(voxels.size() - 8) + " more";
+      break;
+    }
+    text += (text.empty() ? "" : ", ") + std::to_string(label) + " (" + std::to_string(count) +
+            " voxel" + (count == 1 ? "" : "s") + ")";
+  }
+  return text;
+}
+
+// An empty mesh is no result; labels lost at this size are named (an error if all are lost).
+template <int dim>
+void check_labels_kept(const LabelVolume<dim>& volume, const std::vector<Label>& meshed,
+                       const std::vector<Label>& materials, double leaf_size, const PhaseLog& log) {
+  const std::string lost = vanished_labels(volume, meshed, materials);
+  std::ostringstream size;
+  size << leaf_size;
+  if (materials.empty())
+    throw Error("the mesh is empty: every meshed label vanished at leaf size " + size.str() + " (" +
+                lost + "); use a smaller --size");
+  if (!lost.empty())
+    log.note("labels with no cell at leaf size " + size.str() + ": " + lost +
+             " (a smaller --size keeps them)");
+}
+
 std::string section_name(const std::string& report) {
   const std::string extension = file_extension(report);
   return report.substr(0, report.size() - extension.size()) + "-section.svg";
@@ -619,6 +755,7 @@ std::string svg_name(const std::string& report) {
 template <int dim>
 int run(const Options& o) {
   PhaseLog log(!o.quiet);
+  const Watchdog watchdog(log, o.time_limit);
   log.begin("read");
   const LabelVolume<dim> volume =
       o.fraction_files.empty() && o.fraction_labels.empty()
@@ -631,12 +768,15 @@ int run(const Options& o) {
     size << (d ? " x " : "") << volume.size[d];
   log.note("image " + size.str() + " voxels");
 
+  check_meshing_memory(volume, o.mesh, false);
   MeshReport<dim> report;
   report.input = o.input.empty() ? o.fraction_files.front() : o.input;
   report.output = o.output;
   report.volume = &volume;
   report.parameters = &o.mesh;
   SimplexMesh<dim> mesh = mesh_simplices<dim>(volume, o.mesh, &log, &report.build);
+  check_labels_kept(volume, report.build.meshed_labels, mesh.materials, report.build.leaf_size,
+                    log);
   if constexpr (dim == 3)
     if (o.improve) {
       TetImprovementParameters improvement = o.improvement;
@@ -689,6 +829,7 @@ int run(const Options& o) {
 template <int dim>
 int run_cubes(const Options& o) {
   PhaseLog log(!o.quiet);
+  const Watchdog watchdog(log, o.time_limit);
   log.begin("read");
   const LabelVolume<dim> volume =
       o.fraction_files.empty() && o.fraction_labels.empty()
@@ -696,12 +837,15 @@ int run_cubes(const Options& o) {
           : read_fraction_volume<dim>(o.fraction_files.empty() ? std::vector<std::string>{o.input}
                                                                : o.fraction_files,
                                       o.fraction_labels, o.read);
+  check_meshing_memory(volume, o.mesh, true);
   MeshReport<dim> report;
   report.input = o.input.empty() ? o.fraction_files.front() : o.input;
   report.output = o.output;
   report.volume = &volume;
   report.parameters = &o.mesh;
   CubeMesh<dim> mesh = mesh_cubes<dim>(volume, o.mesh, &log, &report.build);
+  check_labels_kept(volume, report.build.meshed_labels, mesh.materials, report.build.leaf_size,
+                    log);
   std::optional<hex::ImprovementReport> improvement;
   if (o.improve) {
     log.begin("hex improvement");
@@ -767,8 +911,27 @@ bool image_dimension_hint_2d(const Options& o) {
                                    : image_dimension(o.fraction_files.front())) == 2;
 }
 
+// Inputs, outputs and their pictures: no output may destroy an input or another output.
+void check_run_files(const Options& o) {
+  RunFiles files;
+  for (const std::string& image :
+       o.fraction_files.empty() ? std::vector<std::string>{o.input} : o.fraction_files)
+    for (const std::string& f : image_file_set(image))
+      files.inputs.push_back(f);
+  files.inputs.insert(files.inputs.end(), o.parameter_files.begin(), o.parameter_files.end());
+  files.outputs.push_back(o.output);
+  if (!o.report.empty()) {
+    files.outputs.push_back(o.report);
+    files.outputs.push_back(svg_name(o.report));
+    files.outputs.push_back(section_name(o.report));
+  }
+  files.interface_pattern = o.interfaces;
+  check_distinct_files(files);
+}
+
 int main_mesh(int argc, char** argv) {
   const Options o = parse_command_line(argc, argv);
+  check_run_files(o);
   check_writable(o.output);
   check_writable(o.report);
   if (!o.report.empty()) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <sstream>
 
 namespace labelmesh {
@@ -437,9 +438,17 @@ std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
                                         const MeshingParameters& parameters) {
   if (volume.n_points() == 0 || volume.labels.size() != volume.n_points())
     throw Error("the label volume is empty");
-  std::vector<Label> present(volume.labels.begin(), volume.labels.end());
-  std::sort(present.begin(), present.end());
-  present.erase(std::unique(present.begin(), present.end()), present.end());
+  // Distinct labels without copying the image (a 1024^3 map is 4 GiB of labels): neighbouring
+  // voxels mostly share a label, so a set is consulted only where the label changes.
+  std::set<Label> distinct;
+  Label last = volume.labels.front();
+  distinct.insert(last);
+  for (const Label l : volume.labels)
+    if (l != last) {
+      distinct.insert(l);
+      last = l;
+    }
+  const std::vector<Label> present(distinct.begin(), distinct.end());
   std::vector<Label> selected;
   if (!parameters.meshed_labels.empty()) {
     for (const Label l : parameters.meshed_labels) {

@@ -1,6 +1,7 @@
 #include "mesher/output/atomic_file.h"
 
 #include "mesher/core/types.h"
+#include "mesher/output/removal_on_signal.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -98,7 +99,13 @@ AtomicFile::AtomicFile(const std::string& filename) : filename_(filename) {
   // ordinary file (mkstemp would leave 0600).
   for (int attempt = 0; attempt < 100 && fd_ < 0; ++attempt) {
     temp_name_ = filename_ + ".tmp-" + random_suffix();
+    // Registered before it exists: a signal between open and registration would leave it.
+    signal_handle_ = remove_on_signal(temp_name_);
     fd_ = ::open(temp_name_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd_ < 0) {
+      forget_file(signal_handle_);
+      signal_handle_ = -1;
+    }
     if (fd_ < 0 && errno != EEXIST)
       break;
   }
@@ -116,6 +123,7 @@ AtomicFile::~AtomicFile() {
     ::close(fd_);
   if (!committed_ && !temp_name_.empty())
     std::remove(temp_name_.c_str());
+  forget_file(signal_handle_);
 }
 
 void AtomicFile::fail(const std::string& reason) {
@@ -124,6 +132,8 @@ void AtomicFile::fail(const std::string& reason) {
   fd_ = -1;
   std::remove(temp_name_.c_str());
   temp_name_.clear();
+  forget_file(signal_handle_);
+  signal_handle_ = -1;
   throw Error("cannot write " + filename_ + ": " + reason);
 }
 
@@ -151,6 +161,8 @@ void AtomicFile::commit() {
   if (std::rename(temp_name_.c_str(), filename_.c_str()) != 0)
     fail(std::strerror(errno));
   committed_ = true;
+  forget_file(signal_handle_);
+  signal_handle_ = -1;
 }
 
 } // namespace labelmesh

@@ -1,5 +1,6 @@
 // Writes a file under a temporary name beside it and renames it into place on commit(), so that a
-// reader (or a user looking at the directory) never sees a half-written output file.
+// reader (or a user looking at the directory) never sees a half-written output file. SIGINT and
+// SIGTERM remove the temporary too (mesher/output/removal_on_signal.h).
 #pragma once
 
 #include <memory>
@@ -43,6 +44,7 @@ private:
   std::unique_ptr<FileBuffer> buffer_;
   std::unique_ptr<std::ostream> stream_;
   bool committed_ = false;
+  int signal_handle_ = -1; // the temporary, removed if the process is interrupted
 };
 
 } // namespace labelmesh

@@ -1,5 +1,7 @@
 #include "mesher/quality/hex_quality.h"
 
+#include "mesher/output/atomic_file.h"
+
 #include <algorithm>
 #include <fstream>
 #include <limits>
@@ -157,11 +159,9 @@ void write_cube_histogram_svg(const QualitySummary& summary, const std::string& 
   svg_panel(out, summary.figure("scaled_jacobian"), "Scaled Jacobian (cells, log scale)", 0.);
   svg_panel(out, summary.figure("condition"), "Condition number (cells, log scale)", 460.);
   out << "</svg>\n";
-  std::ofstream file(filename, std::ios::binary);
-  file << out.str();
-  file.close();
-  if (!file)
-    throw Error("cannot write the quality histogram '" + filename + "'");
+  AtomicFile file(filename); // a full disk leaves no truncated picture behind
+  file.stream() << out.str();
+  file.commit();
 }
 
 template CubeQuality<2> cube_quality<2>(const CubePoints<2, double>&);

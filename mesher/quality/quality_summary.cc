@@ -1,5 +1,7 @@
 #include "mesher/quality/quality_summary.h"
 
+#include "mesher/output/atomic_file.h"
+
 #include "mesher/quality/tet_quality.h"
 #include "mesher/quality/triangle_quality.h"
 
@@ -356,11 +358,9 @@ void write_histogram_svg(const QualitySummary& summary, const std::string& filen
             460., 10.);
   out << "</svg>\n";
 
-  std::ofstream file(filename, std::ios::binary);
-  file << out.str();
-  file.close();
-  if (!file)
-    throw Error("cannot write the quality histogram '" + filename + "'");
+  AtomicFile file(filename); // a full disk leaves no truncated picture behind
+  file.stream() << out.str();
+  file.commit();
 }
 
 } // namespace labelmesh

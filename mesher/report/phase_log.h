@@ -3,6 +3,8 @@
 
 #include <chrono>
 #include <iostream>
+#include <mutex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -29,36 +31,69 @@ public:
 
   void begin(const std::string& name) {
     end();
+    std::lock_guard<std::mutex> lock(mutex_);
     current_ = name;
     start_ = std::chrono::steady_clock::now();
-    if (verbose_)
-      std::cerr << "labelmesh: " << name << " ..." << std::endl;
+    print("labelmesh: " + name + " ...");
   }
 
   void end() {
+    std::lock_guard<std::mutex> lock(mutex_);
     if (current_.empty())
       return;
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     phases_.push_back({current_, seconds, peak_memory_mib()});
-    if (verbose_)
-      std::cerr << "labelmesh: " << current_ << " done in " << seconds << " s (peak "
-                << phases_.back().peak_memory_mib << " MiB)" << std::endl;
+    std::ostringstream line;
+    line << "labelmesh: " << current_ << " done in " << seconds << " s (peak "
+         << phases_.back().peak_memory_mib << " MiB)";
+    print(line.str());
     current_.clear();
   }
 
   void note(const std::string& message) const {
-    if (verbose_)
-      std::cerr << "labelmesh:   " << message << std::endl;
+    std::lock_guard<std::mutex> lock(mutex_);
+    print("labelmesh:   " + message);
   }
+
+  // For the watchdog (another thread): the running phase ("" between phases), the seconds since
+  // it began and since the last progress line.
+  struct State {
+    std::string phase;
+    double seconds_in_phase = 0;
+    double seconds_since_line = 0;
+  };
+  State state() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    return {current_, std::chrono::duration<double>(now - start_).count(),
+            std::chrono::duration<double>(now - last_line_).count()};
+  }
+
+  // A line from the watchdog, printed like the others.
+  void heartbeat(const std::string& message) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    print("labelmesh:   " + message);
+  }
+
+  bool verbose() const { return verbose_; }
 
   const std::vector<Phase>& phases() const { return phases_; }
 
 private:
+  // Called with mutex_ held.
+  void print(const std::string& line) const {
+    last_line_ = std::chrono::steady_clock::now();
+    if (verbose_)
+      std::cerr << line << std::endl;
+  }
+
   bool verbose_;
   std::string current_;
-  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  mutable std::chrono::steady_clock::time_point last_line_ = start_;
   std::vector<Phase> phases_;
+  mutable std::mutex mutex_; // progress lines come from worker threads and the watchdog
 };
 
 } // namespace labelmesh

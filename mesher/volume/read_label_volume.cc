@@ -1,5 +1,10 @@
 #include "mesher/volume/read_label_volume.h"
 
+#include "mesher/report/memory_budget.h"
+#include "mesher/volume/read_header_checks.h"
+#include "mesher/volume/read_nifti_header.h"
+#include "mesher/volume/read_raw_voxels.h"
+
 // ITK's headers pull in its bundled Eigen 3.3, which shares Eigen's include guards and namespace.
 // Including all of the system Eigen first makes ITK's copy a no-op, so one Eigen is used here as
 // everywhere else in labelmesh.
@@ -156,6 +161,10 @@ struct ImageFile {
   itk::IOPixelEnum pixel = itk::IOPixelEnum::UNKNOWNPIXELTYPE;
   std::size_t component_size = 0; // bytes
   unsigned int n_components = 1;
+  // Set for the formats labelmesh reads itself (NIfTI): then io is null.
+  std::optional<RawImageHeader> raw;
+  // Set when the header's voxel size cannot be trusted (ITK would silently use 1).
+  std::string bad_spacing;
 
   unsigned int n_dims() const { return static_cast<unsigned int>(size.size()); }
 
@@ -203,9 +212,52 @@ std::size_t component_size(itk::IOComponentEnum type) {
   }
 }
 
-// MetaImage and detached NRRD headers name a separate data file; when it is missing, say so
-// instead of calling the data corrupt.
-std::string missing_data_file(const std::string& filename) {
+itk::IOComponentEnum itk_component(VoxelType type) {
+  using C = itk::IOComponentEnum;
+  switch (type) {
+  case VoxelType::uint8:
+    return C::UCHAR;
+  case VoxelType::int8:
+    return C::CHAR;
+  case VoxelType::uint16:
+    return C::USHORT;
+  case VoxelType::int16:
+    return C::SHORT;
+  case VoxelType::uint32:
+    return C::UINT;
+  case VoxelType::int32:
+    return C::INT;
+  case VoxelType::uint64:
+    return C::ULONGLONG;
+  case VoxelType::int64:
+    return C::LONGLONG;
+  case VoxelType::float32:
+    return C::FLOAT;
+  case VoxelType::float64:
+    return C::DOUBLE;
+  }
+  return C::UNKNOWNCOMPONENTTYPE;
+}
+
+// A file labelmesh reads itself: its validated header instead of ITK's.
+ImageFile open_raw_image(const std::string& filename, RawImageHeader header) {
+  ImageFile f;
+  f.filename = filename;
+  f.size = header.size;
+  f.spacing = header.spacing;
+  f.origin = header.origin;
+  f.direction = header.direction;
+  f.component = itk_component(header.type);
+  f.component_size = voxel_type_size(header.type);
+  f.n_components = header.n_components;
+  f.pixel = f.n_components > 1 ? itk::IOPixelEnum::VECTOR : itk::IOPixelEnum::SCALAR;
+  f.raw = std::move(header);
+  return f;
+}
+
+// The separate data file a MetaImage or detached NRRD header names (relative to the header), or
+// "" if the voxels are in the header's own file or in a list or pattern of files.
+std::string named_data_file(const std::string& filename) {
   const std::string name = lower(filename);
   const bool meta = ends_with(name, ".mhd") || ends_with(name, ".mha");
   const bool nrrd = ends_with(name, ".nhdr") || ends_with(name, ".nrrd");
@@ -235,10 +287,17 @@ std::string missing_data_file(const std::string& filename) {
     fs::path data(value);
     if (data.is_relative())
       data = fs::path(filename).parent_path() / data;
-    std::error_code ec;
-    return fs::exists(data, ec) ? "" : value;
+    return data.string();
   }
   return "";
+}
+
+// MetaImage and detached NRRD headers name a separate data file; when it is missing, say so
+// instead of calling the data corrupt.
+std::string missing_data_file(const std::string& filename) {
+  const std::string data = named_data_file(filename);
+  std::error_code ec;
+  return data.empty() || fs::exists(data, ec) ? "" : fs::path(data).filename().string();
 }
 
 ImageFile open_image(const std::string& filename) {
@@ -260,50 +319,58 @@ ImageFile open_image(const std::string& filename) {
          ".nrrd or .mha");
 
   ImageFile f;
+  if (is_nifti_file_name(filename))
+    f = open_raw_image(filename, read_nifti_header(filename));
+  else
+    f.bad_spacing = check_header_before_itk(filename);
   f.filename = filename;
-  try {
-    QuietStderr quiet;
-    f.io = itk::ImageIOFactory::CreateImageIO(filename.c_str(), itk::IOFileModeEnum::ReadMode);
-  } catch (const std::exception&) {
-    f.io = nullptr;
-  }
-  const std::string format = claimed_format(filename);
-  if (!f.io) {
-    if (format.empty())
-      fail(filename, "unknown image format (readable: NIfTI .nii/.nii.gz, NRRD .nrrd/.nhdr, "
-                     "MetaImage .mha/.mhd, MRC .mrc/.map, TIFF .tif, VTK .vtk)");
-    fail(filename, "not a valid " + format + " file (corrupt header or not an image)");
-  }
+  if (!f.raw) {
+    try {
+      QuietStderr quiet;
+      f.io = itk::ImageIOFactory::CreateImageIO(filename.c_str(), itk::IOFileModeEnum::ReadMode);
+    } catch (const std::exception&) {
+      f.io = nullptr;
+    }
+    const std::string format = claimed_format(filename);
+    if (!f.io) {
+      if (format.empty())
+        fail(filename, "unknown image format (readable: NIfTI .nii/.nii.gz, NRRD .nrrd/.nhdr, "
+                       "MetaImage .mha/.mhd, MRC .mrc/.map, TIFF .tif, VTK .vtk)");
+      fail(filename, "not a valid " + format + " file (corrupt header or not an image)");
+    }
 
-  try {
-    QuietStderr quiet;
-    f.io->SetFileName(filename);
-    f.io->ReadImageInformation();
-  } catch (const std::exception&) {
-    const std::string missing = missing_data_file(filename);
-    if (!missing.empty())
-      fail(filename, "its data file '" + missing + "' does not exist");
-    fail(filename,
-         "corrupt or unreadable " + (format.empty() ? std::string("image") : format) + " header");
-  }
+    try {
+      QuietStderr quiet;
+      f.io->SetFileName(filename);
+      f.io->ReadImageInformation();
+    } catch (const std::exception&) {
+      const std::string missing = missing_data_file(filename);
+      if (!missing.empty())
+        fail(filename, "its data file '" + missing + "' does not exist");
+      if (!f.bad_spacing.empty())
+        fail(filename, "corrupt header: " + f.bad_spacing);
+      fail(filename,
+           "corrupt or unreadable " + (format.empty() ? std::string("image") : format) + " header");
+    }
 
-  const unsigned int n_dims = f.io->GetNumberOfDimensions();
-  if (n_dims == 0)
-    fail(filename, "image has no axes");
-  for (unsigned int d = 0; d < n_dims; ++d) {
-    f.size.push_back(f.io->GetDimensions(d));
-    f.spacing.push_back(f.io->GetSpacing(d));
-    f.origin.push_back(f.io->GetOrigin(d));
-    f.direction.push_back(f.io->GetDirection(d));
-    f.direction.back().resize(n_dims, 0.0);
+    const unsigned int n_dims = f.io->GetNumberOfDimensions();
+    if (n_dims == 0)
+      fail(filename, "image has no axes");
+    for (unsigned int d = 0; d < n_dims; ++d) {
+      f.size.push_back(f.io->GetDimensions(d));
+      f.spacing.push_back(f.io->GetSpacing(d));
+      f.origin.push_back(f.io->GetOrigin(d));
+      f.direction.push_back(f.io->GetDirection(d));
+      f.direction.back().resize(n_dims, 0.0);
+    }
+    f.component = f.io->GetComponentType();
+    f.component_size = component_size(f.component);
+    if (f.component_size == 0)
+      fail(filename, "unsupported pixel component type '" +
+                         itk::ImageIOBase::GetComponentTypeAsString(f.component) + "'");
+    f.pixel = f.io->GetPixelType();
+    f.n_components = std::max(1u, f.io->GetNumberOfComponents());
   }
-  f.component = f.io->GetComponentType();
-  f.component_size = component_size(f.component);
-  if (f.component_size == 0)
-    fail(filename, "unsupported pixel component type '" +
-                       itk::ImageIOBase::GetComponentTypeAsString(f.component) + "'");
-  f.pixel = f.io->GetPixelType();
-  f.n_components = std::max(1u, f.io->GetNumberOfComponents());
 
   // Sizes are checked with overflow in mind: a corrupt header can claim anything.
   std::size_t n = 1;
@@ -467,130 +534,6 @@ T load_endian(const unsigned char* p, bool big) {
   return value;
 }
 
-// Bytes a (possibly gzip-compressed) file yields; -1 if the compressed stream is cut short or
-// corrupt (read to its end, so a lost checksum counts too).
-long long stream_length(const fs::path& path) {
-  gzFile gz = gzopen(path.c_str(), "rb");
-  if (!gz)
-    return 0;
-  if (gzdirect(gz)) {
-    gzclose(gz);
-    return static_cast<long long>(file_size_or_zero(path));
-  }
-  std::vector<char> scratch(std::size_t(1) << 20);
-  long long total = 0;
-  for (;;) {
-    const int n = gzread(gz, scratch.data(), static_cast<unsigned>(scratch.size()));
-    if (n < 0) {
-      gzclose(gz);
-      return -1;
-    }
-    if (n == 0)
-      break;
-    total += n;
-  }
-  // A cut stream ends in a plain end of file; zlib keeps the complaint (Z_BUF_ERROR) aside.
-  int code = Z_OK;
-  gzerror(gz, &code);
-  gzclose(gz);
-  return code == Z_OK ? total : -1;
-}
-
-// ITK 5.2's NIfTI reader hands back whatever part of the voxel data it finds; check the header's
-// promise (vox_offset + voxels * bitpix / 8) against what the data file holds.
-std::string check_nifti_complete(const ImageFile& f) {
-  gzFile gz = gzopen(f.filename.c_str(), "rb");
-  if (!gz)
-    return "";
-  unsigned char h[540] = {};
-  const int got = gzread(gz, h, sizeof(h));
-  gzclose(gz);
-  if (got < 348)
-    return truncated;
-  bool big = false;
-  int version = 0;
-  for (bool b : {false, true}) {
-    const auto size = load_endian<std::int32_t>(h, b);
-    if (size == 348 || size == 540) {
-      big = b;
-      version = size == 348 ? 1 : 2;
-    }
-  }
-  if (version == 0 || (version == 2 && got < 540))
-    return version == 0 ? "" : truncated;
-  std::uintmax_t voxels = 1;
-  double bits = 0, offset = 0;
-  const int n_dims = version == 1 ? load_endian<std::int16_t>(h + 40, big)
-                                  : static_cast<int>(load_endian<std::int64_t>(h + 16, big));
-  if (n_dims < 1 || n_dims > 7)
-    return "";
-  for (int d = 1; d <= n_dims; ++d) {
-    const long long extent = version == 1 ? load_endian<std::int16_t>(h + 40 + 2 * d, big)
-                                          : load_endian<std::int64_t>(h + 16 + 8 * d, big);
-    voxels *= static_cast<std::uintmax_t>(std::max(1LL, extent));
-  }
-  if (version == 1) {
-    bits = load_endian<std::int16_t>(h + 72, big);
-    offset = load_endian<float>(h + 108, big);
-  } else {
-    bits = load_endian<std::int16_t>(h + 14, big);
-    offset = static_cast<double>(load_endian<std::int64_t>(h + 168, big));
-  }
-  if (!(bits > 0) || !(offset >= 0) || voxels > max_voxels * 16)
-    return "";
-
-  // Voxels follow the header in .nii files, or sit in the .img beside a .hdr.
-  fs::path data = f.filename;
-  const std::string name = lower(f.filename);
-  for (const char* hdr : {".hdr", ".hdr.gz"})
-    if (ends_with(name, hdr)) {
-      const std::string stem = f.filename.substr(0, f.filename.size() - std::strlen(hdr));
-      data = fs::exists(stem + ".img") ? stem + ".img" : stem + ".img.gz";
-    }
-  const auto needed =
-      static_cast<std::uintmax_t>(offset) + voxels * static_cast<std::uintmax_t>(bits) / 8;
-  const long long length = stream_length(data);
-  if (length < 0)
-    return truncated + " (its compressed data is cut or damaged)";
-  if (static_cast<std::uintmax_t>(length) < needed)
-    return truncated + " (" + std::to_string(length) + " of " + std::to_string(needed) +
-           " bytes present)";
-
-  // The NIfTI library silently turns NaN and infinite floats into 0, which would make them
-  // background: look at the raw values first.
-  const int datatype = load_endian<std::int16_t>(h + (version == 1 ? 70 : 12), big);
-  if (datatype == 16 || datatype == 64) {
-    gzFile raw = gzopen(data.string().c_str(), "rb");
-    if (!raw)
-      return "";
-    gzbuffer(raw, 1 << 20);
-    if (gzseek(raw, static_cast<z_off_t>(offset), SEEK_SET) < 0) {
-      gzclose(raw);
-      return "";
-    }
-    const std::size_t width = datatype == 16 ? 4 : 8;
-    std::vector<unsigned char> chunk(width * 65536);
-    for (std::uintmax_t done = 0; done < voxels;) {
-      const std::size_t n =
-          static_cast<std::size_t>(std::min<std::uintmax_t>(65536, voxels - done));
-      if (gzread(raw, chunk.data(), static_cast<unsigned>(n * width)) != int(n * width))
-        break;
-      for (std::size_t i = 0; i < n; ++i) {
-        const double value = width == 4 ? double(load_endian<float>(chunk.data() + 4 * i, big))
-                                        : load_endian<double>(chunk.data() + 8 * i, big);
-        if (!std::isfinite(value)) {
-          gzclose(raw);
-          return "holds a non-finite value (" + to_string_exact(value) + ") at voxel number " +
-                 std::to_string(done + i) + ": not a label map or fraction image";
-        }
-      }
-      done += n;
-    }
-    gzclose(raw);
-  }
-  return "";
-}
-
 // Walks a TIFF's page directories and strips: a cut file loses pages and strips, which ITK 5.2
 // and libtiff only warn about (a stack would come back with fewer slices).
 std::string check_tiff_complete(const std::string& filename) {
@@ -692,8 +635,6 @@ std::string check_data_complete(const ImageFile& f) {
                         : truncated + " (" + std::to_string(have) + " of " + std::to_string(need) +
                               " bytes present)";
   };
-  if (reader == "NiftiImageIO")
-    return check_nifti_complete(f);
   if (reader == "TIFFImageIO")
     return check_tiff_complete(f.filename);
   if (reader == "MetaImageIO") {
@@ -729,38 +670,6 @@ std::string check_data_complete(const ImageFile& f) {
 }
 
 // The whole pixel buffer as the file stores it (component type and interleaving untouched).
-std::vector<unsigned char> read_pixels(ImageFile& f) {
-  const std::size_t bytes = f.n_voxels() * f.n_components * f.component_size;
-  std::vector<unsigned char> buffer;
-  try {
-    buffer.resize(bytes);
-  } catch (const std::bad_alloc&) {
-    fail(f.filename, "not enough memory for " + std::to_string(bytes >> 20) + " MiB of pixels");
-  }
-  if (read_compressed_metaimage(f, buffer))
-    return buffer;
-  const std::string problem = check_data_complete(f);
-  if (!problem.empty())
-    fail(f.filename, problem);
-
-  itk::ImageIORegion region(f.n_dims());
-  for (unsigned int d = 0; d < f.n_dims(); ++d) {
-    region.SetIndex(d, 0);
-    region.SetSize(d, f.size[d]);
-  }
-  try {
-    QuietStderr quiet;
-    f.io->SetIORegion(region);
-    f.io->Read(buffer.data());
-  } catch (const std::exception&) {
-    const std::string missing = missing_data_file(f.filename);
-    if (!missing.empty())
-      fail(f.filename, "its data file '" + missing + "' does not exist");
-    fail(f.filename, truncated);
-  }
-  return buffer;
-}
-
 // Calls fn(TypeTag<T>{}) with the C++ type of the file's pixel components.
 template <typename F>
 void with_component_type(const ImageFile& f, F&& fn) {
@@ -794,6 +703,73 @@ void with_component_type(const ImageFile& f, F&& fn) {
     fail(f.filename, "unsupported pixel component type '" +
                          itk::ImageIOBase::GetComponentTypeAsString(f.component) + "'");
   }
+}
+
+// NIfTI's scl_slope and scl_inter: the values are slope * stored + intercept, as doubles.
+template <typename T>
+std::vector<unsigned char> rescaled(const std::vector<unsigned char>& stored, std::size_t n,
+                                    double slope, double intercept) {
+  std::vector<unsigned char> out(n * sizeof(double));
+  for (std::size_t i = 0; i < n; ++i) {
+    T value;
+    std::memcpy(&value, stored.data() + i * sizeof(T), sizeof(T));
+    const double scaled = slope * static_cast<double>(value) + intercept;
+    std::memcpy(out.data() + i * sizeof(double), &scaled, sizeof(double));
+  }
+  return out;
+}
+
+std::vector<unsigned char> read_raw_pixels(ImageFile& f) {
+  std::vector<unsigned char> buffer = read_raw_voxels(*f.raw);
+  if (f.raw->slope == 1 && f.raw->intercept == 0)
+    return buffer;
+  const std::size_t n = f.n_voxels() * f.n_components;
+  std::vector<unsigned char> values;
+  with_component_type(f, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    values = rescaled<T>(buffer, n, f.raw->slope, f.raw->intercept);
+  });
+  f.component = itk::IOComponentEnum::DOUBLE;
+  f.component_size = sizeof(double);
+  return values;
+}
+
+std::vector<unsigned char> read_pixels(ImageFile& f) {
+  // The pixels as stored, then 4 bytes of label (or of fraction) per value.
+  const std::uint64_t values = std::uint64_t(f.n_voxels()) * f.n_components;
+  require_memory(values * (f.component_size + 4), "reading '" + f.filename + "'");
+  if (f.raw)
+    return read_raw_pixels(f);
+  // The header's promise is checked against the file before anything is allocated.
+  const std::string problem = check_data_complete(f);
+  if (!problem.empty())
+    fail(f.filename, problem);
+  const std::size_t bytes = f.n_voxels() * f.n_components * f.component_size;
+  std::vector<unsigned char> buffer;
+  try {
+    buffer.resize(bytes);
+  } catch (const std::bad_alloc&) {
+    fail(f.filename, "not enough memory for " + std::to_string(bytes >> 20) + " MiB of pixels");
+  }
+  if (read_compressed_metaimage(f, buffer))
+    return buffer;
+
+  itk::ImageIORegion region(f.n_dims());
+  for (unsigned int d = 0; d < f.n_dims(); ++d) {
+    region.SetIndex(d, 0);
+    region.SetSize(d, f.size[d]);
+  }
+  try {
+    QuietStderr quiet;
+    f.io->SetIORegion(region);
+    f.io->Read(buffer.data());
+  } catch (const std::exception&) {
+    const std::string missing = missing_data_file(f.filename);
+    if (!missing.empty())
+      fail(f.filename, "its data file '" + missing + "' does not exist");
+    fail(f.filename, truncated);
+  }
+  return buffer;
 }
 
 template <typename T>
@@ -873,14 +849,27 @@ void set_geometry(const ImageFile& f, const ReadOptions& options, LabelVolume<di
     for (int d = 0; d < dim; ++d)
       volume.spacing[d] = (*options.spacing)[d];
   } else {
+    if (!f.bad_spacing.empty())
+      fail(f.filename, f.bad_spacing + "; give a spacing override (--spacing)");
     for (int d = 0; d < dim; ++d)
       if (!(f.spacing[d] > 0) || !std::isfinite(f.spacing[d]))
         fail(f.filename, "invalid voxel spacing " + to_string_exact(f.spacing[d]) + " on axis " +
                              std::to_string(d) + "; give a spacing override");
   }
+  // Far beyond any image (a light year in nanometres is 1e25): corrupt, and squared lengths
+  // would overflow in the mesher.
+  for (int d = 0; d < dim; ++d) {
+    const double extent = volume.spacing[d] * double(volume.size[d]);
+    if (volume.spacing[d] < 1e-12 || extent > 1e12)
+      fail(f.filename, "voxel size " + to_string_exact(volume.spacing[d]) + " on axis " +
+                           std::to_string(d) +
+                           " is outside what labelmesh meshes (1e-12 to an "
+                           "image 1e12 wide)");
+  }
   for (int d = 0; d < dim; ++d)
-    if (!std::isfinite(volume.origin[d]))
-      fail(f.filename, "invalid origin");
+    if (!std::isfinite(volume.origin[d]) || std::abs(volume.origin[d]) > 1e12)
+      fail(f.filename,
+           "invalid origin " + to_string_exact(volume.origin[d]) + " on axis " + std::to_string(d));
   // Like ITK's reader, fall back to the identity for degenerate (or, after dropping an axis,
   // out-of-plane) directions rather than produce a flattened mesh.
   const double det = volume.direction.determinant();
@@ -980,6 +969,42 @@ void require_same_grid(const ImageFile& first, const ImageFile& other, bool chec
   }
 }
 
+// Fractions are volume fractions: each in [0, 1], summing to 1 at every voxel, within tolerance.
+template <int dim>
+void check_fraction_sums(const std::vector<std::vector<float>>& channels,
+                         const std::vector<std::string>& files, double tolerance,
+                         const LabelVolume<dim>& volume) {
+  const std::size_t n = volume.n_points();
+  const auto where = [&](std::size_t p) {
+    std::string s = "(";
+    for (int d = 0; d < dim; ++d) {
+      s += (d ? "," : "") + std::to_string(p % volume.size[d]);
+      p /= volume.size[d];
+    }
+    return s + ")";
+  };
+  const auto name = [&](std::size_t m) {
+    return files.size() == channels.size()
+               ? "'" + files[m] + "'"
+               : "channel " + std::to_string(m) + " of '" + files[0] + "'";
+  };
+  for (std::size_t p = 0; p < n; ++p) {
+    double sum = 0;
+    for (std::size_t m = 0; m < channels.size(); ++m) {
+      const double f = channels[m][p];
+      if (f < -tolerance || f > 1 + tolerance)
+        throw Error("fractions: " + name(m) + " holds " + to_string_exact(f) + " at voxel " +
+                    where(p) + ", outside [0, 1]: not a volume fraction");
+      sum += f;
+    }
+    if (std::abs(sum - 1) > tolerance)
+      throw Error("fractions: at voxel " + where(p) + " they sum to " + to_string_exact(sum) +
+                  ", not 1 (tolerance " + to_string_exact(tolerance) +
+                  ", --fraction-tolerance): give one fraction image per material, background "
+                  "included");
+  }
+}
+
 int image_dimension_impl(const std::string& filename) {
   const ImageFile f = open_image(filename);
   if (f.n_dims() == 1)
@@ -1074,6 +1099,8 @@ LabelVolume<dim> read_fractions_impl(const std::vector<std::string>& files,
     }
   }
 
+  check_fraction_sums(channels, files, options.fraction_sum_tolerance, volume);
+
   // Materials merged into one label pool their fractions, so labels stays their argmax.
   for (std::size_t m = 0; m < n_channels; ++m) {
     const auto it = options.merge.find(labels[m]);
@@ -1132,6 +1159,23 @@ auto guarded(const std::string& what, F&& f) -> decltype(f()) {
 }
 
 } // namespace
+
+std::vector<std::string> image_file_set(const std::string& filename) {
+  std::vector<std::string> files{filename};
+  const std::string name = lower(filename);
+  for (const char* suffix : {".hdr", ".hdr.gz", ".img", ".img.gz"})
+    if (ends_with(name, suffix)) {
+      const std::string stem = filename.substr(0, filename.size() - std::strlen(suffix));
+      for (const char* e : {".hdr", ".hdr.gz", ".img", ".img.gz"})
+        if (stem + e != filename)
+          files.push_back(stem + e);
+      return files;
+    }
+  const std::string data = named_data_file(filename);
+  if (!data.empty())
+    files.push_back(data);
+  return files;
+}
 
 int image_dimension(const std::string& filename) {
   return guarded("'" + filename + "'", [&] { return image_dimension_impl(filename); });

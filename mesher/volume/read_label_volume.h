@@ -30,7 +30,16 @@ struct ReadOptions {
   // Applied once after reading: label a becomes merge[a] (not chained: {1->2, 2->3} maps 1 to 2).
   // For fractions, channels that end up with the same label are summed before the argmax.
   std::map<Label, Label> merge;
+
+  // Fractions must lie in [-t, 1 + t] and sum to 1 within t at every voxel: anything else is not
+  // a soft segmentation (an intensity image, a partial set of probability maps).
+  double fraction_sum_tolerance = 0.01;
 };
+
+// The files an image consists of: filename, and the data file a header names (MetaImage .mhd,
+// detached NRRD .nhdr, the .img of an Analyze / NIfTI pair), whether or not they exist. Outputs
+// must not overwrite any of them.
+std::vector<std::string> image_file_set(const std::string& filename);
 
 // 2 for a 2D image or a 3D image with exactly one slice, else 3 (trailing axes of size one, as in
 // a NIfTI with a single time point, do not count). Reads only the header.

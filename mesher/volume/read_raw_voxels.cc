@@ -81,11 +81,11 @@ std::vector<unsigned char> read_gzip(const RawImageHeader& h, std::uint64_t file
   std::vector<unsigned char> bytes;
   constexpr std::size_t chunk = std::size_t(1) << 26;
   std::uint64_t skipped = 0;
-  std::vector<unsigned char> scratch(std::min<std::uint64_t>(chunk, std::max<std::uint64_t>(
-                                                                        1, h.data_offset)));
+  std::vector<unsigned char> scratch(
+      std::min<std::uint64_t>(chunk, std::max<std::uint64_t>(1, h.data_offset)));
   while (skipped < h.data_offset) {
-    const auto n = static_cast<unsigned>(std::min<std::uint64_t>(scratch.size(),
-                                                                 h.data_offset - skipped));
+    const auto n =
+        static_cast<unsigned>(std::min<std::uint64_t>(scratch.size(), h.data_offset - skipped));
     const int got = gzread(gz, scratch.data(), n);
     if (got <= 0) {
       gzclose(gz);
@@ -113,7 +113,17 @@ std::vector<unsigned char> read_gzip(const RawImageHeader& h, std::uint64_t file
       done += static_cast<std::size_t>(got);
     }
   }
+  // The rest of the stream is read too (into scratch, not kept): a lost or wrong checksum, or a
+  // cut trailer, means the file is damaged even where the voxels came out whole.
+  std::vector<unsigned char> rest(std::size_t(1) << 20);
+  int got = 0;
+  while ((got = gzread(gz, rest.data(), static_cast<unsigned>(rest.size()))) > 0) {
+  }
+  int code = Z_OK;
+  gzerror(gz, &code);
   gzclose(gz);
+  if (got < 0 || code != Z_OK)
+    fail(h, "its compressed stream is cut or damaged after the voxels");
   return bytes;
 }
 

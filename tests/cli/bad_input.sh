@@ -268,6 +268,105 @@ done
 new_case
 expect_error -v "unknown command" "frobnicate" -- frobnicate "$BRODMANN"
 
+# Outputs that would destroy an input or another output (issue 19): refused before anything is
+# read or written, and the input's bytes stay as they were.
+protect_case() {
+  local name=$1 victim=$2
+  shift 2
+  local sum
+  sum=$(md5sum <"$victim")
+  expect_error "$name" "$@"
+  if [[ $(md5sum <"$victim") != "$sum" ]]; then
+    fail "$name: input unchanged" "the bytes of $victim changed"
+  fi
+}
+new_case
+cp "$IN/blobs.nii" "$O/img.vtu"
+protect_case "-o naming the input" "$O/img.vtu" "input file" -- mesh "$O/img.vtu" -o "$O/img.vtu"
+new_case
+cp "$IN/blobs.nii" "$O/in.nii"
+ln "$O/in.nii" "$O/hard.vtu"
+protect_case "-o a hard link to the input" "$O/in.nii" "input file" -- \
+  mesh "$O/in.nii" -o "$O/hard.vtu"
+new_case
+cp "$IN/blobs.nii" "$O/in.nii"
+protect_case "--report naming the input" "$O/in.nii" "input file" -- \
+  mesh "$O/in.nii" -o "$O/x.vtu" --report "$O/in.nii"
+new_case
+expect_error "--report naming the mesh output" "same file" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --report "$O/x.vtu"
+new_case
+expect_error "--interfaces files hitting the report" "interface" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --report "$O/p_1_2.stl" --interfaces "$O/p.stl"
+new_case
+cp "$IN/blobs.nii" "$O/p_1_2.stl"
+protect_case "--interfaces files hitting the input" "$O/p_1_2.stl" "interface" -- \
+  mesh "$O/p_1_2.stl" -o "$O/x.vtu" --interfaces "$O/p.stl"
+new_case
+printf 'subsection Mesh\n  set Size = 4\nend\n' >"$O/run.prm"
+protect_case "--report naming the parameter file" "$O/run.prm" "input file" -- \
+  mesh "$IN/blobs.nii" -o "$O/run.prm.vtu" --report "$O/run.prm" --parameters "$O/run.prm"
+
+# Parameter files deal.II cannot be handed as they are.
+new_case
+printf 'INCLUDE %s\n' "$IN/self.prm" >"$IN/self.prm"
+expect_error "--parameters: a file that includes itself" "includes itself" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --parameters "$IN/self.prm"
+new_case
+head -c 300 /dev/urandom >"$IN/binary.prm"
+printf 'set Size = 2\n\x00\x01\xff' >>"$IN/binary.prm"
+expect_error "--parameters: binary garbage" "not a text file" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --parameters "$IN/binary.prm"
+new_case
+expect_error "--parameters: a directory" "directory" -- \
+  mesh "$IN/blobs.nii" -o "$O/x.vtu" --parameters "$IN"
+
+# No empty mesh with exit 0: a label smaller than the leaf size vanishes, and it is named.
+new_case
+lmpy - "$IN" <<'PYEOF'
+import sys
+from lmtest import *
+# One voxel of label 7 in a 32^3 box: at 16-voxel leaves it has no cell.
+write_uint8(sys.argv[1] + '/speck.nii', (32, 32, 32),
+            [7 if (x, y, z) == (5, 5, 5) else 0 for z in range(32) for y in range(32) for x in range(32)])
+PYEOF
+expect_error -v "an empty mesh names the vanished label" "empty.*7 \(1 voxel\)" -- \
+  mesh "$IN/speck.nii" -o "$O/x.vtu" --size 16
+
+# A time limit stops a run cleanly: one line, status 124, nothing left behind.
+new_case
+run_lm "$O" mesh "$BRODMANN" -o "$O/x.vtu" --size 2 --quiet --time-limit 0.5 --report "$O/r.json"
+if [[ $RC -eq 124 && $(wc -l <"$ERR") -eq 1 ]] && grep -q 'time limit' "$ERR" &&
+  [[ -z $(listing "$O") ]]; then
+  pass "--time-limit stops cleanly"
+else
+  fail "--time-limit stops cleanly" "exit $RC, files: $(listing "$O" | tr '\n' ' '), stderr: [$(last_stderr)]"
+fi
+
+# SIGTERM while writing: the temporaries go with the process.
+new_case
+(cd "$O" && exec "$LABELMESH" mesh "$BRODMANN" -o "$O/x.vtu" --size 2 --report "$O/r.json") \
+  >/dev/null 2>"$TMP/sigterm.err" &
+pid=$!
+for _ in $(seq 1 200); do
+  if grep -q 'labelmesh: write' "$TMP/sigterm.err" 2>/dev/null || ! kill -0 $pid 2>/dev/null; then
+    break
+  fi
+  sleep 0.05
+done
+kill -TERM $pid 2>/dev/null || true
+RC=0
+wait $pid || RC=$?
+if find "$O" -name '*.tmp*' | grep -q .; then
+  fail "SIGTERM leaves no temporary file" "$(find "$O" -name '*.tmp*' | tr '\n' ' ')"
+elif [[ $RC -eq 0 ]]; then
+  pass "SIGTERM leaves no temporary file (the run finished first)"
+elif [[ -n $(listing "$O") ]]; then
+  fail "SIGTERM leaves no output" "exit $RC, files: $(listing "$O" | tr '\n' ' ')"
+else
+  pass "SIGTERM leaves no temporary file and no output (exit $RC)"
+fi
+
 # A successful run leaves its outputs and nothing else.
 new_case
 run_lm "$O" mesh "$BRODMANN" -o "$O/ok.vtu" --size 4 --quiet --report "$O/ok.json" \

@@ -540,14 +540,13 @@ TEST(Read2D, OneSlice3DImage) {
 // Fractions.
 
 // Three materials 10, 20, 30 whose fractions peak at different places, with exact ties on the
-// plane i == 3 between the first two.
+// plane i == 3 between the first two; normalised to sum to 1, as volume fractions do.
 float fraction(int m, const std::array<std::ptrdiff_t, 3>& i) {
   const double x = static_cast<double>(i[0]);
-  if (m == 0)
-    return i[0] == 3 ? 0.5f : static_cast<float>(std::max(0.0, 1.0 - x / 6.0));
-  if (m == 1)
-    return i[0] == 3 ? 0.5f : static_cast<float>(x / 6.0 * (i[2] < 2 ? 1.0 : 0.4));
-  return i[2] >= 2 ? 0.45f : 0.1f;
+  const double raw[3] = {i[0] == 3 ? 0.5 : std::max(0.0, 1.0 - x / 6.0),
+                         i[0] == 3 ? 0.5 : x / 6.0 * (i[2] < 2 ? 1.0 : 0.4),
+                         i[2] >= 2 ? 0.45 : 0.1};
+  return static_cast<float>(raw[m] / (raw[0] + raw[1] + raw[2]));
 }
 
 std::vector<Label> fraction_argmax(const std::vector<Label>& labels) {
@@ -572,7 +571,7 @@ TEST(ReadFractions, SeveralFiles) {
   EXPECT_NEAR(v.spacing[2], 1.25, 1e-6);
   EXPECT_EQ(v.fraction_labels, labels);
   ASSERT_EQ(v.fractions.size(), 3u);
-  EXPECT_EQ(v.fractions[2][0], 0.1f);
+  EXPECT_EQ(v.fractions[2][0], fraction(2, {0, 0, 0}));
   EXPECT_EQ(v.labels, fraction_argmax(labels));
   // The tie plane i == 3 goes to the first material, where 30 does not beat 0.5.
   EXPECT_EQ(v({3, 0, 0}), 10);
@@ -643,13 +642,47 @@ TEST(ReadFractions, TwoDimensional) {
   std::vector<std::string> files;
   for (int m = 0; m < 2; ++m) {
     files.push_back(temp("frac2d_" + std::to_string(m) + ".mha"));
-    write_labels<std::uint8_t, 2>(files.back(), grid2, [m](auto& i) {
-      return std::uint8_t(m == 0 ? 10 * i[0] : 25); // material 1 wins for i < 3, ties at 2.5: none
+    write_labels<float, 2>(files.back(), grid2, [m](auto& i) {
+      // material 1 wins for i < 3, ties at 2.5: none
+      return m == 0 ? 0.2f * float(i[0]) : 1.0f - 0.2f * float(i[0]);
     });
   }
   const auto v = read_fraction_volume<2>(files, {7, 8});
   EXPECT_EQ(v.size, grid2.size);
   EXPECT_EQ(v.labels, expected_labels<2>(grid2, [](auto& i) { return i[0] < 3 ? 8 : 7; }));
+}
+
+// Volume fractions lie in [0, 1] and sum to 1 at every voxel, within the tolerance.
+TEST(ReadFractions, SumsAndRangeAreChecked) {
+  write_labels<float, 3>(temp("f05.mha"), grid3, [](auto&) { return 0.5f; });
+  write_labels<float, 3>(temp("f03.mha"), grid3, [](auto& i) { return i[1] == 2 ? 0.3f : 0.5f; });
+  write_labels<float, 3>(temp("fneg.mha"), grid3, [](auto& i) { return i[0] == 4 ? -0.2f : 0.5f; });
+  write_labels<float, 3>(temp("f15.mha"), grid3, [](auto& i) { return i[0] == 4 ? 1.5f : 0.5f; });
+  EXPECT_NO_THROW(read_fraction_volume<3>({temp("f05.mha"), temp("f05.mha")}, {1, 2}));
+  expect_error(
+      [] {
+        read_fraction_volume<3>({temp("f05.mha"), temp("f03.mha")}, {1, 2});
+      },
+      "at voxel (0,2,0) they sum to 0.8");
+  expect_error(
+      [] {
+        read_fraction_volume<3>({temp("f05.mha"), temp("fneg.mha")}, {1, 2});
+      },
+      "outside [0, 1]");
+  expect_error(
+      [] {
+        read_fraction_volume<3>({temp("f05.mha"), temp("f15.mha")}, {1, 2});
+      },
+      "outside [0, 1]");
+  // Three channels that sum to 1.5: only a soft segmentation with a part missing does that.
+  expect_error(
+      [] {
+        read_fraction_volume<3>({temp("f05.mha"), temp("f05.mha"), temp("f05.mha")}, {1, 2, 3});
+      },
+      "sum to 1.5");
+  ReadOptions loose;
+  loose.fraction_sum_tolerance = 0.25;
+  EXPECT_NO_THROW(read_fraction_volume<3>({temp("f05.mha"), temp("f03.mha")}, {1, 2}, loose));
 }
 
 TEST(ReadFractions, BadInput) {

@@ -1,6 +1,7 @@
 // The mesh and surface writers: every format is parsed back by a small reader below and must give
 // the same vertices, cells, material ids and boundary facets; failures must leave no file behind.
 #include "mesher/output/atomic_file.h"
+#include "mesher/output/removal_on_signal.h"
 #include "mesher/output/surface_writer.h"
 #include "mesher/output/write_mesh.h"
 
@@ -9,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -703,6 +705,55 @@ TEST(OutputTest, AtomicFileWithoutCommitLeavesNothing) {
   }
   EXPECT_EQ(read_file(dir.file("a.txt")), "new");
   EXPECT_EQ(dir.entries(), std::vector<std::string>{"a.txt"});
+}
+
+// A child process is interrupted while it writes: the temporary and the registered output of the
+// unfinished run are removed, and the child ends by the signal (what a shell or scheduler sees).
+TEST(OutputTest, SignalsRemoveTemporariesAndUnfinishedOutputs) {
+  for (const int signal : {SIGINT, SIGTERM}) {
+    TempDir dir;
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      {
+        AtomicFile done(dir.file("mesh.vtu"));
+        done.stream() << "complete";
+        done.commit();
+      }
+      remove_on_signal(dir.file("mesh.vtu")); // the run is not complete yet
+      AtomicFile file(dir.file("report.json"));
+      file.stream() << std::string(1 << 21, 'x'); // past the buffer: bytes on disk
+      file.stream().flush();
+      std::raise(signal);
+      _exit(0); // not reached
+    }
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    EXPECT_TRUE(WIFSIGNALED(status)) << status;
+    if (WIFSIGNALED(status))
+      EXPECT_EQ(WTERMSIG(status), signal);
+    EXPECT_TRUE(dir.entries().empty()) << dir.entries().size() << " files left, first "
+                                       << (dir.entries().empty() ? "" : dir.entries()[0]);
+  }
+}
+
+// Committed and forgotten files stay.
+TEST(OutputTest, ForgottenFilesSurviveSignals) {
+  TempDir dir;
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    AtomicFile file(dir.file("kept.txt"));
+    file.stream() << "kept";
+    file.commit();
+    forget_file(remove_on_signal(dir.file("kept.txt")));
+    std::raise(SIGTERM);
+    _exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(dir.entries(), std::vector<std::string>{"kept.txt"});
 }
 
 TEST(OutputTest, SurfaceRoundTripsThroughEveryFormat) {
