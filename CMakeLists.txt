@@ -19,7 +19,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta
-  ITKIOTIFF ITKIOVTK ITKIOMRC ITKImageIntensity)
+  ITKIOTIFF ITKIOVTK ITKIOMRC ITKIOGIPL ITKIOMINC ITKImageIntensity)
 find_package(deal.II 9.4 REQUIRED HINTS ${DEAL_II_DIR} /usr/share/cmake/deal.II)
 find_package(GTest REQUIRED)
 

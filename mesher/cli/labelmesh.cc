@@ -41,7 +41,7 @@ const char* usage = R"(usage: labelmesh mesh IMAGE -o MESH [options]
 Meshes every material of a segmented image at once (octree dual contouring for multiple
 materials) into one conforming mesh whose cell material ids are the image's label values.
 
-  IMAGE                 label map: NIfTI, NRRD, MetaImage, MRC, TIFF, VTK (read with ITK)
+  IMAGE                 label map: NIfTI, NRRD, MetaImage, MRC, TIFF, VTK, GIPL, MINC, MGH/MGZ
   -o, --output MESH     .vtu (VTK), .msh (Gmsh 4.1), .mesh (Medit), .inp (Abaqus)
   --elements TYPE       tet (3D) or tri (2D); default: by the image's dimension; hex (3D) or
                         quad (2D): one hexahedron per grid point, pillowed and optimized

@@ -1,12 +1,16 @@
 #include "mesher/volume/read_label_volume.h"
+#include "mesher/volume/read_mgh_header.h"
+#include "mesher/volume/read_raw_voxels.h"
 
 // ITK's headers pull in its bundled Eigen 3.3, which shares Eigen's include guards and namespace.
 // Including all of the system Eigen first makes ITK's copy a no-op, so one Eigen is used here as
 // everywhere else in labelmesh.
 #include <Eigen/Dense>
 
+#include <itkGiplImageIOFactory.h>
 #include <itkImageIOBase.h>
 #include <itkImageIOFactory.h>
+#include <itkMINCImageIOFactory.h>
 #include <itkMRCImageIOFactory.h>
 #include <itkMetaImageIOFactory.h>
 #include <itkNiftiImageIOFactory.h>
@@ -52,6 +56,8 @@ void register_image_io() {
     itk::TIFFImageIOFactory::RegisterOneFactory();
     itk::VTKImageIOFactory::RegisterOneFactory();
     itk::MRCImageIOFactory::RegisterOneFactory();
+    itk::GiplImageIOFactory::RegisterOneFactory();
+    itk::MINCImageIOFactory::RegisterOneFactory();
   });
 }
 
@@ -90,6 +96,14 @@ std::string claimed_format(const std::string& filename) {
       return "TIFF";
   if (ends_with(name, ".vtk"))
     return "VTK";
+  for (const char* e : {".mgh", ".mgz", ".mgh.gz"})
+    if (ends_with(name, e))
+      return "MGH";
+  for (const char* e : {".gipl", ".gipl.gz"})
+    if (ends_with(name, e))
+      return "GIPL";
+  if (ends_with(name, ".mnc"))
+    return "MINC";
   return "";
 }
 
@@ -156,6 +170,7 @@ struct ImageFile {
   itk::IOPixelEnum pixel = itk::IOPixelEnum::UNKNOWNPIXELTYPE;
   std::size_t component_size = 0; // bytes
   unsigned int n_components = 1;
+  std::optional<RawImageHeader> raw; // set for the formats read without ITK (then io is null)
 
   unsigned int n_dims() const { return static_cast<unsigned int>(size.size()); }
 
@@ -241,6 +256,31 @@ std::string missing_data_file(const std::string& filename) {
   return "";
 }
 
+// The formats labelmesh reads itself: their validated header as an ImageFile.
+ImageFile raw_image_file(const std::string& filename, const RawImageHeader& h) {
+  using C = itk::IOComponentEnum;
+  static const std::map<VoxelType, C> components = {
+      {VoxelType::uint8, C::UCHAR},      {VoxelType::int8, C::CHAR},
+      {VoxelType::uint16, C::USHORT},    {VoxelType::int16, C::SHORT},
+      {VoxelType::uint32, C::UINT},      {VoxelType::int32, C::INT},
+      {VoxelType::uint64, C::ULONGLONG}, {VoxelType::int64, C::LONGLONG},
+      {VoxelType::float32, C::FLOAT},    {VoxelType::float64, C::DOUBLE}};
+  if (h.slope != 1 || h.intercept != 0)
+    fail(filename, "scaled " + h.format + " voxel values are not supported");
+  ImageFile f;
+  f.filename = filename;
+  f.size = h.size;
+  f.spacing = h.spacing;
+  f.origin = h.origin;
+  f.direction = h.direction;
+  f.component = components.at(h.type);
+  f.component_size = voxel_type_size(h.type);
+  f.n_components = h.n_components;
+  f.pixel = h.n_components > 1 ? itk::IOPixelEnum::VECTOR : itk::IOPixelEnum::SCALAR;
+  f.raw = h;
+  return f;
+}
+
 ImageFile open_image(const std::string& filename) {
   register_image_io();
 
@@ -259,6 +299,9 @@ ImageFile open_image(const std::string& filename) {
          "VTK XML images (.vti) are not supported by ITK 5.2; convert it to .vtk, .nii.gz, "
          ".nrrd or .mha");
 
+  if (claimed_format(filename) == "MGH")
+    return raw_image_file(filename, read_mgh_header(filename));
+
   ImageFile f;
   f.filename = filename;
   try {
@@ -271,7 +314,8 @@ ImageFile open_image(const std::string& filename) {
   if (!f.io) {
     if (format.empty())
       fail(filename, "unknown image format (readable: NIfTI .nii/.nii.gz, NRRD .nrrd/.nhdr, "
-                     "MetaImage .mha/.mhd, MRC .mrc/.map, TIFF .tif, VTK .vtk)");
+                     "MetaImage .mha/.mhd, MRC .mrc/.map, TIFF .tif, VTK .vtk, MGH .mgh/.mgz, "
+                     "GIPL .gipl, MINC .mnc)");
     fail(filename, "not a valid " + format + " file (corrupt header or not an image)");
   }
 
@@ -730,6 +774,8 @@ std::string check_data_complete(const ImageFile& f) {
 
 // The whole pixel buffer as the file stores it (component type and interleaving untouched).
 std::vector<unsigned char> read_pixels(ImageFile& f) {
+  if (f.raw)
+    return read_raw_voxels(*f.raw);
   const std::size_t bytes = f.n_voxels() * f.n_components * f.component_size;
   std::vector<unsigned char> buffer;
   try {

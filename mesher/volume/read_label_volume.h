@@ -1,7 +1,9 @@
 // Reading segmented images (hard label maps and soft per-material fractions) through ITK.
 //
 // Formats: NIfTI (.nii, .nii.gz, .hdr/.img), NRRD (.nrrd, .nhdr, .seg.nrrd), MetaImage (.mha,
-// .mhd), MRC/CCP4 (.mrc, .map), TIFF (.tif, .tiff; multi-page stacks are 3D) and legacy VTK (.vtk).
+// .mhd), MRC/CCP4 (.mrc, .map), TIFF (.tif, .tiff; multi-page stacks are 3D), legacy VTK (.vtk),
+// GIPL (.gipl, .gipl.gz), MINC (.mnc) and FreeSurfer MGH (.mgh, .mgz; read by labelmesh itself,
+// see read_mgh_header.h).
 // VTK XML (.vti) is not read by ITK 5.2 and is rejected with a clear message.
 //
 // Geometry is ITK's: origin, spacing and direction are copied from the file, so meshes of NIfTI

@@ -196,6 +196,48 @@ else
   fail "--interfaces writes P_A_B.stl files" "$out"
 fi
 
+# A FreeSurfer .mgz (read by labelmesh itself): int32 labels 2, 3, 17 in the conformed (LIA)
+# orientation with c_ras (10, -20, 5). The label-3 ball is centred at voxel (12, 11, 13), which
+# the vox2ras puts at RAS (10, -19, 6), LPS (-10, 19, 6): the mesh must be centred there.
+lmpy - "$W/aseg.mgz" <<'EOF'
+import gzip, struct, sys
+n = 24
+hdr = struct.pack('>7ih', 1, n, n, n, 1, 1, 0, 1)  # version, dims, MRI_INT, dof, goodRASflag
+hdr += struct.pack('>15f', 1, 1, 1, -1, 0, 0, 0, 0, -1, 0, 1, 0, 10, -20, 5)  # sizes, Mdc, c_ras
+hdr += bytes(284 - len(hdr))
+vals = []
+for k in range(n):
+    for j in range(n):
+        for i in range(n):
+            r2 = (i - 12) ** 2 + (j - 11) ** 2 + (k - 13) ** 2
+            h2 = (i - 15) ** 2 + (j - 12) ** 2 + (k - 12) ** 2
+            vals.append(17 if h2 < 9 else 2 if r2 < 36 else 3 if r2 < 81 else 0)
+with gzip.open(sys.argv[1], 'wb') as f:
+    f.write(hdr + struct.pack('>%di' % len(vals), *vals))
+EOF
+run_lm "$W" mesh aseg.mgz -o aseg.vtu --quiet
+if [[ $RC -ne 0 ]]; then
+  fail "mesh a FreeSurfer .mgz" "exit $RC: $(last_stderr)"
+elif out=$(lmpy - "$W/aseg.vtu" 2>&1 <<'EOF'
+import sys
+from lmtest import *
+n_points, n_cells, a = parse_vtu(sys.argv[1])
+if set(a['MaterialID']) != {2, 3, 17}:
+    fail('MaterialID values %s, want [2, 3, 17]' % sorted(set(a['MaterialID'])))
+p = a['Points']
+for axis, want in enumerate((-10, 19, 6)):
+    c = p[axis::3]
+    mid = (min(c) + max(c)) / 2
+    if abs(mid - want) > 0.6:
+        fail('mesh centred at %.2f on axis %d, want %g (LPS of the vox2ras)' % (mid, axis, want))
+print('%d tetrahedra' % n_cells)
+EOF
+); then
+  pass "mesh a FreeSurfer .mgz: $out, labels 2 3 17, centred where its vox2ras puts it (LPS)"
+else
+  fail "mesh a FreeSurfer .mgz" "$out"
+fi
+
 # --report R.json also writes R.svg.
 for ext in vtu msh mesh inp; do
   svg=$W/r_$ext.svg
