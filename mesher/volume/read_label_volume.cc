@@ -2,6 +2,7 @@
 
 #include "mesher/report/memory_budget.h"
 #include "mesher/volume/read_header_checks.h"
+#include "mesher/volume/read_mgh_header.h"
 #include "mesher/volume/read_nifti_header.h"
 #include "mesher/volume/read_raw_voxels.h"
 
@@ -10,8 +11,10 @@
 // everywhere else in labelmesh.
 #include <Eigen/Dense>
 
+#include <itkGiplImageIOFactory.h>
 #include <itkImageIOBase.h>
 #include <itkImageIOFactory.h>
+#include <itkMINCImageIOFactory.h>
 #include <itkMRCImageIOFactory.h>
 #include <itkMetaImageIOFactory.h>
 #include <itkNiftiImageIOFactory.h>
@@ -57,6 +60,8 @@ void register_image_io() {
     itk::TIFFImageIOFactory::RegisterOneFactory();
     itk::VTKImageIOFactory::RegisterOneFactory();
     itk::MRCImageIOFactory::RegisterOneFactory();
+    itk::GiplImageIOFactory::RegisterOneFactory();
+    itk::MINCImageIOFactory::RegisterOneFactory();
   });
 }
 
@@ -95,6 +100,14 @@ std::string claimed_format(const std::string& filename) {
       return "TIFF";
   if (ends_with(name, ".vtk"))
     return "VTK";
+  for (const char* e : {".mgh", ".mgz", ".mgh.gz"})
+    if (ends_with(name, e))
+      return "MGH";
+  for (const char* e : {".gipl", ".gipl.gz"})
+    if (ends_with(name, e))
+      return "GIPL";
+  if (ends_with(name, ".mnc"))
+    return "MINC";
   return "";
 }
 
@@ -319,7 +332,9 @@ ImageFile open_image(const std::string& filename) {
          ".nrrd or .mha");
 
   ImageFile f;
-  if (is_nifti_file_name(filename))
+  if (claimed_format(filename) == "MGH")
+    f = open_raw_image(filename, read_mgh_header(filename));
+  else if (is_nifti_file_name(filename))
     f = open_raw_image(filename, read_nifti_header(filename));
   else
     f.bad_spacing = check_header_before_itk(filename);
@@ -335,7 +350,8 @@ ImageFile open_image(const std::string& filename) {
     if (!f.io) {
       if (format.empty())
         fail(filename, "unknown image format (readable: NIfTI .nii/.nii.gz, NRRD .nrrd/.nhdr, "
-                       "MetaImage .mha/.mhd, MRC .mrc/.map, TIFF .tif, VTK .vtk)");
+                       "MetaImage .mha/.mhd, MRC .mrc/.map, TIFF .tif, VTK .vtk, MGH .mgh/.mgz, "
+                       "GIPL .gipl, MINC .mnc)");
       fail(filename, "not a valid " + format + " file (corrupt header or not an image)");
     }
 
