@@ -39,6 +39,9 @@ foreach(script ${CLI_TESTS})
   set_tests_properties(cli.${name} PROPERTIES TIMEOUT 900)
 endforeach()
 
+# Corrupt and hostile inputs, output collisions (tests/fuzz/README.md).
+add_subdirectory(fuzz)
+
 # Hex and quad meshes on p4est (parallel::distributed::Triangulation) across 2 MPI ranks: the
 # HexP4est tests of dealii_tests are collective.
 if(TARGET dealii_tests)
