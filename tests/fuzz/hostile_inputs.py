@@ -13,6 +13,9 @@ expected:
   MAY_SUCCEED   the mutation may leave the file valid: a clean error or a non-empty mesh
   MUST_SUCCEED  the unmutated base of a format: if it does not mesh, the format's other cases
                 test nothing
+A corrupt image must fail with an error that names one of its files ("cannot read 'img.mha':
+..."), not, say, "nothing to mesh" after a reader filled the missing voxels with zeros; cases
+whose content is valid but empty (all background) are exempt.
 str file contents get "@IN@" replaced by the input directory (deal.II resolves "include" lines
 relative to the working directory, so the .prm cases name absolute paths).
 
@@ -44,13 +47,14 @@ N = 12  # edge of the base images: big enough for a mesh, small enough to mesh i
 
 
 class Case:
-    def __init__(self, name, family, files, args, expect, output='{out}/m.vtu'):
+    def __init__(self, name, family, files, args, expect, output='{out}/m.vtu', names=()):
         self.name = name
         self.family = family
         self.files = files
         self.args = args
         self.expect = expect
         self.output = output  # the mesh a successful run must leave (None: no check)
+        self.names = names    # a MUST_FAIL error line must quote one of these file names
 
     def write(self, in_dir):
         """Writes the input files into in_dir (which must exist)."""
@@ -253,7 +257,8 @@ def nifti_cases(rng, add):
     def content(name, expect, **kw):
         add('nifti_' + name, {'img.nii': nifti1(**kw)}, expect)
 
-    content('all_background', MUST_FAIL, data=bytes(N ** 3))
+    add('nifti_all_background', {'img.nii': nifti1(data=bytes(N ** 3))}, MUST_FAIL,
+        names=False)
     one = bytearray(N ** 3)
     one[N ** 3 // 2 + N * N // 2] = 1
     content('one_voxel_label', MAY_SUCCEED, data=bytes(one))
@@ -294,7 +299,8 @@ def nifti_gz_cases(rng, add):
     add('niftigz_two_members', {'img.nii.gz': gz(base[:352]) + gz(base[352:])}, MAY_SUCCEED)
     # 16 MB of background from 16 KB: fails (nothing to mesh) without much memory.
     add('niftigz_bomb_background', {'img.nii.gz': gz(nifti1(dims=(256,) * 3,
-                                                            data=bytes(256 ** 3)))}, MUST_FAIL)
+                                                            data=bytes(256 ** 3)))}, MUST_FAIL,
+        names=False)
     add('niftigz_claims_1200cubed_int32',
         {'img.nii.gz': gz(nifti1(dims=(1200,) * 3, datatype=8, data=bytes(4096)))}, MUST_FAIL)
 
@@ -422,8 +428,10 @@ def nrrd_cases(rng, add):
              change={'space directions': s})
     for tag, s in (('nan', '(nan,0,0)'),):
         case('space_origin_' + tag, MUST_FAIL, fields=SPACE_FIELDS, change={'space origin': s})
-    for enc in ('gzip', 'ascii'):
-        case('encoding_%s_on_raw_data' % enc, MUST_FAIL, change={'encoding': enc})
+    # zlib's gzread passes data without a gzip header through unchanged, so a reader may
+    # accept raw data under "encoding: gzip"
+    case('encoding_gzip_on_raw_data', MAY_SUCCEED, change={'encoding': 'gzip'})
+    case('encoding_ascii_on_raw_data', MUST_FAIL, change={'encoding': 'ascii'})
     case('byte_skip_m2', MUST_FAIL, add_fields=[('byte skip', '-2')])
     case('byte_skip_m1', MAY_SUCCEED, add_fields=[('byte skip', '-1')])
     case('data_file_missing', MUST_FAIL, add_fields=[('data file', 'missing.raw')])
@@ -466,7 +474,7 @@ def nhdr_cases(rng, add):
         MAY_SUCCEED)
     add('nhdr_gzip_raw_cut', {'img.nhdr': nrrd_text(
         [(k, 'gzip' if k == 'encoding' else v) for k, v in NRRD_FIELDS] +
-        [('data file', 'img.raw.gz')]), 'img.raw.gz': gz(LABELS)[:200]}, MUST_FAIL)
+        [('data file', 'img.raw.gz')]), 'img.raw.gz': gz(LABELS)[:30]}, MUST_FAIL)
 
 
 # --- MetaImage ---------------------------------------------------------------------------
@@ -693,7 +701,8 @@ def tiff_cases(rng, add):
     tag_case('strip_bytes_huge', 279, 4, [2 ** 31 - 1], MUST_FAIL, page=7)
     tag_case('strip_offsets_table_beyond', 273, 4, [1] * 12, MUST_FAIL, page=2, count=2 ** 20)
     tag_case('no_strip_offsets', 273, None, None, MUST_FAIL, page=4)
-    tag_case('sample_format_float_8bit', 339, 3, [3], MUST_FAIL)
+    # invalid, but libtiff reads the bytes as they are: a reader may ignore it
+    tag_case('sample_format_float_8bit', 339, 3, [3], MAY_SUCCEED)
     add('tiff_pages_loop', {'img.tif': tiff(chain=lambda o: o[1:] + [o[0]])}, MUST_FAIL)
     add('tiff_page_points_to_itself', {'img.tif': tiff(chain=lambda o: [o[0]] + o[2:] + [0])},
         MUST_FAIL)
@@ -827,7 +836,7 @@ def mgh_cases(rng, add):
         vals[900] = bad
         add('mgh_float_voxel_' + tag, {'img.mgh': mgh(pack_values('f', vals, '>'), mtype=3)},
             MUST_FAIL)
-    add('mgh_all_background', {'img.mgh': mgh(bytes(N ** 3))}, MUST_FAIL)
+    add('mgh_all_background', {'img.mgh': mgh(bytes(N ** 3))}, MUST_FAIL, names=False)
     add('mgh_4d_two_frames', {'img.mgh': mgh(LABELS * 2, frames=2)}, MUST_FAIL)
     for i in range(2):
         add('mgh_flip_header_%d' % i, {'img.mgh': flips(rng, base, 0, 90, 1 + i)}, MAY_SUCCEED)
@@ -842,7 +851,8 @@ def mgz_cases(rng, add):
     add('mgz_bad_crc', {'img.mgz': flips(rng, z, len(z) - 8, len(z) - 4, 1)}, MUST_FAIL)
     add('mgz_width_0', {'img.mgz': gz(poke(base, 4, 'i', 0, '>'))}, MUST_FAIL)
     add('mgz_gzip_named_mgh', {'img.mgh': z}, MAY_SUCCEED)
-    add('mgz_bomb_background', {'img.mgz': gz(mgh(bytes(256 ** 3), (256,) * 3))}, MUST_FAIL)
+    add('mgz_bomb_background', {'img.mgz': gz(mgh(bytes(256 ** 3), (256,) * 3))}, MUST_FAIL,
+        names=False)
     add('mgz_claims_1200cubed_int32', {'img.mgz': gz(mgh(bytes(4096), (1200,) * 3, 1))},
         MUST_FAIL)
 
@@ -852,13 +862,14 @@ def mgz_cases(rng, add):
 def prm_cases(rng, add):
     img = {'img.nii': nifti1()}
 
-    def case(name, text, expect, extra=None, prm='p.prm'):
+    def case(name, text, expect, extra=None, prm='p.prm', image=True):
         files = dict(img)
         if text is not None:
             files[prm] = text
         files.update(extra or {})
         add('prm_' + name, files, expect,
-            args=['mesh', '{in}/img.nii', '-o', '{out}/m.vtu', '--parameters', '{in}/' + prm])
+            args=['mesh'] + (['{in}/img.nii'] if image else []) +
+            ['-o', '{out}/m.vtu', '--parameters', '{in}/' + prm])
 
     case('valid', 'subsection Mesh\n  set Size = 1\nend\n', MUST_SUCCEED)
     case('empty', '', MAY_SUCCEED)
@@ -889,7 +900,7 @@ def prm_cases(rng, add):
     case('bool_maybe', 'subsection Input\n  set Mesh background = maybe\nend\n', MUST_FAIL)
     case('fraction_files_missing',
          'subsection Input\n  set Fraction files = @IN@/none.nii\n'
-         '  set Fraction labels = 1\nend\n', MUST_FAIL)
+         '  set Fraction labels = 1\nend\n', MUST_FAIL, image=False)
     case('long_comment_line', '# ' + 'x' * 500000 + '\n', MAY_SUCCEED)
     case('crlf', 'subsection Mesh\r\n  set Size = 1\r\nend\r\n', MAY_SUCCEED)
     case('is_the_image', None, MUST_FAIL, prm='img.nii')
@@ -984,6 +995,8 @@ def collision_cases(rng, add):
          ['{in}/img.nii', '-o', '{out}/m.vtu', '--parameters', '{in}/p.prm'])
 
 
+IMAGE_FAMILIES = ('nifti', 'nifti_gz', 'nifti2', 'analyze', 'nrrd', 'nhdr', 'mha', 'mhd', 'mrc',
+                  'tiff', 'vtk', 'mgh', 'mgz')
 FAMILIES = [nifti_cases, nifti_gz_cases, nifti2_cases, analyze_cases, nrrd_cases, nhdr_cases,
             mha_cases, mhd_cases, mrc_cases, tiff_cases, vtk_cases, mgh_cases, mgz_cases,
             prm_cases, fraction_cases, collision_cases]
@@ -993,18 +1006,20 @@ def generate(seed=19):
     """Every case, in a fixed order; the seed drives the random flips and garbage only."""
     rng = random.Random(seed)
     cases = []
-    names = set()
+    seen = set()
     for family in FAMILIES:
         fam = family.__name__[:-len('_cases')]
 
-        def add(name, files, expect, args=None, main=None):
-            assert name not in names, 'two cases named ' + name
-            names.add(name)
+        def add(name, files, expect, args=None, main=None, names=None):
+            assert name not in seen, 'two cases named ' + name
+            seen.add(name)
+            if names is None:
+                names = sorted(files) if expect == MUST_FAIL and fam in IMAGE_FAMILIES else ()
             if args is None:
                 first = main or sorted(k for k, v in files.items()
                                        if v is not DIR and not k.endswith(('.raw', '.img')))[0]
                 args = ['mesh', '{in}/' + first, '-o', '{out}/m.vtu']
-            cases.append(Case(name, fam, files, args, expect))
+            cases.append(Case(name, fam, files, args, expect, names=names or ()))
 
         family(rng, add)
     return cases

@@ -218,6 +218,9 @@ def check(r, rss_bound_mb):
         elif not clean_error:
             problems.append(('stderr', '%d lines, %d error lines: %s' % (
                 len(lines), len(error_lines), first or '(empty)')))
+        elif case.names and not any("'" in first and os.path.basename(n) in first
+                                    for n in case.names):
+            problems.append(('error names no input', first))
         if code != 0 and left:
             problems.append(('left files', ' '.join(left[:5])))
         if out:
