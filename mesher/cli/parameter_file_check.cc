@@ -3,6 +3,7 @@
 #include "mesher/core/types.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -91,7 +92,11 @@ void check(const std::string& filename, const std::string& includer, int depth,
   std::string line;
   while (std::getline(lines, line)) {
     line.erase(0, line.find_first_not_of(" \t"));
-    if (line.rfind("INCLUDE", 0) != 0)
+    // deal.II accepts "include" and "INCLUDE" (any case) followed by blanks and a path.
+    std::string keyword = line.substr(0, 7);
+    std::transform(keyword.begin(), keyword.end(), keyword.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (keyword != "include" || (line.size() > 7 && line[7] != ' ' && line[7] != '\t'))
       continue;
     std::string included = line.substr(7);
     if (const auto comment = included.find('#'); comment != std::string::npos)

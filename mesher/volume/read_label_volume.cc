@@ -35,6 +35,7 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <tuple>
 #include <type_traits>
 
 #include <fcntl.h>
@@ -313,6 +314,8 @@ std::string missing_data_file(const std::string& filename) {
   return data.empty() || fs::exists(data, ec) ? "" : fs::path(data).filename().string();
 }
 
+std::string check_tiff_complete(const std::string& filename);
+
 ImageFile open_image(const std::string& filename) {
   register_image_io();
 
@@ -331,6 +334,17 @@ ImageFile open_image(const std::string& filename) {
          "VTK XML images (.vti) are not supported by ITK 5.2; convert it to .vtk, .nii.gz, "
          ".nrrd or .mha");
 
+  // ITK's TIFF reader follows looping page chains forever and sizes buffers by the header.
+  {
+    unsigned char magic[4] = {};
+    std::ifstream(filename, std::ios::binary).read(reinterpret_cast<char*>(magic), 4);
+    if ((magic[0] == 'I' && magic[1] == 'I' && (magic[2] == 42 || magic[2] == 43)) ||
+        (magic[0] == 'M' && magic[1] == 'M' && (magic[3] == 42 || magic[3] == 43))) {
+      const std::string problem = check_tiff_complete(filename);
+      if (!problem.empty())
+        fail(filename, problem);
+    }
+  }
   ImageFile f;
   if (claimed_format(filename) == "MGH")
     f = open_raw_image(filename, read_mgh_header(filename));
@@ -603,6 +617,8 @@ std::string check_tiff_complete(const std::string& filename) {
       return truncated + " (page " + std::to_string(seen.size()) + " is cut)";
     // Offsets and byte counts of the strips (or tiles) of this page.
     std::vector<std::uintmax_t> arrays[2];
+    // Width, height, bits per sample, samples per pixel, compression, tile width and height.
+    std::uintmax_t layout[7] = {0, 0, 1, 1, 1, 0, 0};
     for (std::uintmax_t e = 0; e < n_entries; ++e) {
       const unsigned char* entry = entries.data() + e * entry_size;
       const auto tag = load_endian<std::uint16_t>(entry, big);
@@ -617,6 +633,12 @@ std::string check_tiff_complete(const std::string& filename) {
                         (count * width > offset_size &&
                          !inside(read_uint(entry + 4 + offset_size, offset_size), count * width))))
         return truncated + " (page " + std::to_string(seen.size()) + " is cut)";
+      static constexpr std::uint16_t layout_tags[7] = {256, 257, 258, 277, 259, 322, 323};
+      for (int k = 0; k < 7; ++k)
+        if (tag == layout_tags[k] && count >= 1 && (width == 2 || width == 4) &&
+            (k == 2 || count == 1)) // bits per sample: one value per sample, the first counts
+          layout[k] = count * width <= offset_size ? read_uint(entry + 4 + offset_size, width)
+                                                   : 0; // out of line: not checked
       const int which = (tag == 273 || tag == 324) ? 0 : (tag == 279 || tag == 325) ? 1 : -1;
       if (which < 0)
         continue;
@@ -631,9 +653,24 @@ std::string check_tiff_complete(const std::string& filename) {
       for (std::uintmax_t i = 0; i < count; ++i)
         arrays[which].push_back(read_uint(values.data() + i * width, width));
     }
-    for (std::size_t i = 0; i < std::min(arrays[0].size(), arrays[1].size()); ++i)
+    std::uintmax_t stored = 0;
+    for (std::size_t i = 0; i < std::min(arrays[0].size(), arrays[1].size()); ++i) {
       if (!inside(arrays[0][i], arrays[1][i]))
         return truncated + " (page " + std::to_string(seen.size()) + " is cut)";
+      stored += arrays[1][i];
+    }
+    // Uncompressed strips must hold the whole page (libtiff only warns, and ITK fills zeros).
+    const auto [w, h, bits, samples, compression, tile_w, tile_h] =
+        std::tuple(layout[0], layout[1], layout[2], layout[3], layout[4], layout[5], layout[6]);
+    if (compression == 1 && tile_w == 0 && w > 0 && h > 0 && bits > 0 && samples > 0 &&
+        w < (std::uintmax_t(1) << 32) && bits * samples <= 1024) {
+      const std::uintmax_t row = (w * bits * samples + 7) / 8;
+      if (h > size / std::max<std::uintmax_t>(1, row) + 1 || row * h > stored)
+        return truncated + " (page " + std::to_string(seen.size()) + " of " + std::to_string(w) +
+               " x " + std::to_string(h) + " pixels needs " + std::to_string(row) + " x " +
+               std::to_string(h) + " bytes, its strips hold " + std::to_string(stored) + ")";
+    }
+    (void)tile_h;
     ifd = read_uint(entries.data() + n_entries * entry_size, offset_size);
   }
   return "";
