@@ -37,8 +37,11 @@ public:
         message << "the image (" << volume_.size[0];
         for (int e = 1; e < dim; ++e)
           message << " x " << volume_.size[e];
-        message << " voxels) is too small to hold one leaf cell at size " << leaf_width()
-                << "; use a smaller --size";
+        if (octree_.leaf_level() == 0)
+          message << " voxels) is too small to mesh: every axis needs at least 2 voxels";
+        else
+          message << " voxels) is too small to hold one leaf cell at size " << leaf_width()
+                  << "; use a smaller --size";
         throw Error(message.str());
       }
     statistics_.leaf_level = octree_.leaf_level();

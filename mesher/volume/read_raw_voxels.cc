@@ -93,7 +93,9 @@ std::vector<unsigned char> read_gzip(const RawImageHeader& h, std::uint64_t file
     }
     skipped += static_cast<std::uint64_t>(got);
   }
-  // Grow with the data actually inflated, never beyond the claim.
+  // Grow with the data actually inflated, never beyond the claim or what zlib could expand the
+  // file to; reserved once, so that growing never holds two copies.
+  bytes.reserve(static_cast<std::size_t>(std::min(need, max_inflation * file_size)));
   while (bytes.size() < need) {
     const std::size_t start = bytes.size();
     const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, need - start));

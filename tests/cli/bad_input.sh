@@ -333,6 +333,18 @@ PYEOF
 expect_error -v "an empty mesh names the vanished label" "empty.*7 \(1 voxel\)" -- \
   mesh "$IN/speck.nii" -o "$O/x.vtu" --size 16
 
+# Memory: a run that cannot fit is refused before it allocates, naming what it needs and the
+# size that would fit (LABELMESH_MEMORY_LIMIT stands in for a smaller machine).
+new_case
+export LABELMESH_MEMORY_LIMIT=400M
+expect_error "meshing that does not fit in memory" "needs about .* --size [0-9.]+ needs about" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --size 1
+new_case
+export LABELMESH_MEMORY_LIMIT=40M
+expect_error "reading that does not fit in memory" "reading .*needs about" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --size 4
+unset LABELMESH_MEMORY_LIMIT
+
 # A time limit stops a run cleanly: one line, status 124, nothing left behind.
 new_case
 run_lm "$O" mesh "$BRODMANN" -o "$O/x.vtu" --size 2 --quiet --time-limit 0.5 --report "$O/r.json"

@@ -238,6 +238,52 @@ else
   fail "mesh a FreeSurfer .mgz" "$out"
 fi
 
+# Voxels ITK 5.2 refuses (issue 19): a 64^3 map of the unit cube and a micro-CT-like map at
+# 0.01 mm, with sform and qform as image tools write them. Each meshes, and the meshed volume of
+# the ball is its voxel count times the voxel volume (within 0.5%, as every other map).
+for case in "unit_cube 64 0.015625" "micro_ct 48 0.01"; do
+  read -r name n h <<<"$case"
+  lmpy - "$W/$name.nii.gz" "$n" "$h" >/dev/null <<'EOF'
+import gzip, struct, sys
+path, n, h = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+hd = bytearray(352)
+struct.pack_into('<i', hd, 0, 348)
+struct.pack_into('<8h', hd, 40, 3, n, n, n, 1, 1, 1, 1)
+struct.pack_into('<hh', hd, 70, 2, 8)
+struct.pack_into('<8f', hd, 76, 1.0, h, h, h, 1, 1, 1, 1)
+struct.pack_into('<ff', hd, 108, 352.0, 1.0)
+struct.pack_into('<hh', hd, 252, 1, 1)                              # qform and sform codes
+struct.pack_into('<6f', hd, 256, 0, 0, 0, h / 2, h / 2, h / 2)      # identity quaternion, offset
+struct.pack_into('<12f', hd, 280, h, 0, 0, h / 2, 0, h, 0, h / 2, 0, 0, h, h / 2)
+hd[344:348] = b'n+1\0'
+r = n * 0.3
+vals = bytes(1 if (i - n / 2 + 0.5) ** 2 + (j - n / 2 + 0.5) ** 2 + (k - n / 2 + 0.5) ** 2 < r * r
+             else 0 for k in range(n) for j in range(n) for i in range(n))
+with gzip.open(path, 'wb') as f:
+    f.write(bytes(hd) + vals)
+EOF
+  run_lm "$W" mesh "$name.nii.gz" -o "$name.vtu" --quiet --report "$name.json"
+  if [[ $RC -ne 0 ]]; then
+    fail "mesh $name (${h} voxels)" "exit $RC: $(last_stderr)"
+  elif out=$(lmpy - "$W/$name.json" "$h" 2>&1 <<'EOF'
+import sys
+from lmtest import *
+r, h = report(sys.argv[1]), float(sys.argv[2])
+if abs(r['image']['spacing'][0] - h) > 1e-6 * h:
+    fail('spacing %r, want %g' % (r['image']['spacing'], h))
+m = [m for m in r['materials'] if m['label'] == 1][0]
+want = m['voxel_volume']
+if abs(m['volume'] - want) > 5e-3 * want:
+    fail('ball volume %g, voxels give %g' % (m['volume'], want))
+print('%d cells, ball %.4g of %.4g' % (r['mesh']['cells'], m['volume'], want))
+EOF
+  ); then
+    pass "mesh $name (${h} voxels): $out"
+  else
+    fail "mesh $name (${h} voxels)" "$out"
+  fi
+done
+
 # --report R.json also writes R.svg.
 for ext in vtu msh mesh inp; do
   svg=$W/r_$ext.svg

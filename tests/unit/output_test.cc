@@ -4,6 +4,7 @@
 #include "mesher/output/removal_on_signal.h"
 #include "mesher/output/surface_writer.h"
 #include "mesher/output/write_mesh.h"
+#include "mesher/quality/quality_summary.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -705,6 +706,32 @@ TEST(OutputTest, AtomicFileWithoutCommitLeavesNothing) {
   }
   EXPECT_EQ(read_file(dir.file("a.txt")), "new");
   EXPECT_EQ(dir.entries(), std::vector<std::string>{"a.txt"});
+}
+
+// The report's quality histograms go through AtomicFile too: a disk that fills while they are
+// written (here a file size limit) leaves no truncated picture.
+TEST(OutputTest, FailedHistogramWriteLeavesNoFile) {
+  TempDir dir;
+  TetMesh big = make_cube();
+  const QualitySummary summary = summarize_quality(big);
+  rlimit saved;
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = saved;
+  small.rlim_cur = 512;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  bool failed = false;
+  try {
+    write_histogram_svg(summary, dir.file("r.svg"));
+  } catch (const Error& e) {
+    failed = std::string(e.what()).find("File too large") != std::string::npos;
+  }
+  setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_TRUE(failed);
+  EXPECT_TRUE(dir.entries().empty());
+  write_histogram_svg(summary, dir.file("r.svg")); // and with room, it is whole
+  EXPECT_NE(read_file(dir.file("r.svg")).find("</svg>"), std::string::npos);
 }
 
 // A child process is interrupted while it writes: the temporary and the registered output of the
