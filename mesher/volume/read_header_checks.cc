@@ -1,4 +1,5 @@
 #include "mesher/volume/read_header_checks.h"
+#include "mesher/volume/header_text.h"
 
 #include "mesher/core/types.h"
 
@@ -15,37 +16,16 @@
 namespace labelmesh {
 namespace {
 
+using namespace header_text;
+
 namespace fs = std::filesystem;
 
 constexpr double max_coordinate = 1e9;
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 std::string trim(std::string s) {
   s.erase(0, s.find_first_not_of(" \t"));
   s.erase(s.find_last_not_of(" \t\r") + 1);
   return s;
-}
-
-std::string number(double x) {
-  if (std::isnan(x))
-    return "NaN";
-  if (std::isinf(x))
-    return x > 0 ? "inf" : "-inf";
-  std::ostringstream s;
-  s.imbue(std::locale::classic());
-  s.precision(7);
-  s << x;
-  return s.str();
 }
 
 // A floating-point number as a header spells it ("nan", "inf", "1e38" included); NaN if none.

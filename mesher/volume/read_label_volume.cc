@@ -1,4 +1,5 @@
 #include "mesher/volume/read_label_volume.h"
+#include "mesher/volume/header_text.h"
 
 #include "mesher/report/memory_budget.h"
 #include "mesher/volume/read_header_checks.h"
@@ -44,6 +45,8 @@
 namespace labelmesh {
 namespace {
 
+using namespace header_text;
+
 namespace fs = std::filesystem;
 
 // LabelVolume indexes with std::size_t, but 2^31 voxels already need 8 GiB of labels: anything
@@ -68,17 +71,6 @@ void register_image_io() {
 
 [[noreturn]] void fail(const std::string& filename, const std::string& what) {
   throw Error("cannot read '" + filename + "': " + what);
-}
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // The format a file name claims, for messages; empty if the extension is not one we know.
@@ -413,13 +405,6 @@ ImageFile open_image(const std::string& filename) {
     fail(filename, "image is too large (size " + join(f.size, " x ") + ", " +
                        std::to_string(f.n_components) + " component(s); at most 2^31 values)");
   return f;
-}
-
-bool host_is_big_endian() {
-  const std::uint16_t one = 1;
-  unsigned char first;
-  std::memcpy(&first, &one, 1);
-  return first == 0;
 }
 
 std::uintmax_t file_size_or_zero(const fs::path& path) {

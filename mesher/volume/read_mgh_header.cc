@@ -1,4 +1,5 @@
 #include "mesher/volume/read_mgh_header.h"
+#include "mesher/volume/header_text.h"
 
 #include "mesher/core/types.h"
 
@@ -14,20 +15,12 @@
 namespace labelmesh {
 namespace {
 
+using namespace header_text;
+
 constexpr int header_bytes = 284;
 constexpr std::uint64_t max_voxels = std::uint64_t(1) << 31;
 constexpr double max_magnitude = 1e6;
 constexpr double orthonormal_tolerance = 1e-3;
-
-std::string number(double value) {
-  if (std::isnan(value))
-    return "NaN";
-  if (std::isinf(value))
-    return value > 0 ? "inf" : "-inf";
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  return std::string(buffer, result.ptr);
-}
 
 [[noreturn]] void fail_for(const std::string& filename, const std::string& what) {
   throw Error("cannot read '" + filename + "': " + what);

@@ -1,4 +1,5 @@
 #include "mesher/volume/read_nifti_header.h"
+#include "mesher/volume/header_text.h"
 
 #include "mesher/core/types.h"
 
@@ -16,42 +17,14 @@
 namespace labelmesh {
 namespace {
 
+using namespace header_text;
+
 namespace fs = std::filesystem;
 
 // 2^31 voxels already need 8 GiB of labels: anything beyond is a broken header.
 constexpr std::uint64_t max_voxels = std::uint64_t(1) << 31;
 // No image is a million kilometres wide: larger coordinates are corrupt (and hang ITK's SVD).
 constexpr double max_coordinate = 1e9;
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::string number(double x) {
-  if (std::isnan(x))
-    return "NaN";
-  if (std::isinf(x))
-    return x > 0 ? "inf" : "-inf";
-  std::ostringstream s;
-  s.imbue(std::locale::classic());
-  s.precision(7);
-  s << x;
-  return s.str();
-}
-
-bool host_is_big_endian() {
-  const std::uint16_t one = 1;
-  unsigned char first;
-  std::memcpy(&first, &one, 1);
-  return first == 0;
-}
 
 // The raw header bytes and how to decode them.
 class HeaderBytes {

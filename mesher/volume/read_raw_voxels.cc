@@ -1,4 +1,5 @@
 #include "mesher/volume/read_raw_voxels.h"
+#include "mesher/volume/header_text.h"
 
 #include "mesher/core/types.h"
 
@@ -34,15 +35,10 @@ std::size_t voxel_type_size(VoxelType type) {
 
 namespace {
 
+using namespace header_text;
+
 [[noreturn]] void fail(const RawImageHeader& h, const std::string& what) {
   throw Error("cannot read '" + h.data_file + "': file is truncated or corrupt (" + what + ")");
-}
-
-bool host_is_big_endian() {
-  const std::uint16_t one = 1;
-  unsigned char first;
-  std::memcpy(&first, &one, 1);
-  return first == 0;
 }
 
 void to_host_order(const RawImageHeader& h, std::vector<unsigned char>& bytes) {

@@ -4,6 +4,7 @@
 // and MetaImage headers are checked before ITK sees them.
 #include "mesher/volume/read_label_volume.h"
 #include "mesher/volume/read_nifti_header.h"
+#include "tests/io/expect_error.h"
 
 // System Eigen in full before ITK, whose bundled Eigen 3.3 shares its include guards.
 #include <Eigen/Dense>
@@ -48,18 +49,7 @@ std::string temp(const std::string& name) {
   return (scratch() / name).string();
 }
 
-void expect_error(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception; expected an Error containing '" << needle << "'";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(needle), std::string::npos) << "message: " << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << "message has several lines: " << what;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not a labelmesh::Error: " << e.what();
-  }
-}
+using test::expect_error;
 
 // A NIfTI-1 single-file header with every field labelmesh reads, little endian, uint8 voxels.
 struct Nifti1 {

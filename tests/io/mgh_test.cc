@@ -3,6 +3,7 @@
 // read_label_volume, labels voxel-exact and geometry as nibabel's MGHHeader.get_affine() defines
 // it.
 #include "mesher/volume/read_label_volume.h"
+#include "tests/io/expect_error.h"
 
 // System Eigen in full before ITK, whose bundled Eigen 3.3 shares its include guards.
 #include <Eigen/Dense>
@@ -55,21 +56,10 @@ std::string temp(const std::string& name) {
   return (TempDir::path() / name).string();
 }
 
-// Runs f, which must throw labelmesh::Error with a one-line message containing needle.
+// A read error as every test expects it, and naming the file it cannot read.
 void expect_error(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception; expected an Error containing '" << needle << "'";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(needle), std::string::npos) << "message: " << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << "message has several lines: " << what;
-    EXPECT_EQ(what.rfind("cannot read '", 0), 0u) << "message: " << what;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not a labelmesh::Error: " << e.what();
-  } catch (...) {
-    ADD_FAILURE() << "unknown exception";
-  }
+  const std::string what = test::expect_error(f, needle);
+  EXPECT_EQ(what.rfind("cannot read '", 0), 0u) << "message: " << what;
 }
 
 // ---------------------------------------------------------------------------------------------

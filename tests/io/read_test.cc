@@ -1,6 +1,7 @@
 // Reading label maps and fractions: the bundled real maps, small synthetic images written by ITK
 // in every supported format, and bad input, which must surface as one-line labelmesh::Error.
 #include "mesher/volume/read_label_volume.h"
+#include "tests/io/expect_error.h"
 
 // System Eigen in full before ITK, whose bundled Eigen 3.3 shares its include guards.
 #include <Eigen/Dense>
@@ -204,22 +205,7 @@ std::map<Label, std::size_t> parse_counts(const std::string& text) {
   return counts;
 }
 
-// Runs f, which must throw labelmesh::Error (not an ITK or other exception) with a one-line message
-// containing needle.
-void expect_error(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception; expected an Error containing '" << needle << "'";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(needle), std::string::npos) << "message: " << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << "message has several lines: " << what;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not a labelmesh::Error: " << e.what();
-  } catch (...) {
-    ADD_FAILURE() << "unknown exception";
-  }
-}
+using test::expect_error;
 
 void write_text(const std::string& filename, const std::string& text) {
   std::ofstream(filename, std::ios::binary) << text;
