@@ -658,23 +658,11 @@ std::uint64_t meshing_bytes(const LabelVolume<dim>& volume, double meshed_share,
   return static_cast<std::uint64_t>(points * meshed_share * per_point + 64.0 * (1 << 20));
 }
 
-// Refuses a run that cannot fit, naming the size that would.
+// Refuses a run that cannot fit, naming the size that would. share is the meshed part of the
+// box (a lower bound when the labels are not read yet).
 template <int dim>
-void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
-                          bool cubes) {
-  const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
-  std::size_t n_meshed = 0;
-  Label last = volume.labels.front();
-  bool last_meshed = std::binary_search(meshed.begin(), meshed.end(), last);
-  for (const Label l : volume.labels) {
-    if (l != last) {
-      last = l;
-      last_meshed = std::binary_search(meshed.begin(), meshed.end(), l);
-    }
-    n_meshed += last_meshed;
-  }
-  // Interfaces need elements on both sides: never count less than a tenth of the box.
-  const double share = std::max(0.1, double(n_meshed) / double(volume.n_points()));
+void require_meshing_memory(const LabelVolume<dim>& volume, double share,
+                            const MeshingParameters& parameters, bool cubes, bool lower_bound) {
   const unsigned int level = leaf_level_for_size(volume, parameters.size);
   const std::uint64_t need = meshing_bytes(volume, share, level, cubes);
   const std::uint64_t available = available_memory_bytes();
@@ -689,15 +677,57 @@ void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameter
     const std::uint64_t smaller = meshing_bytes(volume, share, l, cubes);
     if (smaller <= available) {
       std::ostringstream text;
-      text << "; --size " << voxel * double(1 << l) << " needs about " << memory_text(smaller);
+      text << "; --size " << voxel * double(1 << l) << " needs about " << memory_text(smaller)
+           << (lower_bound ? " or more" : "");
       advice = text.str();
       break;
     }
   }
   std::ostringstream what;
   what << "meshing at leaf size " << voxel * double(1 << level) << " ("
-       << (cubes ? "hexahedra" : "tetrahedra") << ")";
+       << (cubes ? "hexahedra" : "tetrahedra")
+       << (lower_bound ? ", if only a tenth of the image is meshed" : "") << ")";
   require_memory(need, what.str(), advice);
+}
+
+// Interfaces need elements on both sides: the share never counts less than a tenth of the box.
+constexpr double min_meshed_share = 0.1;
+
+// With the labels read: the share of meshed voxels decides.
+template <int dim>
+void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                          bool cubes) {
+  const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
+  std::size_t n_meshed = 0;
+  Label last = volume.labels.front();
+  bool last_meshed = std::binary_search(meshed.begin(), meshed.end(), last);
+  for (const Label l : volume.labels) {
+    if (l != last) {
+      last = l;
+      last_meshed = std::binary_search(meshed.begin(), meshed.end(), l);
+    }
+    n_meshed += last_meshed;
+  }
+  const double share = std::max(min_meshed_share, double(n_meshed) / double(volume.n_points()));
+  require_meshing_memory(volume, share, parameters, cubes, false);
+}
+
+// From the header alone, before gigabytes of voxels are read: a run that cannot fit even if
+// only a tenth of the box is meshed is refused at once.
+template <int dim>
+ReadOptions with_early_memory_check(const Options& o, bool cubes) {
+  ReadOptions read = o.read;
+  const MeshingParameters parameters = o.mesh;
+  read.before_reading_voxels = [parameters, cubes](const std::vector<std::size_t>& size,
+                                                   const std::vector<double>& spacing) {
+    LabelVolume<dim> geometry;
+    for (int d = 0; d < dim; ++d) {
+      geometry.size[d] = size[d];
+      geometry.spacing[d] = spacing[d];
+    }
+    require_meshing_memory(geometry, min_meshed_share, parameters, cubes, true);
+  };
+  return read;
 }
 
 // The meshed labels that have no cell in materials, with their voxel counts.
@@ -757,12 +787,13 @@ int run(const Options& o) {
   PhaseLog log(!o.quiet);
   const Watchdog watchdog(log, o.time_limit);
   log.begin("read");
+  const ReadOptions read = with_early_memory_check<dim>(o, false);
   const LabelVolume<dim> volume =
       o.fraction_files.empty() && o.fraction_labels.empty()
-          ? read_label_volume<dim>(o.input, o.read)
+          ? read_label_volume<dim>(o.input, read)
           : read_fraction_volume<dim>(o.fraction_files.empty() ? std::vector<std::string>{o.input}
                                                                : o.fraction_files,
-                                      o.fraction_labels, o.read);
+                                      o.fraction_labels, read);
   std::ostringstream size;
   for (int d = 0; d < dim; ++d)
     size << (d ? " x " : "") << volume.size[d];
@@ -831,12 +862,13 @@ int run_cubes(const Options& o) {
   PhaseLog log(!o.quiet);
   const Watchdog watchdog(log, o.time_limit);
   log.begin("read");
+  const ReadOptions read = with_early_memory_check<dim>(o, true);
   const LabelVolume<dim> volume =
       o.fraction_files.empty() && o.fraction_labels.empty()
-          ? read_label_volume<dim>(o.input, o.read)
+          ? read_label_volume<dim>(o.input, read)
           : read_fraction_volume<dim>(o.fraction_files.empty() ? std::vector<std::string>{o.input}
                                                                : o.fraction_files,
-                                      o.fraction_labels, o.read);
+                                      o.fraction_labels, read);
   check_meshing_memory(volume, o.mesh, true);
   MeshReport<dim> report;
   report.input = o.input.empty() ? o.fraction_files.front() : o.input;

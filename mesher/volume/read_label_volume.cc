@@ -915,6 +915,14 @@ void set_geometry(const ImageFile& f, const ReadOptions& options, LabelVolume<di
     volume.direction.setIdentity();
 }
 
+template <int dim>
+void announce_geometry(const ReadOptions& options, const LabelVolume<dim>& volume) {
+  if (options.before_reading_voxels)
+    options.before_reading_voxels(
+        std::vector<std::size_t>(volume.size.begin(), volume.size.end()),
+        std::vector<double>(volume.spacing.begin(), volume.spacing.end()));
+}
+
 // Converts scalar pixels to labels: floats must hold integers, and every value must fit a Label.
 // The first offending voxel is named, so a probability map passed by mistake is easy to spot.
 template <typename T>
@@ -1064,6 +1072,7 @@ LabelVolume<dim> read_labels_impl(const std::string& filename, const ReadOptions
 
   LabelVolume<dim> volume;
   set_geometry(f, options, volume);
+  announce_geometry(options, volume);
   const std::vector<unsigned char> buffer = read_pixels(f);
   with_component_type(f, [&](auto tag) {
     using T = typename decltype(tag)::type;
@@ -1110,6 +1119,7 @@ LabelVolume<dim> read_fractions_impl(const std::vector<std::string>& files,
       fail(f.filename, "holds " + std::to_string(found) + " channels, but " +
                            std::to_string(n_channels) + " labels were given");
     set_geometry(f, options, volume);
+    announce_geometry(options, volume);
     const std::size_t n = volume.n_points();
     const std::vector<unsigned char> buffer = read_pixels(f);
     for (std::size_t m = 0; m < n_channels; ++m)
@@ -1126,6 +1136,7 @@ LabelVolume<dim> read_fractions_impl(const std::vector<std::string>& files,
       require_axes<dim>(f);
       if (!first) {
         set_geometry(f, options, volume);
+        announce_geometry(options, volume);
       } else {
         require_same_grid<dim>(*first, f, !options.spacing);
       }

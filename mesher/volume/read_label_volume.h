@@ -17,6 +17,7 @@
 #include "mesher/core/types.h"
 #include "mesher/volume/label_volume.h"
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -36,6 +37,12 @@ struct ReadOptions {
   // Fractions must lie in [-t, 1 + t] and sum to 1 within t at every voxel: anything else is not
   // a soft segmentation (an intensity image, a partial set of probability maps).
   double fraction_sum_tolerance = 0.01;
+
+  // Called with the image's size and spacing once its header is read and validated, before the
+  // voxels are: a caller can refuse a run that cannot fit without reading gigabytes first (it
+  // throws Error to refuse).
+  std::function<void(const std::vector<std::size_t>& size, const std::vector<double>& spacing)>
+      before_reading_voxels;
 };
 
 // The files an image consists of: filename, and the data file a header names (MetaImage .mhd,

@@ -339,10 +339,28 @@ new_case
 export LABELMESH_MEMORY_LIMIT=400M
 expect_error "meshing that does not fit in memory" "needs about .* --size [0-9.]+ needs about" -- \
   mesh "$BRODMANN" -o "$O/x.vtu" --size 1
+unset LABELMESH_MEMORY_LIMIT
+# A valid 1024^3 map (1 MB of gzip) at the voxel size: refused from its header alone, before a
+# gigabyte of voxels is read (the line says what the estimate assumes).
 new_case
-export LABELMESH_MEMORY_LIMIT=40M
-expect_error "reading that does not fit in memory" "reading .*needs about" -- \
-  mesh "$BRODMANN" -o "$O/x.vtu" --size 4
+lmpy - "$IN/big1024.nii.gz" <<'PYEOF'
+import gzip, struct, sys
+h = bytearray(352)
+struct.pack_into('<i', h, 0, 348)
+struct.pack_into('<8h', h, 40, 3, 1024, 1024, 1024, 1, 1, 1, 1)
+struct.pack_into('<hh', h, 70, 2, 8)
+struct.pack_into('<8f', h, 76, *([1.0] * 8))
+struct.pack_into('<ff', h, 108, 352.0, 1.0)
+h[344:348] = b'n+1\0'
+with gzip.open(sys.argv[1], 'wb', compresslevel=1) as f:
+    f.write(bytes(h))
+    zero = bytes(1024 * 1024)
+    for k in range(1024):
+        f.write(zero)
+PYEOF
+export LABELMESH_MEMORY_LIMIT=8G
+expect_error "a 1024^3 map that cannot be meshed at the voxel size" \
+  "a tenth of the image .* --size [0-9.]+ needs about" -- mesh "$IN/big1024.nii.gz" -o "$O/x.vtu"
 unset LABELMESH_MEMORY_LIMIT
 
 # A time limit stops a run cleanly: one line, status 124, nothing left behind.

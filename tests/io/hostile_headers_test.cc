@@ -433,6 +433,17 @@ TEST(HeaderChecks, NrrdAndMetaImage) {
   expect_error([&] { read_label_volume<3>(meta("origin.mha", "Offset = 0 0 inf\n")); }, "Offset");
 }
 
+// Reading is refused before the voxels are allocated when they cannot fit (the limit stands in
+// for a smaller machine).
+TEST(HeaderChecks, ReadingThatCannotFitIsRefused) {
+  Nifti1 n(64, 64, 64);
+  const std::string file = n.write("fits.nii");
+  ::setenv("LABELMESH_MEMORY_LIMIT", "1K", 1); // below what this process already holds
+  expect_error([&] { read_label_volume<3>(file); }, "reading '" + file + "' needs about");
+  ::unsetenv("LABELMESH_MEMORY_LIMIT");
+  EXPECT_NO_THROW(read_label_volume<3>(file));
+}
+
 TEST(HeaderChecks, AbsurdSpacingOverride) {
   Nifti1 n(8, 8, 8);
   ReadOptions override;
