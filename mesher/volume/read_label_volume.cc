@@ -33,6 +33,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -675,6 +676,37 @@ std::string check_data_complete(const ImageFile& f) {
   };
   if (reader == "TIFFImageIO")
     return check_tiff_complete(f.filename);
+  if (reader == "NrrdImageIO") {
+    // Raw NRRD data (attached after the blank line, or in one detached file) must be all there
+    // before the reader allocates for it; compressed encodings are checked by ITK's reader.
+    std::ifstream in(f.filename, std::ios::binary);
+    std::string line, encoding = "raw";
+    std::uintmax_t header_bytes = 0;
+    bool ended = false, detached = false;
+    for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
+      header_bytes += line.size() + 1;
+      if (line.empty() || line == "\r") {
+        ended = true;
+        break;
+      }
+      detached = detached || lower(line).rfind("data file:", 0) == 0 ||
+                 lower(line).rfind("datafile:", 0) == 0;
+      if (lower(line).rfind("encoding:", 0) == 0) {
+        encoding = lower(line.substr(9));
+        encoding.erase(0, encoding.find_first_not_of(" \t"));
+        encoding.erase(encoding.find_last_not_of(" \t\r") + 1);
+      }
+    }
+    const std::string data = named_data_file(f.filename);
+    if (encoding != "raw")
+      return "";
+    if (!data.empty())
+      return cut(file_size_or_zero(data), bytes);
+    if (ended && !detached)
+      return cut(file_size_or_zero(f.filename) -
+                     std::min(header_bytes, file_size_or_zero(f.filename)),
+                 bytes);
+  }
   if (reader == "MetaImageIO") {
     const std::optional<MetaHeader> h = read_meta_header(f.filename);
     const std::optional<fs::path> path = h ? meta_data_path(f, *h) : std::nullopt;
@@ -772,16 +804,31 @@ std::vector<unsigned char> read_raw_pixels(ImageFile& f) {
   return values;
 }
 
-std::vector<unsigned char> read_pixels(ImageFile& f) {
+template <int dim>
+void announce_geometry(const ReadOptions& options, const LabelVolume<dim>& volume) {
+  if (options.before_reading_voxels)
+    options.before_reading_voxels(
+        std::vector<std::size_t>(volume.size.begin(), volume.size.end()),
+        std::vector<double>(volume.spacing.begin(), volume.spacing.end()));
+}
+
+// before_allocating runs once the file is known to hold what its header promises (a truncated
+// file is its own fault, whatever else a caller would refuse), before anything is allocated.
+std::vector<unsigned char> read_pixels(ImageFile& f,
+                                       const std::function<void()>& before_allocating = {}) {
+  // The header's promise is checked against the file first.
+  if (f.raw) {
+    check_raw_voxels_present(*f.raw);
+  } else if (const std::string problem = check_data_complete(f); !problem.empty()) {
+    fail(f.filename, problem);
+  }
+  if (before_allocating)
+    before_allocating();
   // The pixels as stored, then 4 bytes of label (or of fraction) per value.
   const std::uint64_t values = std::uint64_t(f.n_voxels()) * f.n_components;
   require_memory(values * (f.component_size + 4), "reading '" + f.filename + "'");
   if (f.raw)
     return read_raw_pixels(f);
-  // The header's promise is checked against the file before anything is allocated.
-  const std::string problem = check_data_complete(f);
-  if (!problem.empty())
-    fail(f.filename, problem);
   const std::size_t bytes = f.n_voxels() * f.n_components * f.component_size;
   std::vector<unsigned char> buffer;
   try {
@@ -913,14 +960,6 @@ void set_geometry(const ImageFile& f, const ReadOptions& options, LabelVolume<di
   const double det = volume.direction.determinant();
   if (!std::isfinite(det) || std::abs(det) < 1e-6)
     volume.direction.setIdentity();
-}
-
-template <int dim>
-void announce_geometry(const ReadOptions& options, const LabelVolume<dim>& volume) {
-  if (options.before_reading_voxels)
-    options.before_reading_voxels(
-        std::vector<std::size_t>(volume.size.begin(), volume.size.end()),
-        std::vector<double>(volume.spacing.begin(), volume.spacing.end()));
 }
 
 // Converts scalar pixels to labels: floats must hold integers, and every value must fit a Label.
@@ -1072,8 +1111,8 @@ LabelVolume<dim> read_labels_impl(const std::string& filename, const ReadOptions
 
   LabelVolume<dim> volume;
   set_geometry(f, options, volume);
-  announce_geometry(options, volume);
-  const std::vector<unsigned char> buffer = read_pixels(f);
+  const std::vector<unsigned char> buffer =
+      read_pixels(f, [&] { announce_geometry(options, volume); });
   with_component_type(f, [&](auto tag) {
     using T = typename decltype(tag)::type;
     convert_labels<T>(f, buffer.data(), dim, volume.labels);
@@ -1119,9 +1158,9 @@ LabelVolume<dim> read_fractions_impl(const std::vector<std::string>& files,
       fail(f.filename, "holds " + std::to_string(found) + " channels, but " +
                            std::to_string(n_channels) + " labels were given");
     set_geometry(f, options, volume);
-    announce_geometry(options, volume);
     const std::size_t n = volume.n_points();
-    const std::vector<unsigned char> buffer = read_pixels(f);
+    const std::vector<unsigned char> buffer =
+        read_pixels(f, [&] { announce_geometry(options, volume); });
     for (std::size_t m = 0; m < n_channels; ++m)
       channels.push_back(interleaved ? convert_fraction(f, buffer, n, m, n_channels, dim)
                                      : convert_fraction(f, buffer, n, m * n, 1, dim));
@@ -1136,11 +1175,14 @@ LabelVolume<dim> read_fractions_impl(const std::vector<std::string>& files,
       require_axes<dim>(f);
       if (!first) {
         set_geometry(f, options, volume);
-        announce_geometry(options, volume);
       } else {
         require_same_grid<dim>(*first, f, !options.spacing);
       }
-      const std::vector<unsigned char> buffer = read_pixels(f);
+      const bool is_first = !first;
+      const std::vector<unsigned char> buffer = read_pixels(f, [&] {
+        if (is_first)
+          announce_geometry(options, volume);
+      });
       channels.push_back(convert_fraction(f, buffer, volume.n_points(), 0, 1, dim));
       f.io = nullptr; // release the reader and its buffers before the next file
       if (!first)

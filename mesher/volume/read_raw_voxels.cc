@@ -127,6 +127,21 @@ std::vector<unsigned char> read_gzip(const RawImageHeader& h, std::uint64_t file
 
 } // namespace
 
+void check_raw_voxels_present(const RawImageHeader& header) {
+  std::error_code ec;
+  const std::uint64_t file_size = std::filesystem::file_size(header.data_file, ec);
+  if (ec)
+    throw Error("cannot read '" + header.data_file + "': " + ec.message());
+  const std::uint64_t need = header.data_bytes();
+  if (header.gzip && (need + header.data_offset) / max_inflation > file_size)
+    fail(header, "the header claims " + std::to_string(need) + " voxel bytes, more than its " +
+                     std::to_string(file_size) + " compressed bytes can hold");
+  if (!header.gzip && (header.data_offset > file_size || need > file_size - header.data_offset))
+    fail(header,
+         std::to_string(file_size > header.data_offset ? file_size - header.data_offset : 0) +
+             " of " + std::to_string(need) + " voxel bytes present");
+}
+
 std::vector<unsigned char> read_raw_voxels(const RawImageHeader& header) {
   std::error_code ec;
   const std::uint64_t file_size = std::filesystem::file_size(header.data_file, ec);

@@ -15,4 +15,8 @@ namespace labelmesh {
 // Error("cannot read '<file>': file is truncated or corrupt (...)") when the data is short.
 std::vector<unsigned char> read_raw_voxels(const RawImageHeader& header);
 
+// The cheap part of that promise, without reading: an uncompressed file must be long enough, a
+// compressed one no smaller than zlib could expand to the claim. Throws the same Error.
+void check_raw_voxels_present(const RawImageHeader& header);
+
 } // namespace labelmesh
