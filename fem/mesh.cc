@@ -2,7 +2,7 @@
 
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/tet_improvement.h"
+#include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/volume/crop_volume.h"
 #include "mesher/volume/read_label_volume.h"
 

@@ -27,7 +27,7 @@ struct MeshSettings {
   // Voxel index box i0,j0,k0,i1,j1,k1 (half open) to cut out before meshing; empty: all.
   std::vector<std::size_t> crop;
   unsigned int threads = 0; // mesher threads, 0: all cores
-  // Run labelmesh's tetrahedral improvement stage (mesher/improvement/tet_improvement.h: edge
+  // Run labelmesh's tetrahedral improvement stage (mesher/improvement/tet/improve_tet_mesh.h: edge
   // contraction, geometric flow, sliver removal) after meshing, as the labelmesh CLI does.
   bool improve = true;
 

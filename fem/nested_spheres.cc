@@ -5,8 +5,8 @@
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/hex_improvement.h"
-#include "mesher/improvement/tet_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
+#include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/volume/phantoms.h"
 
 #include <deal.II/base/function.h>
@@ -77,9 +77,9 @@ nested_spheres_triangulation(const unsigned int n, const ImageForm form, const M
       MeshingParameters parameters;
       parameters.threads = std::max(1u, std::thread::hardware_concurrency());
       HexMesh mesh = mesh_hexahedra(volume, parameters);
-      hex::HexImprovementParameters improvement;
+      HexImprovementParameters improvement;
       improvement.threads = parameters.threads;
-      hex::improve_cubes(mesh, improvement);
+      improve_hex_mesh(mesh, improvement);
       to_dealii(mesh, tria);
     } else
       voxel_hex_mesh<3>(volume, {1, 2}, tria);

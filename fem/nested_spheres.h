@@ -41,7 +41,7 @@ struct NestedSpheres {
 enum class ImageForm { soft, binary };
 enum class MeshKind {
   labelmesh,     // tetrahedra from mesh_tetrahedra with default MeshingParameters
-  labelmesh_hex, // hexahedra from mesh_hexahedra, pillowed and optimized (hex::improve_cubes)
+  labelmesh_hex, // hexahedra from mesh_hexahedra, pillowed and optimized (improve_hex_mesh)
   staircase      // one hexahedron per voxel of labels 1 and 2 (voxel_hex_mesh)
 };
 

@@ -3,13 +3,13 @@
 
 file(GLOB LABELMESH_CORE_SOURCES CONFIGURE_DEPENDS
   volume/*.cc octree/*.cc hermite/*.cc minimizers/*.cc elements/*.cc quality/*.cc output/*.cc
-  report/*.cc improvement/*.cc)
+  report/*.cc improvement/tet/*.cc improvement/hex/*.cc pipeline/*.cc)
 list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
 
 add_library(labelmesh_core STATIC ${LABELMESH_CORE_SOURCES})
 target_include_directories(labelmesh_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(labelmesh_core PUBLIC Eigen3::Eigen Threads::Threads)
-# Ceres: the Jacobian optimization of hex meshes (improvement/hex_optimization.cc), private to the
+# Ceres: the Jacobian optimization of hex meshes (improvement/hex/jacobian_optimization.cc), private to the
 # core.
 find_package(Ceres REQUIRED)
 target_link_libraries(labelmesh_core PRIVATE Ceres::ceres)

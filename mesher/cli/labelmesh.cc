@@ -9,8 +9,8 @@
 #include "mesher/elements/hex_conformity.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/hex_improvement.h"
-#include "mesher/improvement/tet_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
+#include "mesher/improvement/tet/improve_tet_mesh.h"
 
 #include "mesher/output/atomic_file.h"
 #include "mesher/output/removal_on_signal.h"
@@ -100,7 +100,7 @@ struct Options {
   bool smoothing_given = false;
   bool improve = true;
   TetImprovementParameters improvement;
-  hex::HexImprovementParameters hex; // --elements hex / quad
+  HexImprovementParameters hex; // --elements hex / quad
 };
 
 [[noreturn]] void bad_option(const std::string& message) {
@@ -357,7 +357,7 @@ void declare(dealii::ParameterHandler& prm) {
   prm.declare_entry("Max feature displacement", "0.5", Anything(),
                     "How far interface vertices may move, in leaf widths");
   prm.leave_subsection();
-  const hex::HexImprovementParameters h;
+  const HexImprovementParameters h;
   const auto text = [](auto x) {
     std::ostringstream s;
     s.imbue(std::locale::classic());
@@ -878,13 +878,13 @@ int run_cubes(const Options& o) {
   CubeMesh<dim> mesh = mesh_cubes<dim>(volume, o.mesh, &log, &report.build);
   check_labels_kept(volume, report.build.meshed_labels, mesh.materials, report.build.leaf_size,
                     log);
-  std::optional<hex::ImprovementReport> improvement;
+  std::optional<HexImprovementReport> improvement;
   if (o.improve) {
     log.begin("hex improvement");
-    hex::HexImprovementParameters parameters = o.hex;
+    HexImprovementParameters parameters = o.hex;
     parameters.threads = o.mesh.threads;
     parameters.progress = [&log](const std::string& line) { log.note(line); };
-    improvement = hex::improve_cubes(mesh, parameters);
+    improvement = improve_hex_mesh(mesh, parameters);
     report.sections.emplace_back("hex_improvement", improvement->to_json());
   }
   report.cube_mesh = &mesh;

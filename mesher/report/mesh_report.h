@@ -7,7 +7,7 @@
 #include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/tet_improvement_report.h"
+#include "mesher/improvement/tet/tet_improvement_report.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"

@@ -7,7 +7,7 @@
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
-#include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
 #include "mesher/output/write_mesh.h"
 #include "mesher/quality/hex_quality.h"
 #include "mesher/volume/phantoms.h"
@@ -303,9 +303,9 @@ TEST(HexDealII, ImprovedFrogStaysValidAfterOneRefinement) {
   parameters.threads = 2;
   parameters.size = 3;
   auto mesh = mesh_hexahedra(volume, parameters);
-  hex::HexImprovementParameters improvement;
+  HexImprovementParameters improvement;
   improvement.threads = 2;
-  hex::improve_cubes(mesh, improvement);
+  improve_hex_mesh(mesh, improvement);
   EXPECT_EQ(summarize_quality(mesh).n_inverted, 0u);
   std::size_t folded = 0; // valid at the corners and the centre, but not at all 27 points
   for (std::size_t c = 0; c < mesh.n_cells(); ++c) {

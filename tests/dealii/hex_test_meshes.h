@@ -4,7 +4,7 @@
 #include "mesher/core/meshing_parameters.h"
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/cube_mesh.h"
-#include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/grid/grid_in.h>
@@ -33,9 +33,9 @@ inline MeshingParameters with_background() {
 // mesh on every MPI rank).
 template <int dim>
 CubeMesh<dim> improved(CubeMesh<dim> mesh) {
-  hex::HexImprovementParameters parameters;
+  HexImprovementParameters parameters;
   parameters.threads = 1;
-  hex::improve_cubes(mesh, parameters);
+  improve_hex_mesh(mesh, parameters);
   return mesh;
 }
 

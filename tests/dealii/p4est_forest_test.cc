@@ -8,7 +8,7 @@
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_pinches.h"
-#include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
 #include "mesher/volume/phantoms.h"
 #include "mesher/volume/read_label_volume.h"
 #include "tests/dealii/hex_test_meshes.h"

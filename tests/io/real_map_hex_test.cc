@@ -3,7 +3,7 @@
 // A crop of 48^3 voxels meshed at 2 voxels reproduces them in seconds.
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
-#include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
 #include "mesher/quality/hex_quality.h"
 #include "mesher/volume/crop_volume.h"
 #include "mesher/volume/read_label_volume.h"
@@ -49,9 +49,9 @@ CubeMesh<3> hexes_of_crop(const std::string& map, unsigned int size_x,
 TEST(RealMapHex, MniCerebellumCornersAreRaisedNextToThinCells) {
   CubeMesh<3> mesh =
       hexes_of_crop("mni152_pveseg/mni152_pveseg.nii.gz", 207, {6, 28, 0}, {54, 76, 48});
-  hex::HexImprovementParameters improvement;
+  HexImprovementParameters improvement;
   improvement.threads = 2;
-  const auto report = hex::improve_cubes(mesh, improvement);
+  const auto report = improve_hex_mesh(mesh, improvement);
   std::cout << report.to_text();
   EXPECT_TRUE(check_conformity(mesh).ok());
   double worst = 1, max_condition = 0;
@@ -75,7 +75,7 @@ TEST(RealMapHex, MniCerebellumCornersAreRaisedNextToThinCells) {
 // cells below 0.5, 8 of them worst there, the worst cell as before (0.169), and the volumes as
 // close to the voxels (grey matter -11.9% -> -7.4% at this coarse size).
 TEST(RealMapHex, MniOnePieceBlocksRemoveTheBadCornerCells) {
-  std::map<bool, hex::ImprovementReport> reports;
+  std::map<bool, HexImprovementReport> reports;
   std::map<bool, double> worst, volume_error;
   const auto crop = crop_of("mni152_pveseg/mni152_pveseg.nii.gz", 207, {6, 28, 0}, {54, 76, 48});
   std::map<Label, std::size_t> voxels;
@@ -83,9 +83,9 @@ TEST(RealMapHex, MniOnePieceBlocksRemoveTheBadCornerCells) {
     ++voxels[l];
   for (const bool one_piece : {false, true}) {
     CubeMesh<3> mesh = hexes_of(crop, one_piece);
-    hex::HexImprovementParameters improvement;
+    HexImprovementParameters improvement;
     improvement.threads = 2;
-    reports[one_piece] = hex::improve_cubes(mesh, improvement);
+    reports[one_piece] = improve_hex_mesh(mesh, improvement);
     EXPECT_TRUE(check_conformity(mesh).ok());
     EXPECT_EQ(hex::count_boundary_defects(mesh).cells_with_two_boundary_faces, 0u);
     worst[one_piece] = 1;
@@ -130,10 +130,10 @@ TEST(RealMapHex, BrodmannShortfallMovesRaiseTheCellsBelowHalf) {
   std::map<bool, std::pair<double, std::size_t>> result; // worst, cells below 0.5
   for (const bool shortfall_moves : {false, true}) {
     CubeMesh<3> mesh = start;
-    hex::HexImprovementParameters improvement;
+    HexImprovementParameters improvement;
     improvement.threads = 2;
     improvement.shortfall_moves = shortfall_moves;
-    const auto report = hex::improve_cubes(mesh, improvement);
+    const auto report = improve_hex_mesh(mesh, improvement);
     EXPECT_TRUE(check_conformity(mesh).ok());
     EXPECT_EQ(hex::count_boundary_defects(mesh).cells_with_two_boundary_faces, 0u);
     double worst = 1;

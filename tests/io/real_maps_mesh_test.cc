@@ -5,7 +5,7 @@
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/tet_improvement.h"
+#include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/report/mesh_report.h"
 #include "mesher/volume/read_label_volume.h"

@@ -4,9 +4,9 @@
 // benchmark note: time and quality per step.
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
-#include "mesher/improvement/hex_improvement.h"
-#include "mesher/improvement/hex_optimization.h"
-#include "mesher/improvement/hex_topology.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
+#include "mesher/improvement/hex/jacobian_optimization.h"
+#include "mesher/improvement/hex/topology.h"
 #include "mesher/quality/hex_quality.h"
 #include "mesher/volume/phantoms.h"
 
@@ -25,14 +25,13 @@ struct Expectation {
 };
 
 template <int dim>
-hex::ImprovementReport expect_improved(const std::string& name, const LabelVolume<dim>& volume,
-                                       MeshingParameters parameters = {},
-                                       Expectation expected = {}) {
+HexImprovementReport expect_improved(const std::string& name, const LabelVolume<dim>& volume,
+                                     MeshingParameters parameters = {}, Expectation expected = {}) {
   parameters.threads = 2;
   CubeMesh<dim> mesh = mesh_cubes<dim>(volume, parameters);
-  hex::HexImprovementParameters improvement;
+  HexImprovementParameters improvement;
   improvement.threads = 2;
-  const auto report = hex::improve_cubes(mesh, improvement);
+  const auto report = improve_hex_mesh(mesh, improvement);
   std::cout << name << ":\n" << report.to_text();
   const auto conformity = check_conformity(mesh);
   EXPECT_TRUE(conformity.ok()) << name << ": " << conformity.summary();
@@ -149,9 +148,9 @@ TEST(HexImprovement, DeterministicForAnyThreadCount) {
     MeshingParameters parameters;
     parameters.threads = threads;
     CubeMesh<3> mesh = mesh_cubes<3>(volume, parameters);
-    hex::HexImprovementParameters improvement;
+    HexImprovementParameters improvement;
     improvement.threads = threads;
-    const auto report = hex::improve_cubes(mesh, improvement);
+    const auto report = improve_hex_mesh(mesh, improvement);
     EXPECT_GT(report.optimization.local_moves, 0u);
     meshes.push_back(std::move(mesh));
   }
@@ -162,9 +161,9 @@ TEST(HexImprovement, DeterministicForAnyThreadCount) {
 // A small polycrystal, pillowed and smoothed: what the optimizer gets.
 CubeMesh<3> polycrystal_before_optimization() {
   CubeMesh<3> mesh = mesh_cubes<3>(phantoms::voronoi_polycrystal(16, 6, 11), {});
-  hex::HexImprovementParameters before_optimization;
+  HexImprovementParameters before_optimization;
   before_optimization.optimization = false;
-  hex::improve_cubes(mesh, before_optimization);
+  improve_hex_mesh(mesh, before_optimization);
   return mesh;
 }
 
@@ -195,7 +194,7 @@ TEST(HexImprovement, FeatureVerticesMoveWithinTheirBall) {
   std::map<double, double> worst_for;
   for (const double tolerance : {0.0, 0.3}) {
     CubeMesh<3> mesh = start;
-    hex::HexImprovementParameters parameters;
+    HexImprovementParameters parameters;
     parameters.max_feature_displacement = tolerance;
     hex::optimize_jacobians(mesh, parameters);
     double farthest = 0;
@@ -231,7 +230,7 @@ TEST(HexImprovement, LaterCyclesRaiseTheWorstCells) {
   std::map<unsigned int, std::pair<double, std::size_t>> result; // worst, cells below 0.5
   for (const unsigned int cycles : {1u, 3u}) {
     CubeMesh<3> mesh = start;
-    hex::HexImprovementParameters parameters;
+    HexImprovementParameters parameters;
     parameters.optimization_cycles = cycles;
     const auto s = hex::optimize_jacobians(mesh, parameters);
     EXPECT_LE(s.cycles, cycles);
@@ -258,9 +257,9 @@ TEST(HexImprovement, LaterCyclesRaiseTheWorstCells) {
 // seven new cells fill the old one exactly).
 TEST(HexPillowing, RemainingDefectsGetASheetOfTheirOwn) {
   CubeMesh<3> mesh = mesh_cubes<3>(phantoms::nested_spheres<3>(24), {});
-  hex::HexImprovementParameters no_pillowing;
+  HexImprovementParameters no_pillowing;
   no_pillowing.pillowing = false;
-  hex::improve_cubes(mesh, no_pillowing);
+  improve_hex_mesh(mesh, no_pillowing);
   const std::size_t defects = hex::count_boundary_defects(mesh).cells_with_two_boundary_faces;
   ASSERT_GT(defects, 10u);
   const auto before = compute_statistics(mesh).materials;
@@ -314,7 +313,7 @@ TEST(HexOptimization, ThinCellsGetThicker) {
   };
   const double before = max_condition(mesh);
   ASSERT_GT(before, 100.0);
-  hex::HexImprovementParameters parameters;
+  HexImprovementParameters parameters;
   parameters.optimization_rounds = 0; // the local passes only
   parameters.optimization_cycles = 1;
   hex::optimize_jacobians(mesh, parameters);

@@ -4,7 +4,7 @@
 // the top face), the same material ids and the same boundary facets with their ids.
 #include "mesher/elements/hex_builder.h"
 #include "mesher/elements/hex_conformity.h"
-#include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
 #include "mesher/output/write_mesh.h"
 #include "mesher/volume/phantoms.h"
 
@@ -393,11 +393,11 @@ TEST(HexOutput, EveryFormatRoundTrips) {
   round_trip(mesh_quadrilaterals(phantoms::nested_spheres<2>(16), {}));
   // After pillowing, flow and optimization (new sheet cells and vertices, moved vertices).
   auto voronoi = mesh_hexahedra(phantoms::voronoi_polycrystal(10, 5, 3), {});
-  hex::HexImprovementParameters improvement;
-  hex::improve_cubes(voronoi, improvement);
+  HexImprovementParameters improvement;
+  improve_hex_mesh(voronoi, improvement);
   round_trip(voronoi);
   auto noise = mesh_quadrilaterals(phantoms::random_noise<2>(16, 4, 3), parameters);
-  hex::improve_cubes(noise, improvement);
+  improve_hex_mesh(noise, improvement);
   round_trip(noise);
 }
 

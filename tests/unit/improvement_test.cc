@@ -4,10 +4,10 @@
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/edge_contraction.h"
-#include "mesher/improvement/improvement_mesh.h"
-#include "mesher/improvement/tet_improvement.h"
-#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/tet/edge_contraction.h"
+#include "mesher/improvement/tet/improve_tet_mesh.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
+#include "mesher/improvement/tet/measures.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/quality/tet_quality.h"
 #include "mesher/volume/phantoms.h"
@@ -25,7 +25,7 @@
 namespace labelmesh {
 namespace {
 
-using improvement::ImprovementMesh;
+using tet::ImprovementMesh;
 
 std::map<Label, std::size_t> voxel_counts(const LabelVolume<3>& v) {
   std::map<Label, std::size_t> counts;
@@ -226,50 +226,49 @@ TEST(TetMeasures, GradientsMatchFiniteDifferences) {
     std::array<Point<3>, 4> p;
     for (auto& x : p)
       x = Point<3>(u(engine), u(engine), u(engine));
-    if (improvement::signed_volume(p[0], p[1], p[2], p[3]) < 0.02)
+    if (tet::signed_volume(p[0], p[1], p[2], p[3]) < 0.02)
       continue;
     ++tested;
     const double h = 1e-6;
     for (int m = 0; m < 4; ++m)
       for (int e = 0; e < 6; ++e) {
-        const Point<3> g = improvement::dihedral_gradient(p, e, m);
+        const Point<3> g = tet::dihedral_gradient(p, e, m);
         for (int d = 0; d < 3; ++d) {
           auto plus = p, minus = p;
           plus[m][d] += h;
           minus[m][d] -= h;
           const double fd =
-              (improvement::dihedral_radians(plus)[e] - improvement::dihedral_radians(minus)[e]) /
-              (2 * h);
+              (tet::dihedral_radians(plus)[e] - tet::dihedral_radians(minus)[e]) / (2 * h);
           EXPECT_NEAR(g[d], fd, 1e-5 * (1 + std::abs(fd)));
         }
       }
     for (int k = 0; k < 4; ++k) {
-      const auto o = improvement::with_vertex_first(k);
-      const Point<3> g = improvement::mean_ratio_gradient(p[o[0]], p[o[1]], p[o[2]], p[o[3]]);
+      const auto o = tet::with_vertex_first(k);
+      const Point<3> g = tet::mean_ratio_gradient(p[o[0]], p[o[1]], p[o[2]], p[o[3]]);
       for (int d = 0; d < 3; ++d) {
         auto plus = p, minus = p;
         plus[k][d] += h;
         minus[k][d] -= h;
-        const double fd = (improvement::mean_ratio(plus[0], plus[1], plus[2], plus[3]) -
-                           improvement::mean_ratio(minus[0], minus[1], minus[2], minus[3])) /
+        const double fd = (tet::mean_ratio(plus[0], plus[1], plus[2], plus[3]) -
+                           tet::mean_ratio(minus[0], minus[1], minus[2], minus[3])) /
                           (2 * h);
         EXPECT_NEAR(g[d], fd, 1e-5 * (1 + std::abs(fd)));
       }
     }
     // The cheap measures agree with the quality module.
     const TetQuality q = tet_quality(p[0], p[1], p[2], p[3]);
-    const auto shape = improvement::tet_shape(p[0], p[1], p[2], p[3]);
+    const auto shape = tet::tet_shape(p[0], p[1], p[2], p[3]);
     EXPECT_NEAR(shape.liu_joe, q.liu_joe, 1e-12);
     EXPECT_NEAR(shape.min_dihedral, q.min_dihedral, 1e-5);
-    EXPECT_NEAR(improvement::min_dihedral(p[0], p[1], p[2], p[3]), q.min_dihedral, 1e-9);
-    EXPECT_TRUE(improvement::tet_within(p[0], p[1], p[2], p[3],
-                                        {q.liu_joe * 0.999, q.min_dihedral * 0.999}));
-    EXPECT_FALSE(improvement::tet_within(p[0], p[1], p[2], p[3], {q.liu_joe * 1.001, 0}));
-    EXPECT_FALSE(improvement::tet_within(p[0], p[1], p[2], p[3], {0, q.min_dihedral * 1.001}));
+    EXPECT_NEAR(tet::min_dihedral(p[0], p[1], p[2], p[3]), q.min_dihedral, 1e-9);
+    EXPECT_TRUE(
+        tet::tet_within(p[0], p[1], p[2], p[3], {q.liu_joe * 0.999, q.min_dihedral * 0.999}));
+    EXPECT_FALSE(tet::tet_within(p[0], p[1], p[2], p[3], {q.liu_joe * 1.001, 0}));
+    EXPECT_FALSE(tet::tet_within(p[0], p[1], p[2], p[3], {0, q.min_dihedral * 1.001}));
   }
   // Inverted tets are never within any bounds.
-  EXPECT_FALSE(improvement::tet_within(Point<3>(0, 0, 0), Point<3>(0, 1, 0), Point<3>(1, 0, 0),
-                                       Point<3>(0, 0, 1), {0, 0}));
+  EXPECT_FALSE(tet::tet_within(Point<3>(0, 0, 0), Point<3>(0, 1, 0), Point<3>(1, 0, 0),
+                               Point<3>(0, 0, 1), {0, 0}));
 }
 
 TEST(FeatureClassification, FourMaterialsInTheBox) {
@@ -280,10 +279,10 @@ TEST(FeatureClassification, FourMaterialsInTheBox) {
     ++count[m.dimension[v]];
   // The line where four materials meet ends at two corners on the box, besides the 8 box corners
   // and the points where triple lines meet the box edges.
-  EXPECT_GE(count[improvement::corner], 10u);
-  EXPECT_GT(count[improvement::curve], 100u);
-  EXPECT_GT(count[improvement::surface], 1000u);
-  EXPECT_GT(count[improvement::interior], 1000u);
+  EXPECT_GE(count[tet::corner], 10u);
+  EXPECT_GT(count[tet::curve], 100u);
+  EXPECT_GT(count[tet::surface], 1000u);
+  EXPECT_GT(count[tet::interior], 1000u);
   // Box-face vertices know their faces; a vertex on three faces is a corner, on two a curve
   // vertex (box edge) or a corner.
   for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
@@ -292,11 +291,11 @@ TEST(FeatureClassification, FourMaterialsInTheBox) {
   for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
     const int faces = __builtin_popcount(m.box_faces[v]);
     if (faces == 3)
-      EXPECT_EQ(m.dimension[v], improvement::corner);
+      EXPECT_EQ(m.dimension[v], tet::corner);
     if (faces == 2)
-      EXPECT_LE(m.dimension[v], improvement::curve);
+      EXPECT_LE(m.dimension[v], tet::curve);
     if (faces >= 1)
-      EXPECT_LE(m.dimension[v], improvement::surface);
+      EXPECT_LE(m.dimension[v], tet::surface);
   }
 }
 
@@ -308,8 +307,8 @@ TEST(EdgeContraction, VertexInsideATet) {
   const std::uint32_t p = 4;
   mesh.cells = {{p, 1, 2, 3}, {0, p, 2, 3}, {0, 1, p, 3}, {0, 1, 2, p}};
   for (auto& c : mesh.cells)
-    ASSERT_GT(improvement::signed_volume(mesh.vertices[c[0]], mesh.vertices[c[1]],
-                                         mesh.vertices[c[2]], mesh.vertices[c[3]]),
+    ASSERT_GT(tet::signed_volume(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]],
+                                 mesh.vertices[c[3]]),
               0);
   mesh.materials.assign(4, 1);
   mesh.boundary_facets = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
@@ -318,14 +317,13 @@ TEST(EdgeContraction, VertexInsideATet) {
 
   // A length scale so large that no feature displacement bound gets in the way.
   ImprovementMesh m(mesh, 100);
-  EXPECT_EQ(m.dimension[p], improvement::interior);
+  EXPECT_EQ(m.dimension[p], tet::interior);
   // Contracting an edge of the outer tet would make two of the inner tets coincide.
-  const auto check =
-      improvement::check_contraction(m, 0, 1, improvement::ContractionGoal::validity);
-  EXPECT_EQ(check.refusal, improvement::ContractionRefusal::topology);
+  const auto check = tet::check_contraction(m, 0, 1, tet::ContractionGoal::validity);
+  EXPECT_EQ(check.refusal, tet::ContractionRefusal::topology);
   EXPECT_TRUE(std::count(check.common_neighbours.begin(), check.common_neighbours.end(), p));
   // Removing the embedded vertex leaves the outer tet, and nothing else.
-  EXPECT_TRUE(improvement::remove_embedded_vertex(m, p));
+  EXPECT_TRUE(tet::remove_embedded_vertex(m, p));
   m.compact();
   EXPECT_EQ(mesh.n_cells(), 1u);
   EXPECT_EQ(mesh.n_vertices(), 4u);
@@ -359,11 +357,11 @@ TEST(EdgeContraction, VertexInsideAnInterfaceTriangle) {
   ASSERT_TRUE(check_conformity(mesh).ok()) << check_conformity(mesh).summary();
 
   ImprovementMesh m(mesh, 100);
-  EXPECT_EQ(m.dimension[p], improvement::surface);
-  EXPECT_EQ(m.dimension[0], improvement::curve); // the interface meets the boundary
-  EXPECT_NE(improvement::check_contraction(m, 0, 1, improvement::ContractionGoal::validity).refusal,
-            improvement::ContractionRefusal::none);
-  EXPECT_TRUE(improvement::remove_embedded_vertex(m, p));
+  EXPECT_EQ(m.dimension[p], tet::surface);
+  EXPECT_EQ(m.dimension[0], tet::curve); // the interface meets the boundary
+  EXPECT_NE(tet::check_contraction(m, 0, 1, tet::ContractionGoal::validity).refusal,
+            tet::ContractionRefusal::none);
+  EXPECT_TRUE(tet::remove_embedded_vertex(m, p));
   m.compact();
   EXPECT_EQ(mesh.n_cells(), 2u);
   EXPECT_EQ(mesh.n_vertices(), 5u);

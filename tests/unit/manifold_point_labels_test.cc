@@ -4,7 +4,7 @@
 // its material boundary.
 #include "mesher/elements/hex_builder.h"
 #include "mesher/hermite/manifold_point_labels.h"
-#include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
 #include "mesher/volume/phantoms.h"
 
 #include <gtest/gtest.h>
@@ -176,11 +176,11 @@ TEST(ManifoldPointLabels, PillowingLeavesNoDoubleBoundaryFaces) {
   SimplexBuildStatistics statistics;
   CubeMesh<3> mesh = mesh_cubes<3>(volume, parameters, nullptr, &statistics);
   EXPECT_EQ(statistics.n_folded_blocks, 0u);
-  hex::HexImprovementParameters improvement;
+  HexImprovementParameters improvement;
   improvement.threads = 2;
   improvement.flow_iterations = 0;
   improvement.optimization = false;
-  const auto report = hex::improve_cubes(mesh, improvement);
+  const auto report = improve_hex_mesh(mesh, improvement);
   EXPECT_EQ(report.steps.back().inverted, 0u);
   EXPECT_EQ(report.steps.back().defects.cells_with_two_boundary_faces, 0u);
 }

@@ -1,4 +1,4 @@
-#include "mesher/improvement/hex_topology.h"
+#include "mesher/improvement/hex/topology.h"
 
 #include "mesher/elements/hex_conformity.h"
 

@@ -1,12 +1,12 @@
-#include "mesher/improvement/vertex_optimization.h"
+#include "mesher/improvement/tet/vertex_optimization.h"
 
-#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/tet/measures.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 namespace {
 
@@ -173,4 +173,4 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
   return statistics;
 }
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

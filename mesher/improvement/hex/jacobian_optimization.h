@@ -38,7 +38,7 @@
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
-#include "mesher/improvement/hex_improvement_parameters.h"
+#include "mesher/improvement/hex/hex_improvement_parameters.h"
 
 namespace labelmesh::hex {
 

@@ -1,8 +1,8 @@
-#include "mesher/improvement/hex_optimization.h"
+#include "mesher/improvement/hex/jacobian_optimization.h"
 
 #include "mesher/core/parallel.h"
-#include "mesher/improvement/hex_flow.h"
-#include "mesher/improvement/hex_topology.h"
+#include "mesher/improvement/hex/geometric_flow.h"
+#include "mesher/improvement/hex/topology.h"
 #include "mesher/quality/hex_quality.h"
 
 #include <ceres/ceres.h>

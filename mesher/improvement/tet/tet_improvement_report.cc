@@ -1,4 +1,4 @@
-#include "mesher/improvement/tet_improvement_report.h"
+#include "mesher/improvement/tet/tet_improvement_report.h"
 
 #include <cmath>
 #include <iomanip>

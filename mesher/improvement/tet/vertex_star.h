@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 class VertexStar {
 public:
@@ -40,4 +40,4 @@ private:
   std::vector<std::uint32_t> items_;
 };
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

@@ -20,8 +20,8 @@
 #pragma once
 
 #include "mesher/elements/simplex_mesh.h"
-#include "mesher/improvement/tet_measures.h"
-#include "mesher/improvement/vertex_star.h"
+#include "mesher/improvement/tet/measures.h"
+#include "mesher/improvement/tet/vertex_star.h"
 
 #include <cstdint>
 #include <limits>
@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 enum FeatureDimension : std::uint8_t { corner = 0, curve = 1, surface = 2, interior = 3 };
 
@@ -155,4 +155,4 @@ private:
   void classify();
 };
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

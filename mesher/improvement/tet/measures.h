@@ -9,7 +9,7 @@
 #include <cmath>
 #include <limits>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 inline double signed_volume(const Point<3>& a, const Point<3>& b, const Point<3>& c,
                             const Point<3>& d) {
@@ -220,4 +220,4 @@ inline std::array<int, 4> with_vertex_first(const int k) {
   return {orders[k][0], orders[k][1], orders[k][2], orders[k][3]};
 }
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

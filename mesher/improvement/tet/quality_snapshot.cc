@@ -1,8 +1,8 @@
-#include "mesher/improvement/quality_snapshot.h"
+#include "mesher/improvement/tet/quality_snapshot.h"
 
 #include "mesher/core/parallel.h"
-#include "mesher/improvement/tet_improvement_parameters.h"
-#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/tet/measures.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 
 #include <algorithm>
 #include <cmath>
@@ -42,7 +42,7 @@ std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<
       slot = &volumes[last];
     }
     const auto& t = mesh.cells[c];
-    *slot += improvement::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+    *slot += tet::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
   }
   return volumes;
 }
@@ -78,8 +78,8 @@ QualitySnapshot measure_quality(const TetMesh& mesh, const std::vector<char>* al
     for (std::size_t i = begin; i < end; ++i) {
       const auto& t = mesh.cells[cells[i]];
       // Inverted and flat cells count with both figures -1.
-      const auto q = improvement::tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-      const double ratio = improvement::edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+      const auto q = tet::tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+      const double ratio = tet::edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
       dihedral[i] = static_cast<float>(q.min_dihedral);
       liu_joe[i] = static_cast<float>(q.liu_joe);
       if (cell_liu_joe)

@@ -1,11 +1,11 @@
-#include "mesher/improvement/tet_improvement.h"
+#include "mesher/improvement/tet/improve_tet_mesh.h"
 
-#include "mesher/improvement/edge_contraction.h"
-#include "mesher/improvement/geometric_flow.h"
-#include "mesher/improvement/improvement_mesh.h"
-#include "mesher/improvement/tet_flips.h"
-#include "mesher/improvement/tet_measures.h"
-#include "mesher/improvement/vertex_optimization.h"
+#include "mesher/improvement/tet/edge_contraction.h"
+#include "mesher/improvement/tet/flips.h"
+#include "mesher/improvement/tet/geometric_flow.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
+#include "mesher/improvement/tet/measures.h"
+#include "mesher/improvement/tet/vertex_optimization.h"
 #include "mesher/quality/tet_quality.h"
 
 #include <algorithm>
@@ -21,7 +21,7 @@ namespace labelmesh {
 
 namespace {
 
-using namespace improvement;
+using namespace tet;
 
 const char* class_name(const std::uint8_t dimension) {
   static const char* names[4] = {"corner", "curve", "surface", "interior"};

@@ -1,12 +1,12 @@
-#include "mesher/improvement/tet_flips.h"
+#include "mesher/improvement/tet/flips.h"
 
-#include "mesher/improvement/tet_measures.h"
-#include "mesher/improvement/vertex_optimization.h"
+#include "mesher/improvement/tet/measures.h"
+#include "mesher/improvement/tet/vertex_optimization.h"
 
 #include <algorithm>
 #include <limits>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 namespace {
 
@@ -288,4 +288,4 @@ FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& 
   return statistics;
 }
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

@@ -7,10 +7,10 @@
 // inverted.
 #pragma once
 
-#include "mesher/improvement/improvement_mesh.h"
-#include "mesher/improvement/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 struct FlipStatistics {
   std::size_t face_flips = 0;    // 2-3
@@ -32,4 +32,4 @@ FlipRefusal check_flips(const ImprovementMesh& mesh, std::uint32_t cell,
 
 FlipStatistics flip_slivers(ImprovementMesh& mesh, const TetImprovementParameters& parameters);
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

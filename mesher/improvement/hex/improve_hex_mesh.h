@@ -4,10 +4,10 @@
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
-#include "mesher/improvement/hex_flow.h"
-#include "mesher/improvement/hex_improvement_parameters.h"
-#include "mesher/improvement/hex_optimization.h"
-#include "mesher/improvement/hex_pillowing.h"
+#include "mesher/improvement/hex/geometric_flow.h"
+#include "mesher/improvement/hex/hex_improvement_parameters.h"
+#include "mesher/improvement/hex/jacobian_optimization.h"
+#include "mesher/improvement/hex/pillowing.h"
 
 #include <array>
 #include <string>
@@ -47,18 +47,23 @@ struct CellNote {
   std::string why;
 };
 
-struct ImprovementReport {
-  std::vector<StepQuality> steps;
+} // namespace labelmesh::hex
+
+namespace labelmesh {
+
+// What improve_hex_mesh did, step by step, and where the cells that miss a target are.
+struct HexImprovementReport {
+  std::vector<hex::StepQuality> steps;
   // After the last step: the worst cells (up to 20, scaled Jacobian below 0.2) and cells still
   // having two faces on their material boundary (up to 20), and how many of each there are per
   // reason / material.
-  std::vector<CellNote> worst_cells, defect_cells;
+  std::vector<hex::CellNote> worst_cells, defect_cells;
   std::size_t cells_below_0_2 = 0, cells_below_0_5 = 0;
   std::vector<std::pair<std::string, std::size_t>> below_0_2_by_reason, below_0_5_by_reason;
   std::vector<std::pair<Label, std::size_t>> defects_by_material;
-  PillowStatistics pillowing;
-  FlowStatistics flow;
-  OptimizationStatistics optimization;
+  hex::PillowStatistics pillowing;
+  hex::FlowStatistics flow;
+  hex::OptimizationStatistics optimization;
   // What the mesh was improved with (progress is not kept).
   HexImprovementParameters parameters;
 
@@ -76,6 +81,7 @@ struct ImprovementReport {
 };
 
 template <int dim>
-ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters);
+HexImprovementReport improve_hex_mesh(CubeMesh<dim>& mesh,
+                                      const HexImprovementParameters& parameters);
 
-} // namespace labelmesh::hex
+} // namespace labelmesh

@@ -17,13 +17,13 @@
 // below the dihedral or Liu-Joe target, which may have a short edge that is better gone.
 #pragma once
 
-#include "mesher/improvement/improvement_mesh.h"
-#include "mesher/improvement/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 
 #include <cstddef>
 #include <vector>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 // Why a contraction is not made, in the order of the checks.
 enum class ContractionRefusal {
@@ -81,4 +81,4 @@ struct EdgeContractionStatistics {
 EdgeContractionStatistics contract_edges(ImprovementMesh& mesh,
                                          const TetImprovementParameters& parameters, bool slivers);
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

@@ -1,8 +1,8 @@
-#include "mesher/improvement/hex_pillowing.h"
+#include "mesher/improvement/hex/pillowing.h"
 
 #include "mesher/core/parallel.h"
 #include "mesher/elements/hex_conformity.h"
-#include "mesher/improvement/hex_topology.h"
+#include "mesher/improvement/hex/topology.h"
 #include "mesher/quality/hex_quality.h"
 
 #include <algorithm>

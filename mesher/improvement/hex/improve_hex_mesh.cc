@@ -1,7 +1,7 @@
-#include "mesher/improvement/hex_improvement.h"
+#include "mesher/improvement/hex/improve_hex_mesh.h"
 
 #include "mesher/elements/hex_conformity.h"
-#include "mesher/improvement/hex_topology.h"
+#include "mesher/improvement/hex/topology.h"
 #include "mesher/quality/hex_quality.h"
 
 #include <algorithm>
@@ -83,7 +83,7 @@ CellNote note_of(const CubeMesh<dim>& mesh, std::size_t c, double sj,
 
 template <int dim>
 void note_cells(const CubeMesh<dim>& mesh, const std::vector<PillowCell>& status,
-                ImprovementReport& report) {
+                HexImprovementReport& report) {
   const std::vector<char> defect = boundary_defect_cells(mesh);
   const VertexFeatures<dim> features = classify_vertices(mesh);
   std::vector<double> sj(mesh.n_cells());
@@ -149,9 +149,16 @@ StepQuality measure_step(const CubeMesh<dim>& mesh, const std::string& step) {
   return q;
 }
 
+} // namespace labelmesh::hex
+
+namespace labelmesh {
+
+using namespace hex;
+
 template <int dim>
-ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParameters& parameters) {
-  ImprovementReport report;
+HexImprovementReport improve_hex_mesh(CubeMesh<dim>& mesh,
+                                      const HexImprovementParameters& parameters) {
+  HexImprovementReport report;
   report.parameters = parameters;
   report.parameters.progress = nullptr;
   const auto input_volumes = material_volumes(mesh);
@@ -218,7 +225,7 @@ ImprovementReport improve_cubes(CubeMesh<dim>& mesh, const HexImprovementParamet
   return report;
 }
 
-ImprovementReport::Goals ImprovementReport::goals() const {
+HexImprovementReport::Goals HexImprovementReport::goals() const {
   Goals met;
   if (steps.empty())
     return met;
@@ -230,7 +237,7 @@ ImprovementReport::Goals ImprovementReport::goals() const {
   return met;
 }
 
-std::string ImprovementReport::to_json() const {
+std::string HexImprovementReport::to_json() const {
   std::ostringstream o;
   o << "{\"steps\": [";
   for (std::size_t i = 0; i < steps.size(); ++i) {
@@ -332,7 +339,7 @@ std::string StepQuality::to_text() const {
   return o.str();
 }
 
-std::string ImprovementReport::to_text() const {
+std::string HexImprovementReport::to_text() const {
   std::ostringstream o;
   o.imbue(std::locale::classic());
   o << std::setprecision(3);
@@ -376,7 +383,7 @@ std::string ImprovementReport::to_text() const {
 
 template StepQuality measure_step<2>(const CubeMesh<2>&, const std::string&);
 template StepQuality measure_step<3>(const CubeMesh<3>&, const std::string&);
-template ImprovementReport improve_cubes<2>(CubeMesh<2>&, const HexImprovementParameters&);
-template ImprovementReport improve_cubes<3>(CubeMesh<3>&, const HexImprovementParameters&);
+template HexImprovementReport improve_hex_mesh<2>(CubeMesh<2>&, const HexImprovementParameters&);
+template HexImprovementReport improve_hex_mesh<3>(CubeMesh<3>&, const HexImprovementParameters&);
 
-} // namespace labelmesh::hex
+} // namespace labelmesh

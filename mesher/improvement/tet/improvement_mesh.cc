@@ -1,6 +1,6 @@
-#include "mesher/improvement/improvement_mesh.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
 
-#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/tet/measures.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <map>
 #include <numeric>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale) : mesh(m) {
   const std::size_t n_vertices = mesh.n_vertices();
@@ -477,4 +477,4 @@ std::size_t ImprovementMesh::n_alive_cells() const {
   return static_cast<std::size_t>(std::count(cell_alive.begin(), cell_alive.end(), 1));
 }
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

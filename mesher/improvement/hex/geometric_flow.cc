@@ -1,6 +1,6 @@
-#include "mesher/improvement/hex_flow.h"
+#include "mesher/improvement/hex/geometric_flow.h"
 
-#include "mesher/improvement/hex_topology.h"
+#include "mesher/improvement/hex/topology.h"
 #include "mesher/quality/hex_quality.h"
 
 #include <algorithm>

@@ -2,8 +2,8 @@
 // target that is missed, how many elements miss it and why.
 #pragma once
 
-#include "mesher/improvement/quality_snapshot.h"
-#include "mesher/improvement/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/quality_snapshot.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 
 #include <string>
 #include <utility>

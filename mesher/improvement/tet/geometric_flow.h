@@ -20,10 +20,10 @@
 // positions.
 #pragma once
 
-#include "mesher/improvement/improvement_mesh.h"
-#include "mesher/improvement/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 struct GeometricFlowStatistics {
   std::size_t surface_moves = 0, curve_moves = 0, interior_moves = 0;
@@ -52,4 +52,4 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& mesh,
 // of its vertices that can move normally; up to three passes.
 void restore_volumes(ImprovementMesh& mesh, const TetImprovementParameters& parameters);
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

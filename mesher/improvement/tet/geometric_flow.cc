@@ -1,12 +1,12 @@
-#include "mesher/improvement/geometric_flow.h"
+#include "mesher/improvement/tet/geometric_flow.h"
 
-#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/tet/measures.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
               const double feature_cap, const ImprovementMesh::StarSummary* summary) {
@@ -259,4 +259,4 @@ void restore_volumes(ImprovementMesh& m, const TetImprovementParameters& paramet
   }
 }
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

@@ -5,7 +5,7 @@
 #include <functional>
 #include <string>
 
-namespace labelmesh::hex {
+namespace labelmesh {
 
 struct HexImprovementParameters {
   // Pillowing (seed paper, 5.2, Fig. 12): a material region with a cell that has two faces on its
@@ -69,4 +69,4 @@ struct HexImprovementParameters {
   std::function<void(const std::string&)> progress;
 };
 
-} // namespace labelmesh::hex
+} // namespace labelmesh

@@ -1,12 +1,12 @@
-#include "mesher/improvement/edge_contraction.h"
+#include "mesher/improvement/tet/edge_contraction.h"
 
-#include "mesher/improvement/tet_measures.h"
+#include "mesher/improvement/tet/measures.h"
 
 #include <algorithm>
 #include <limits>
 #include <tuple>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 namespace {
 
@@ -458,4 +458,4 @@ contract_edges(ImprovementMesh& m, const TetImprovementParameters& parameters, c
   return statistics;
 }
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

@@ -10,12 +10,12 @@
 // vertices stay within max_feature_displacement of their input positions.
 #pragma once
 
-#include "mesher/improvement/improvement_mesh.h"
-#include "mesher/improvement/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 
 #include <vector>
 
-namespace labelmesh::improvement {
+namespace labelmesh::tet {
 
 // Whether a tet is bad enough for sliver removal: Liu-Joe ratio or smallest dihedral angle
 // below the parameters' thresholds.
@@ -36,4 +36,4 @@ struct VertexOptimizationStatistics {
 VertexOptimizationStatistics optimize_vertices(ImprovementMesh& mesh,
                                                const TetImprovementParameters& parameters);
 
-} // namespace labelmesh::improvement
+} // namespace labelmesh::tet

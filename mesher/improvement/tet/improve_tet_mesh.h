@@ -14,8 +14,8 @@
 #pragma once
 
 #include "mesher/elements/simplex_mesh.h"
-#include "mesher/improvement/tet_improvement_parameters.h"
-#include "mesher/improvement/tet_improvement_report.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/tet_improvement_report.h"
 #include "mesher/report/phase_log.h"
 
 namespace labelmesh {
