@@ -61,7 +61,11 @@ int main(int argc, char** argv) {
   try {
     // 1. Parameters.
     dealii::ParameterHandler prm;
-    MeshSettings::declare_parameters(prm, "examples/data/frogtissue/frogtissue.mhd", "8");
+    ParameterTable table(prm); // the mesher's entries, bound to mesh_settings
+    MeshSettings mesh_settings;
+    mesh_settings.input = "examples/data/frogtissue/frogtissue.mhd";
+    mesh_settings.meshing.size = 8;
+    mesh_settings.add_parameters(table);
     ElasticitySettings<3>::declare_parameters(prm);
     prm.enter_subsection("Output");
     prm.declare_entry("File", "elasticity", dealii::Patterns::Anything(),
@@ -69,8 +73,7 @@ int main(int argc, char** argv) {
     prm.leave_subsection();
     parse_parameter_file(prm,
                          argc > 1 ? argv[1] : LABELMESH_SOURCE_DIR "/parameters/elasticity.prm");
-    MeshSettings mesh_settings;
-    mesh_settings.parse_parameters(prm, LABELMESH_SOURCE_DIR);
+    mesh_settings.resolve_input(LABELMESH_SOURCE_DIR);
     ElasticitySettings<3> settings;
     settings.parse_parameters(prm);
     prm.enter_subsection("Output");

@@ -63,15 +63,18 @@ int main(int argc, char** argv) {
   try {
     // 1. Parameters.
     dealii::ParameterHandler prm;
-    MeshSettings::declare_parameters(prm, "examples/data/brodmann/brodmann.nii.gz", "4");
+    ParameterTable table(prm); // the mesher's entries, bound to mesh_settings
+    MeshSettings mesh_settings;
+    mesh_settings.input = "examples/data/brodmann/brodmann.nii.gz";
+    mesh_settings.meshing.size = 4;
+    mesh_settings.add_parameters(table);
     PoissonSettings<3>::declare_parameters(prm);
     prm.enter_subsection("Output");
     prm.declare_entry("File", "poisson", dealii::Patterns::Anything(),
                       "Base name: FILE.vtu on one rank, FILE.pvtu (+ pieces) on several");
     prm.leave_subsection();
     parse_parameter_file(prm, argc > 1 ? argv[1] : LABELMESH_SOURCE_DIR "/parameters/poisson.prm");
-    MeshSettings mesh_settings;
-    mesh_settings.parse_parameters(prm, LABELMESH_SOURCE_DIR);
+    mesh_settings.resolve_input(LABELMESH_SOURCE_DIR);
     PoissonSettings<3> settings;
     settings.parse_parameters(prm);
     prm.enter_subsection("Output");

@@ -22,11 +22,11 @@ using namespace dealii;
 std::pair<double, double> lame_parameters(const double E, const double nu,
                                           const types::material_id label) {
   if (!(E > 0))
-    throw Error("Young's modulus of label " + std::to_string(label) + " is " +
-                std::to_string(E) + ", it must be positive");
+    throw Error("Young's modulus of label " + std::to_string(label) + " is " + std::to_string(E) +
+                ", it must be positive");
   if (!(nu > -1 && nu < 0.5))
-    throw Error("Poisson's ratio of label " + std::to_string(label) + " is " +
-                std::to_string(nu) + ", it must lie in (-1, 0.5)");
+    throw Error("Poisson's ratio of label " + std::to_string(label) + " is " + std::to_string(nu) +
+                ", it must lie in (-1, 0.5)");
   return {E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))};
 }
 
@@ -202,8 +202,8 @@ void Elasticity<dim>::assemble() {
                 t[q][component[i]] * fe_face_values.shape_value(i, q) * fe_face_values.JxW(q);
       }
     cell->get_dof_indices(dofs);
-    this->constraints_.distribute_local_to_global(cell_matrix, cell_rhs, dofs,
-                                                  this->system_matrix_, this->system_rhs_);
+    this->constraints_.distribute_local_to_global(cell_matrix, cell_rhs, dofs, this->system_matrix_,
+                                                  this->system_rhs_);
   }
   this->system_matrix_.compress(VectorOperation::add);
   this->system_rhs_.compress(VectorOperation::add);
@@ -278,9 +278,9 @@ private:
 } // namespace
 
 template <int dim>
-std::string
-Elasticity<dim>::write_vtu(const std::string& basename,
-                           const std::vector<std::pair<std::string, Vector<float>>>& cell_data) const {
+std::string Elasticity<dim>::write_vtu(
+    const std::string& basename,
+    const std::vector<std::pair<std::string, Vector<float>>>& cell_data) const {
   DataOut<dim> data_out;
   data_out.attach_dof_handler(this->dof_handler_);
   const std::vector<std::string> names(dim, "displacement");

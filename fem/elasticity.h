@@ -7,7 +7,8 @@
 //   sets only the normal component), sigma n = t on traction boundary ids, and sigma n = 0 on
 //   every other boundary id.
 //
-// Weak form: sum_m (lambda_m div u, div v)_m + (2 mu_m eps(u), eps(v))_m = (b, v) + (t, v)_{Gamma_t}.
+// Weak form: sum_m (lambda_m div u, div v)_m + (2 mu_m eps(u), eps(v))_m = (b, v) + (t,
+// v)_{Gamma_t}.
 //
 // Subsection "Elasticity" of a .prm file:
 //   set Degree          = 1

@@ -53,14 +53,16 @@ LinearProblem<dim>::LinearProblem(const Triangulation<dim>& tria, const unsigned
 
   if (simplex_) {
     const FE_SimplexP<dim> scalar(degree);
-    fe_ = n_components == 1 ? scalar.clone() : std::make_unique<FESystem<dim>>(scalar, n_components);
+    fe_ =
+        n_components == 1 ? scalar.clone() : std::make_unique<FESystem<dim>>(scalar, n_components);
     mapping_ = std::make_unique<MappingFE<dim>>(FE_SimplexP<dim>(1));
     quadrature_ = QGaussSimplex<dim>(degree + 1);
     error_quadrature_ = QGaussSimplex<dim>(degree + 2);
     face_quadrature_ = QGaussSimplex<dim - 1>(degree + 1);
   } else {
     const FE_Q<dim> scalar(degree);
-    fe_ = n_components == 1 ? scalar.clone() : std::make_unique<FESystem<dim>>(scalar, n_components);
+    fe_ =
+        n_components == 1 ? scalar.clone() : std::make_unique<FESystem<dim>>(scalar, n_components);
     mapping_ = std::make_unique<MappingQ<dim>>(1);
     quadrature_ = QGauss<dim>(degree + 1);
     error_quadrature_ = QGauss<dim>(degree + 2);

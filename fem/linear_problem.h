@@ -50,7 +50,7 @@ struct PiecewiseSolution {
 };
 
 struct ErrorNorms {
-  double l2 = 0;         // ||u - u_h||_L2
+  double l2 = 0;          // ||u - u_h||_L2
   double h1_seminorm = 0; // ||grad (u - u_h)||_L2
   // Per active cell (indexed by active_cell_index, zero on cells not owned here): the squares of
   // the cell's contributions, so that sums over cell subsets give the squared norms.

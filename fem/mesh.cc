@@ -1,8 +1,8 @@
 #include "fem/mesh.h"
 
+#include "mesher/dealii/declare_parameters.h"
 #include "mesher/dealii/to_dealii.h"
-#include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/tet/improve_tet_mesh.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/volume/crop_volume.h"
 #include "mesher/volume/read_label_volume.h"
 
@@ -21,84 +21,53 @@
 
 namespace labelmesh::fem {
 
-namespace {
-
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> out;
-  for (const auto& piece : dealii::Utilities::split_string_list(text, ','))
-    if (!piece.empty())
-      out.push_back(piece);
-  return out;
+void MeshSettings::add_parameters(ParameterTable& table) {
+  table.enter_subsection("Input");
+  table.add_parsed("Image", input,
+                   "Label map to mesh (NIfTI, NRRD, MetaImage, MRC, TIFF, VTK, GIPL, MINC, MGH)",
+                   "input", [this](const std::string& text) {
+                     input = text;
+                     return std::string();
+                   });
+  table.add_parsed("Crop", "",
+                   "Voxel index box i0,j0,k0,i1,j1,k1 (half open) to mesh (empty: the image)",
+                   "crop", [this](const std::string& text) -> std::string {
+                     std::vector<std::size_t> box;
+                     for (const auto& piece : dealii::Utilities::split_string_list(text, ',')) {
+                       if (piece.empty())
+                         continue;
+                       std::size_t used = 0;
+                       long v = -1;
+                       try {
+                         v = std::stol(piece, &used);
+                       } catch (const std::exception&) {
+                         used = 0;
+                       }
+                       if (used != piece.size() || v < 0)
+                         return "crop index '" + piece + "' is not a non-negative integer";
+                       box.push_back(std::size_t(v));
+                     }
+                     if (!box.empty() && box.size() != 6)
+                       return "Crop needs 6 indices i0,j0,k0,i1,j1,k1";
+                     crop = box;
+                     return "";
+                   });
+  table.leave_subsection();
+  table.enter_subsection("Mesh");
+  declare_parameters(table, meshing);
+  table.leave_subsection();
+  table.enter_subsection("Improvement");
+  table.add("Improve", improve,
+            "Run labelmesh's tetrahedral improvement stage after meshing (as labelmesh mesh does)",
+            "improve");
+  declare_parameters(table, improvement);
+  table.leave_subsection();
 }
 
-long to_integer(const std::string& text, const std::string& what) {
-  std::size_t used = 0;
-  long v = 0;
-  try {
-    v = std::stol(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size())
-    throw Error("Mesh: " + what + " '" + text + "' is not an integer");
-  return v;
-}
-
-} // namespace
-
-void MeshSettings::declare_parameters(dealii::ParameterHandler& prm,
-                                      const std::string& default_input,
-                                      const std::string& default_size) {
-  using namespace dealii::Patterns;
-  prm.enter_subsection("Mesh");
-  prm.declare_entry("Input", default_input, Anything(),
-                    "Label map to mesh (NIfTI, NRRD, MetaImage, MRC, TIFF, VTK)");
-  prm.declare_entry("Size", default_size, Double(0),
-                    "Target element size in world units, rounded to a power of two of voxels "
-                    "(0: the voxel size)");
-  prm.declare_entry("Labels", "", Anything(),
-                    "Labels to mesh, e.g. 1,2,5 (empty: all labels but the background 0)");
-  prm.declare_entry("Mesh background", "false", Bool(), "Also mesh the background label 0");
-  prm.declare_entry("Crop", "", Anything(),
-                    "Voxel index box i0,j0,k0,i1,j1,k1 (half open) to mesh (empty: the image)");
-  prm.declare_entry("Threads", "0", Integer(0), "Mesher threads (0: all cores)");
-  prm.declare_entry("Improve", "true", Bool(),
-                    "Run labelmesh's tetrahedral improvement stage after meshing (as the CLI)");
-  prm.leave_subsection();
-}
-
-void MeshSettings::parse_parameters(dealii::ParameterHandler& prm, const std::string& search_root) {
-  prm.enter_subsection("Mesh");
-  input = prm.get("Input");
+void MeshSettings::resolve_input(const std::string& search_root) {
   if (!input.empty() && !std::filesystem::path(input).is_absolute() &&
       !std::filesystem::exists(input) && !search_root.empty())
     input = (std::filesystem::path(search_root) / input).string();
-  size = prm.get_double("Size");
-  labels.clear();
-  for (const auto& l : split(prm.get("Labels")))
-    labels.insert(Label(to_integer(l, "label")));
-  mesh_background = prm.get_bool("Mesh background");
-  crop.clear();
-  for (const auto& c : split(prm.get("Crop"))) {
-    const long v = to_integer(c, "crop index");
-    if (v < 0)
-      throw Error("Mesh: crop index " + c + " is negative");
-    crop.push_back(std::size_t(v));
-  }
-  if (!crop.empty() && crop.size() != 6)
-    throw Error("Mesh: Crop needs 6 indices i0,j0,k0,i1,j1,k1");
-  threads = prm.get_integer("Threads");
-  improve = prm.get_bool("Improve");
-  prm.leave_subsection();
-}
-
-MeshingParameters MeshSettings::meshing_parameters() const {
-  MeshingParameters p;
-  p.size = size;
-  p.meshed_labels = labels;
-  p.mesh_background = mesh_background;
-  p.threads = threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads;
-  return p;
 }
 
 TetMesh mesh_label_map(const MeshSettings& settings, const bool verbose) {
@@ -106,23 +75,17 @@ TetMesh mesh_label_map(const MeshSettings& settings, const bool verbose) {
   if (!settings.crop.empty())
     volume = crop_volume<3>(volume, {{settings.crop[0], settings.crop[1], settings.crop[2]}},
                             {{settings.crop[3], settings.crop[4], settings.crop[5]}});
-  SimplexBuildStatistics statistics;
-  const MeshingParameters parameters = settings.meshing_parameters();
-  TetMesh mesh = mesh_tetrahedra(volume, parameters, nullptr, &statistics);
+  TetMeshParameters parameters;
+  parameters.meshing = settings.meshing;
+  parameters.improve = settings.improve;
+  parameters.improvement = settings.improvement;
+  auto [mesh, report] = make_tet_mesh(volume, parameters);
   if (verbose)
     std::cout << "  labelmesh: " << volume.size[0] << " x " << volume.size[1] << " x "
               << volume.size[2] << " voxels -> " << mesh.n_cells() << " tetrahedra, "
-              << mesh.n_vertices() << " vertices, leaf size " << statistics.leaf_size << std::endl;
-  if (settings.improve) {
-    TetImprovementParameters improvement;
-    improvement.threads = parameters.threads;
-    improvement.length_scale = statistics.leaf_size;
-    improve_tet_mesh(mesh, improvement);
-    if (verbose)
-      std::cout << "  improved: " << mesh.n_cells() << " tetrahedra, " << mesh.n_vertices()
-                << " vertices" << std::endl;
-  }
-  return mesh;
+              << mesh.n_vertices() << " vertices, leaf size " << report.build.leaf_size
+              << (settings.improve ? ", improved" : "") << std::endl;
+  return std::move(mesh);
 }
 
 template <int dim>

@@ -4,7 +4,9 @@
 #pragma once
 
 #include "mesher/core/meshing_parameters.h"
+#include "mesher/dealii/parameter_table.h"
 #include "mesher/elements/simplex_mesh.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 #include "mesher/volume/label_volume.h"
 
 #include <deal.II/base/mpi.h>
@@ -18,28 +20,28 @@
 
 namespace labelmesh::fem {
 
-// Subsection "Mesh" of a problem's .prm file: which image, which labels, what element size.
+// The mesh of a problem's .prm file, in the subsections `labelmesh mesh` has: "Input" (Image,
+// and Crop here), "Mesh" (MeshingParameters) and "Improvement" (Improve and the tet
+// improvement), the same entries with the same defaults (mesher/dealii/declare_parameters.h).
 struct MeshSettings {
-  std::string input;            // a label map (any format read_label_volume reads)
-  double size = 0;              // target edge length in world units (0: the voxel size)
-  std::set<Label> labels;       // empty: every label but the background 0
-  bool mesh_background = false; // also mesh label 0
+  std::string input; // a label map (any format read_label_volume reads)
   // Voxel index box i0,j0,k0,i1,j1,k1 (half open) to cut out before meshing; empty: all.
   std::vector<std::size_t> crop;
-  unsigned int threads = 0; // mesher threads, 0: all cores
-  // Run labelmesh's tetrahedral improvement stage (mesher/improvement/tet/improve_tet_mesh.h: edge
-  // contraction, geometric flow, sliver removal) after meshing, as the labelmesh CLI does.
+  MeshingParameters meshing;
+  // Run labelmesh's tetrahedral improvement stage after meshing, as the labelmesh CLI does.
   bool improve = true;
+  TetImprovementParameters improvement;
 
-  static void declare_parameters(dealii::ParameterHandler& prm, const std::string& default_input,
-                                 const std::string& default_size);
+  // Declares the entries, bound to this object (which, like table, must outlive the parsing);
+  // the current field values are the defaults.
+  void add_parameters(ParameterTable& table);
   // Relative input paths that do not exist from the working directory are taken relative to
   // search_root (the source tree, so that the bundled maps are found from any build directory).
-  void parse_parameters(dealii::ParameterHandler& prm, const std::string& search_root = "");
-  MeshingParameters meshing_parameters() const;
+  void resolve_input(const std::string& search_root);
 };
 
-// Reads settings.input, crops, meshes and improves it with labelmesh (verbose prints a summary).
+// Reads settings.input, crops, meshes and improves it with make_tet_mesh (verbose prints a
+// summary).
 TetMesh mesh_label_map(const MeshSettings& settings, bool verbose = false);
 
 // The mesh a problem runs on. With one rank: the serial Triangulation that generate fills. With

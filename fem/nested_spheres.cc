@@ -3,10 +3,8 @@
 #include "fem/mesh.h"
 #include "fem/poisson.h"
 #include "mesher/dealii/to_dealii.h"
-#include "mesher/elements/hex_builder.h"
-#include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/hex/improve_hex_mesh.h"
-#include "mesher/improvement/tet/improve_tet_mesh.h"
+#include "mesher/pipeline/make_hex_mesh.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/volume/phantoms.h"
 
 #include <deal.II/base/function.h>
@@ -63,24 +61,15 @@ nested_spheres_triangulation(const unsigned int n, const ImageForm form, const M
     const LabelVolume<3> volume =
         phantoms::nested_spheres<3>(n, geometry.r_core, geometry.r_shell, form == ImageForm::soft);
     if (kind == MeshKind::labelmesh) {
-      MeshingParameters parameters; // the defaults: labels 1 and 2, fractions used as given
-      parameters.threads = std::max(1u, std::thread::hardware_concurrency());
-      TetMesh mesh = mesh_tetrahedra(volume, parameters);
-      if (improve) {
-        TetImprovementParameters improvement;
-        improvement.threads = parameters.threads;
-        improvement.length_scale = 1.0 / n;
-        improve_tet_mesh(mesh, improvement);
-      }
-      to_dealii(mesh, tria);
+      TetMeshParameters parameters; // the defaults: labels 1 and 2, fractions used as given
+      parameters.meshing.threads = std::max(1u, std::thread::hardware_concurrency());
+      parameters.improve = improve;
+      parameters.improvement.length_scale = 1.0 / n;
+      to_dealii(make_tet_mesh(volume, parameters).mesh, tria);
     } else if (kind == MeshKind::labelmesh_hex) {
-      MeshingParameters parameters;
-      parameters.threads = std::max(1u, std::thread::hardware_concurrency());
-      HexMesh mesh = mesh_hexahedra(volume, parameters);
-      HexImprovementParameters improvement;
-      improvement.threads = parameters.threads;
-      improve_hex_mesh(mesh, improvement);
-      to_dealii(mesh, tria);
+      HexMeshParameters parameters;
+      parameters.meshing.threads = std::max(1u, std::thread::hardware_concurrency());
+      to_dealii(make_hex_mesh(volume, parameters).mesh, tria);
     } else
       voxel_hex_mesh<3>(volume, {1, 2}, tria);
   });

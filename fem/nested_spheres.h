@@ -40,8 +40,8 @@ struct NestedSpheres {
 
 enum class ImageForm { soft, binary };
 enum class MeshKind {
-  labelmesh,     // tetrahedra from mesh_tetrahedra with default MeshingParameters
-  labelmesh_hex, // hexahedra from mesh_hexahedra, pillowed and optimized (improve_hex_mesh)
+  labelmesh,     // tetrahedra from make_tet_mesh with default parameters
+  labelmesh_hex, // hexahedra from make_hex_mesh (pillowed and optimized)
   staircase      // one hexahedron per voxel of labels 1 and 2 (voxel_hex_mesh)
 };
 

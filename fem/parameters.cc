@@ -2,9 +2,9 @@
 
 #include <deal.II/base/function_parser.h>
 #include <deal.II/base/mpi.h>
-#include <deal.II/lac/vector.h>
 #include <deal.II/grid/tria_accessor.h>
 #include <deal.II/grid/tria_iterator.h>
+#include <deal.II/lac/vector.h>
 
 #include <cctype>
 #include <cmath>
@@ -125,8 +125,8 @@ MaterialTable MaterialTable::parse(const std::string& name, const std::string& t
         throw Error(name + ": '*' is given twice");
       table.fallback_ = v;
     } else {
-      const auto id = dealii::types::material_id(
-          parse_id(key, name, dealii::numbers::invalid_material_id - 1));
+      const auto id =
+          dealii::types::material_id(parse_id(key, name, dealii::numbers::invalid_material_id - 1));
       if (!table.values_.emplace(id, v).second)
         throw Error(name + ": label " + key + " is given twice");
     }
@@ -203,8 +203,7 @@ std::shared_ptr<dealii::Function<dim>> make_function(const std::vector<std::stri
     dealii::Vector<double> value(e.size());
     f->vector_value(dealii::Point<dim>(), value);
   } catch (const std::exception& ex) {
-    throw Error(name + ": cannot parse '" + join(expressions) +
-                "' (" + one_line(ex.what()) + ")");
+    throw Error(name + ": cannot parse '" + join(expressions) + "' (" + one_line(ex.what()) + ")");
   }
   return f;
 }

@@ -22,8 +22,7 @@ void PoissonSettings<dim>::declare_parameters(ParameterHandler& prm) {
   prm.declare_entry("Conductivity", "*: 1", Patterns::Anything(),
                     "Coefficient k per label: 'label: k, ...'; '*: k' for all other labels");
   prm.declare_entry("Source", "0", Patterns::Anything(), "Right-hand side f(x, y, z)");
-  prm.declare_entry("Dirichlet", "", Patterns::Anything(),
-                    "u = g on boundary ids: 'id: g; id: g'");
+  prm.declare_entry("Dirichlet", "", Patterns::Anything(), "u = g on boundary ids: 'id: g; id: g'");
   prm.declare_entry("Neumann", "", Patterns::Anything(),
                     "k du/dn = h on boundary ids: 'id: h; id: h' (others: k du/dn = 0)");
   prm.leave_subsection();
@@ -125,8 +124,8 @@ void Poisson<dim>::assemble() {
             cell_rhs(i) += h[q] * fe_face_values.shape_value(i, q) * fe_face_values.JxW(q);
       }
     cell->get_dof_indices(dofs);
-    this->constraints_.distribute_local_to_global(cell_matrix, cell_rhs, dofs,
-                                                  this->system_matrix_, this->system_rhs_);
+    this->constraints_.distribute_local_to_global(cell_matrix, cell_rhs, dofs, this->system_matrix_,
+                                                  this->system_rhs_);
   }
   this->system_matrix_.compress(VectorOperation::add);
   this->system_rhs_.compress(VectorOperation::add);

@@ -110,7 +110,7 @@ std::string to_json(const MeshReport<dim>& r) {
     << ", \"one_piece_blocks\": " << (p.one_piece_blocks ? "true" : "false")
     << ", \"threads\": " << p.threads << "},\n";
 
-  const auto& b = r.build;
+  const auto& b = r.build();
   o << "  \"octree\": {\"leaf_level\": " << b.leaf_level
     << ", \"leaf_size\": " << number(b.leaf_size) << ", \"leaf_grid_points\": " << b.n_leaf_points
     << ", \"material_change_edges\": " << b.n_material_change_edges
@@ -126,14 +126,14 @@ std::string to_json(const MeshReport<dim>& r) {
     << ", \"cell_type\": \"" << m.cell_type << "\""
     << ", \"boundary_facets\": " << m.boundary_facets
     << ", \"interface_facets\": " << m.interface_facets
-    << ", \"total_volume\": " << number(r.statistics.total_volume)
-    << ", \"boundary_area\": " << number(r.statistics.boundary_area) << "},\n";
+    << ", \"total_volume\": " << number(r.statistics().total_volume)
+    << ", \"boundary_area\": " << number(r.statistics().boundary_area) << "},\n";
 
   const auto counts = count_voxels(v);
   const double voxel = voxel_measure(v);
   o << "  \"materials\": [";
   bool first = true;
-  for (const auto& [label, s] : r.statistics.materials) {
+  for (const auto& [label, s] : r.statistics().materials) {
     const auto it = counts.find(label);
     const std::size_t n = it == counts.end() ? 0 : it->second;
     o << (first ? "\n" : ",\n") << "    {\"label\": " << label << ", \"voxels\": " << n
@@ -145,14 +145,14 @@ std::string to_json(const MeshReport<dim>& r) {
   }
   o << "\n  ],\n  \"interfaces\": [";
   first = true;
-  for (const auto& [pair, area] : r.statistics.interface_areas) {
+  for (const auto& [pair, area] : r.statistics().interface_areas) {
     o << (first ? "\n" : ",\n") << "    {\"materials\": [" << pair.first << ", " << pair.second
       << "], \"area\": " << number(area) << "}";
     first = false;
   }
-  o << "\n  ],\n  \"quality\": " << labelmesh::to_json(r.quality);
-  if (r.conformity) {
-    const auto& c = *r.conformity;
+  o << "\n  ],\n  \"quality\": " << labelmesh::to_json(r.quality());
+  if (r.conformity()) {
+    const auto& c = *r.conformity();
     o << ",\n  \"conformity\": {\"ok\": " << (c.ok() ? "true" : "false")
       << ", \"non_positive_cells\": " << c.non_positive_cells
       << ", \"facets_shared_by_more_than_two_cells\": " << c.over_shared_facets
@@ -163,10 +163,10 @@ std::string to_json(const MeshReport<dim>& r) {
       << ", \"interface_facets\": " << c.interface_facets
       << ", \"boundary_facets\": " << c.boundary_facets << "}";
   }
-  if (r.improvement)
-    o << ",\n  \"improvement\": " << to_json(*r.improvement);
-  for (const auto& [name, json] : r.sections)
-    o << ",\n  " << quoted(name) << ": " << json;
+  if (r.tet && r.tet->improvement)
+    o << ",\n  \"improvement\": " << to_json(*r.tet->improvement);
+  if (r.hex && r.hex->improvement)
+    o << ",\n  \"hex_improvement\": " << r.hex->improvement->to_json();
   o << ",\n  \"phases\": [";
   first = true;
   double total = 0;
@@ -190,8 +190,8 @@ std::string to_text(const MeshReport<dim>& r) {
   o << std::setprecision(4);
   const MeshCounts m = counts_of(r);
   o << m.cells << " " << m.plural << ", " << m.vertices << " vertices, "
-    << r.statistics.materials.size() << " materials, leaf size " << r.build.leaf_size << "\n";
-  for (const auto& f : r.quality.figures)
+    << r.statistics().materials.size() << " materials, leaf size " << r.build().leaf_size << "\n";
+  for (const auto& f : r.quality().figures)
     if (f.name == "min_dihedral" || f.name == "min_angle" || f.name == "liu_joe" ||
         f.name == "mean_ratio" || f.name == "edge_ratio" ||
         (r.cube_mesh && (f.name == "scaled_jacobian" || f.name == "condition")))
@@ -201,7 +201,7 @@ std::string to_text(const MeshReport<dim>& r) {
   const double voxel = voxel_measure(*r.volume);
   double worst = 0;
   Label worst_label = 0;
-  for (const auto& [label, s] : r.statistics.materials) {
+  for (const auto& [label, s] : r.statistics().materials) {
     const auto it = counts.find(label);
     if (it == counts.end() || it->second <= 1000)
       continue;
@@ -213,8 +213,8 @@ std::string to_text(const MeshReport<dim>& r) {
   }
   o << "  largest volume difference to the voxels (regions over 1000 voxels): " << 100 * worst
     << "% (label " << worst_label << ")\n";
-  if (r.conformity)
-    o << "  conformity: " << (r.conformity->ok() ? "ok" : "FAILED: " + r.conformity->summary())
+  if (r.conformity())
+    o << "  conformity: " << (r.conformity()->ok() ? "ok" : "FAILED: " + r.conformity()->summary())
       << "\n";
   return o.str();
 }

@@ -7,7 +7,8 @@
 #include "mesher/elements/cube_mesh.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/tet/tet_improvement_report.h"
+#include "mesher/pipeline/make_hex_mesh.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"
@@ -17,6 +18,8 @@
 
 namespace labelmesh {
 
+// The --report file of one run: where it came from and went, and the pipeline's typed report
+// (make_tet_mesh.h / make_hex_mesh.h), one of tet or hex.
 template <int dim>
 struct MeshReport {
   std::string input;
@@ -24,16 +27,18 @@ struct MeshReport {
   const LabelVolume<dim>* volume = nullptr;
   const MeshingParameters* parameters = nullptr;
   const SimplexMesh<dim>* mesh = nullptr;
-  // Set instead of mesh for a quad / hex mesh.
+  const TetMeshReport* tet = nullptr;
+  // Set instead of mesh and tet for a quad / hex mesh.
   const CubeMesh<dim>* cube_mesh = nullptr;
-  // Further top-level JSON members as (name, JSON value), e.g. the hex improvement steps.
-  std::vector<std::pair<std::string, std::string>> sections;
-  SimplexBuildStatistics build;
-  MeshStatistics statistics;
-  QualitySummary quality;
-  std::optional<ConformityReport> conformity;
-  std::optional<TetImprovementReport> improvement; // 3D, unless --no-improve
+  const HexMeshReport* hex = nullptr;
   const PhaseLog* phases = nullptr;
+
+  const SimplexBuildStatistics& build() const { return hex ? hex->build : tet->build; }
+  const MeshStatistics& statistics() const { return hex ? hex->statistics : tet->statistics; }
+  const QualitySummary& quality() const { return hex ? hex->quality : tet->quality; }
+  const std::optional<ConformityReport>& conformity() const {
+    return hex ? hex->conformity : tet->conformity;
+  }
 };
 
 template <int dim>

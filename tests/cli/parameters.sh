@@ -81,7 +81,7 @@ else
 fi
 
 cat >"$W/b.prm" <<'EOF'
-subsection Input
+subsection Mesh
   set Labels = 1,2
 end
 subsection Mesh

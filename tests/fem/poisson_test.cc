@@ -79,7 +79,9 @@ TEST(BoundaryData, ScalarVectorAndFreeComponents) {
 TEST(ParameterFiles, ShippedPoissonAndElasticityFilesParse) {
   for (const std::string name : {"poisson", "elasticity"}) {
     dealii::ParameterHandler prm;
-    MeshSettings::declare_parameters(prm, "", "0");
+    ParameterTable table(prm);
+    MeshSettings mesh;
+    mesh.add_parameters(table);
     if (name == "poisson")
       PoissonSettings<3>::declare_parameters(prm);
     else
@@ -87,10 +89,8 @@ TEST(ParameterFiles, ShippedPoissonAndElasticityFilesParse) {
     prm.enter_subsection("Output");
     prm.declare_entry("File", "", dealii::Patterns::Anything());
     prm.leave_subsection();
-    ASSERT_NO_THROW(
-        parse_parameter_file(prm, LABELMESH_SOURCE_DIR "/parameters/" + name + ".prm"));
-    MeshSettings mesh;
-    mesh.parse_parameters(prm, LABELMESH_SOURCE_DIR);
+    ASSERT_NO_THROW(parse_parameter_file(prm, LABELMESH_SOURCE_DIR "/parameters/" + name + ".prm"));
+    mesh.resolve_input(LABELMESH_SOURCE_DIR);
     EXPECT_TRUE(std::filesystem::exists(mesh.input)) << mesh.input;
     if (name == "poisson") {
       PoissonSettings<3> s;
@@ -119,12 +119,14 @@ TEST_P(PoissonExactness, PiecewiseLinearAcrossTheInterface) {
   dealii::ParameterHandler prm;
   PoissonSettings<3>::declare_parameters(prm);
   parse_parameter_string(prm, "subsection Poisson\n"
-                              "  set Degree = " + std::to_string(degree) + "\n"
-                              "  set Conductivity = 1: 1, 2: 4\n"
-                              "  set Dirichlet = 0: x + 2*y; 1: x/4 + 2*y\n"
-                              "  set Neumann = 2: if(x < 0, -2, -8); 3: if(x < 0, 2, 8)\n"
-                              "end\n"
-                              "subsection Solver\n  set Tolerance = 1e-12\nend\n");
+                              "  set Degree = " +
+                                  std::to_string(degree) +
+                                  "\n"
+                                  "  set Conductivity = 1: 1, 2: 4\n"
+                                  "  set Dirichlet = 0: x + 2*y; 1: x/4 + 2*y\n"
+                                  "  set Neumann = 2: if(x < 0, -2, -8); 3: if(x < 0, 2, 8)\n"
+                                  "end\n"
+                                  "subsection Solver\n  set Tolerance = 1e-12\nend\n");
   PoissonSettings<3> settings;
   settings.parse_parameters(prm);
   Poisson<3> poisson(tria, settings);
@@ -144,8 +146,8 @@ TEST_P(PoissonExactness, PiecewiseLinearAcrossTheInterface) {
 INSTANTIATE_TEST_SUITE_P(Meshes, PoissonExactness,
                          ::testing::Combine(::testing::Bool(), ::testing::Values(1u, 2u)),
                          [](const auto& info) {
-                           return std::string(std::get<0>(info.param) ? "Hexes" : "Tets") + "_Degree" +
-                                  std::to_string(std::get<1>(info.param));
+                           return std::string(std::get<0>(info.param) ? "Hexes" : "Tets") +
+                                  "_Degree" + std::to_string(std::get<1>(info.param));
                          });
 
 TEST(Poisson, LabelWithoutConductivityIsAOneLineError) {

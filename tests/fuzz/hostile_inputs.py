@@ -895,7 +895,7 @@ def prm_cases(rng, add):
     for tag, v in (('nan', 'nan'), ('m1', '-1')):
         case('size_' + tag, 'subsection Mesh\n  set Size = %s\nend\n' % v, MUST_FAIL)
     case('elements_bogus', 'subsection Mesh\n  set Elements = prisms\nend\n', MUST_FAIL)
-    case('labels_absent', 'subsection Input\n  set Labels = 99\nend\n', MUST_FAIL)
+    case('labels_absent', 'subsection Mesh\n  set Labels = 99\nend\n', MUST_FAIL)
     case('spacing_nan', 'subsection Input\n  set Spacing = nan,1,1\nend\n', MUST_FAIL)
     case('bool_maybe', 'subsection Input\n  set Mesh background = maybe\nend\n', MUST_FAIL)
     case('fraction_files_missing',

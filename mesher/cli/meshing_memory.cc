@@ -1,0 +1,106 @@
+#include "mesher/cli/meshing_memory.h"
+
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/report/memory_budget.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace labelmesh {
+
+namespace {
+
+// Peak memory of meshing and improving, from the leaf lattice and the share of meshed voxels.
+// Measured on Brodmann at 2 and 4 mm (2.0 M and 0.25 M tets): about 12 tets per meshed leaf
+// grid point and 190 bytes per tet through improvement, quality and writing; hexes: about 1.5
+// cells per meshed point after pillowing and 520 bytes each (MNI152 at the voxel size: 8.1 M
+// hexes in 4.1 GiB). The labels are already in memory when this is asked.
+template <int dim>
+std::uint64_t meshing_bytes(const LabelVolume<dim>& volume, double meshed_share, unsigned int level,
+                            bool cubes) {
+  double points = 1;
+  for (int d = 0; d < dim; ++d)
+    points *= double((volume.size[d] + (std::size_t(1) << level) - 1) >> level) + 1;
+  const double per_point =
+      dim == 3 ? (cubes ? 1.5 * 520 : 12 * 190) : (cubes ? 1.5 * 200 : 4 * 120);
+  return static_cast<std::uint64_t>(points * meshed_share * per_point + 64.0 * (1 << 20));
+}
+
+// Refuses a run that cannot fit, naming the size that would. share is the meshed part of the
+// box (a lower bound when the labels are not read yet).
+template <int dim>
+void require_meshing_memory(const LabelVolume<dim>& volume, double share,
+                            const MeshingParameters& parameters, bool cubes, bool lower_bound) {
+  const unsigned int level = leaf_level_for_size(volume, parameters.size);
+  const std::uint64_t need = meshing_bytes(volume, share, level, cubes);
+  const std::uint64_t available = available_memory_bytes();
+  if (need <= available)
+    return;
+  std::string advice = "; no --size fits: use a machine with more memory";
+  double voxel = 1;
+  for (int d = 0; d < dim; ++d)
+    voxel *= volume.spacing[d];
+  voxel = std::pow(voxel, 1.0 / dim);
+  for (unsigned int l = level + 1; l < 20 && (std::size_t(1) << l) < volume.size[0] * 2; ++l) {
+    const std::uint64_t smaller = meshing_bytes(volume, share, l, cubes);
+    if (smaller <= available) {
+      std::ostringstream text;
+      text << "; --size " << voxel * double(1 << l) << " needs about " << memory_text(smaller)
+           << (lower_bound ? " or more" : "");
+      advice = text.str();
+      break;
+    }
+  }
+  std::ostringstream what;
+  what << "meshing at leaf size " << voxel * double(1 << level) << " ("
+       << (cubes ? "hexahedra" : "tetrahedra")
+       << (lower_bound ? ", if only a tenth of the image is meshed" : "") << ")";
+  require_memory(need, what.str(), advice);
+}
+
+// Interfaces need elements on both sides: the share never counts less than a tenth of the box.
+constexpr double min_meshed_share = 0.1;
+
+} // namespace
+
+template <int dim>
+void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                          bool cubes) {
+  const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
+  std::size_t n_meshed = 0;
+  Label last = volume.labels.front();
+  bool last_meshed = std::binary_search(meshed.begin(), meshed.end(), last);
+  for (const Label l : volume.labels) {
+    if (l != last) {
+      last = l;
+      last_meshed = std::binary_search(meshed.begin(), meshed.end(), l);
+    }
+    n_meshed += last_meshed;
+  }
+  const double share = std::max(min_meshed_share, double(n_meshed) / double(volume.n_points()));
+  require_meshing_memory(volume, share, parameters, cubes, false);
+}
+
+template <int dim>
+ReadOptions with_early_memory_check(const ReadOptions& options, const MeshingParameters& parameters,
+                                    bool cubes) {
+  ReadOptions read = options;
+  read.before_reading_voxels = [parameters, cubes](const std::vector<std::size_t>& size,
+                                                   const std::vector<double>& spacing) {
+    LabelVolume<dim> geometry;
+    for (int d = 0; d < dim; ++d) {
+      geometry.size[d] = size[d];
+      geometry.spacing[d] = spacing[d];
+    }
+    require_meshing_memory(geometry, min_meshed_share, parameters, cubes, true);
+  };
+  return read;
+}
+
+template void check_meshing_memory<2>(const LabelVolume<2>&, const MeshingParameters&, bool);
+template void check_meshing_memory<3>(const LabelVolume<3>&, const MeshingParameters&, bool);
+template ReadOptions with_early_memory_check<2>(const ReadOptions&, const MeshingParameters&, bool);
+template ReadOptions with_early_memory_check<3>(const ReadOptions&, const MeshingParameters&, bool);
+
+} // namespace labelmesh

@@ -1,0 +1,279 @@
+#include "mesher/dealii/declare_parameters.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+namespace labelmesh {
+
+namespace {
+
+using dealii::Patterns::Double;
+using dealii::Patterns::Integer;
+
+std::vector<std::string> split(const std::string& text, const char separator = ',') {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(text);
+  while (std::getline(in, part, separator)) {
+    part.erase(0, part.find_first_not_of(" \t"));
+    part.erase(part.find_last_not_of(" \t") + 1);
+    if (!part.empty())
+      parts.push_back(part);
+  }
+  return parts;
+}
+
+std::string parse_label(const std::string& text, Label& label) {
+  try {
+    std::size_t used = 0;
+    const long x = std::stol(text, &used);
+    if (used != text.size())
+      return "'" + text + "' is not a label (an integer)";
+    if (x < std::numeric_limits<Label>::min() || x > std::numeric_limits<Label>::max())
+      return "label " + text + " is out of range";
+    label = static_cast<Label>(x);
+    return "";
+  } catch (const std::exception&) {
+    return "'" + text + "' is not a label (an integer)";
+  }
+}
+
+// A check for ParameterTable::add: the value must be positive.
+template <class T>
+std::function<std::string(const T&)> positive() {
+  return [](const T& x) { return x > 0 ? "" : "must be positive"; };
+}
+
+const Integer counts(0, 1000);
+const Double fraction(0, 1);
+const Double degrees(0, 90);
+
+} // namespace
+
+std::string parse_label_list(const std::string& text, std::vector<Label>& labels) {
+  labels.clear();
+  for (const auto& part : split(text)) {
+    Label l = 0;
+    if (const std::string problem = parse_label(part, l); !problem.empty())
+      return problem;
+    labels.push_back(l);
+  }
+  return "";
+}
+
+void declare_parameters(ParameterTable& table, ReadOptions& options) {
+  table.add_parsed(
+      "Spacing", "",
+      "Override of the voxel size, SX,SY[,SZ] (TIFF stacks often carry a wrong one); empty: the "
+      "file's",
+      "spacing", [&options](const std::string& text) -> std::string {
+        if (text.empty()) {
+          options.spacing.reset();
+          return "";
+        }
+        std::vector<double> spacing;
+        for (const auto& s : split(text)) {
+          std::size_t used = 0;
+          double x = 0;
+          try {
+            x = std::stod(s, &used);
+          } catch (const std::exception&) {
+            used = 0;
+          }
+          if (used != s.size() || !std::isfinite(x) || !(x > 0))
+            return "spacing values must be positive numbers, got '" + s + "'";
+          spacing.push_back(x);
+        }
+        if (spacing.empty())
+          return "expects SX,SY[,SZ]";
+        options.spacing = spacing;
+        return "";
+      });
+  table.add_parsed("Merge", "", "Relabelling before meshing, A:B,C:D (A becomes B)", "merge",
+                   [&options](const std::string& text) -> std::string {
+                     std::map<Label, Label> merge;
+                     for (const auto& pair : split(text)) {
+                       const auto ab = split(pair, ':');
+                       if (ab.size() != 2)
+                         return "expects A:B pairs, got '" + pair + "'";
+                       Label a = 0, b = 0;
+                       for (const auto& [t, l] : {std::pair{ab[0], &a}, std::pair{ab[1], &b}})
+                         if (const std::string problem = parse_label(t, *l); !problem.empty())
+                           return problem;
+                       merge[a] = b;
+                     }
+                     options.merge = merge;
+                     return "";
+                   });
+  table.add("Fraction sum tolerance", options.fraction_sum_tolerance,
+            "Soft segmentations: fractions must lie in [0, 1] and sum to 1 within this at every "
+            "voxel",
+            "fraction-tolerance", &fraction);
+}
+
+void declare_parameters(ParameterTable& table, MeshingParameters& p) {
+  table.add("Size", p.size,
+            "Target edge length in world units, rounded to a power of two of voxels (0: the voxel "
+            "size)",
+            "size", std::make_unique<Double>(0).get());
+  table.add_parsed("Labels", "",
+                   "Labels to mesh, e.g. 1,2,5 (empty: every label in the image but the "
+                   "background); the others still bound the mesh",
+                   "labels", [&p](const std::string& text) {
+                     std::vector<Label> labels;
+                     const std::string problem = parse_label_list(text, labels);
+                     if (problem.empty())
+                       p.meshed_labels = {labels.begin(), labels.end()};
+                     return problem;
+                   });
+  table.add("Mesh background", p.mesh_background, "Also mesh the background label",
+            "mesh-background");
+  table.add("Background label", p.background_label, "The background label", "background");
+  table.add("Indicator smoothing passes", p.indicator_smoothing_passes,
+            "Binomial smoothing passes of the material indicators for the Hermite normals (label "
+            "maps; soft segmentations use 0 unless this is set)",
+            "smoothing", std::make_unique<Integer>(0, 4).get());
+  table.add("Smoothed interface positions", p.smoothed_interface_positions,
+            "Label maps: interface points at the smoothed indicators' crossing instead of edge "
+            "midpoints (smoother, but thin regions shrink)",
+            "smoothed-positions");
+  table.add("QEF truncation", p.qef_truncation,
+            "Singular values of the QEF below this fraction of the largest are truncated", "",
+            &fraction, std::function<std::string(const double&)>([](const double& x) {
+              return x > 0 && x < 1 ? "" : "must lie in (0, 1)";
+            }));
+  table.add("Cell margin", p.cell_margin,
+            "Minimizers stay this fraction of a cell width away from the cell faces", "",
+            std::make_unique<Double>(0, 0.25).get(),
+            std::function<std::string(const double&)>(
+                [](const double& x) { return x < 0.25 ? "" : "must lie in [0, 0.25)"; }));
+  table.add("Minimum relative volume", p.min_relative_volume,
+            "Smallest element volume, relative to its volume with all minimizers at cell centres",
+            "min-relative-volume", std::make_unique<Double>(0, 0.5).get(), positive<double>());
+  table.add("One piece blocks", p.one_piece_blocks,
+            "Hexahedra: relabel grid points so that each material is one piece at junctions of "
+            "three labels (false keeps a material touching itself there)",
+            "hex-one-piece-blocks");
+  table.add_parsed(
+      "Threads", "0", "Worker threads (0: all cores); the mesh does not depend on it", "threads",
+      [&p](const std::string& text) -> std::string {
+        const unsigned int n = unsigned(std::stoul(text));
+        p.threads = n == 0 ? std::max(1u, std::thread::hardware_concurrency()) : n;
+        return "";
+      },
+      Integer(0, 1024));
+}
+
+void declare_parameters(ParameterTable& table, TetImprovementParameters& p) {
+  table.add("Edge contraction", p.edge_contraction,
+            "Contract the shortest edge of the elements with the worst edge ratio");
+  table.add("Edge ratio threshold", p.edge_ratio_threshold,
+            "Contract until no element's edge ratio exceeds this", "edge-ratio",
+            std::make_unique<Double>(1).get(),
+            std::function<std::string(const double&)>(
+                [](const double& x) { return x > 1 ? "" : "must be larger than 1"; }));
+  table.add("Max contraction rounds", p.max_contraction_rounds, "Edge contraction rounds at most",
+            "", &counts);
+  table.add("Geometric flow", p.geometric_flow,
+            "Surface diffusion on interfaces and boundaries, volume-weighted averaging inside");
+  table.add("Flow steps", p.flow_steps, "Geometric flow steps per round", "", &counts);
+  table.add("Flow step length", p.flow_step_length,
+            "Normal bi-Laplacian step, dimensionless (umbrella weights)", "", &fraction);
+  table.add("Tangential weight", p.tangential_weight,
+            "Fraction of the flow step towards the neighbours' centroid in the tangent plane", "",
+            &fraction);
+  table.add("Interior smoothing", p.interior_smoothing,
+            "Volume-weighted averaging of interior vertices");
+  table.add("Smoothing quality threshold", p.smoothing_quality_threshold,
+            "Smoothing may not bring a vertex's worst tet below min(before, this) Liu-Joe ratio",
+            "", &fraction);
+  table.add("Smoothing dihedral threshold", p.smoothing_dihedral_threshold,
+            "... nor below min(before, this) smallest dihedral angle (degrees)", "", &degrees);
+  table.add("Sliver optimization", p.sliver_optimization,
+            "Local optimization of vertex positions around slivers");
+  table.add("Flips", p.flips, "2-3 face flips and edge removal inside one material");
+  table.add("Sliver quality threshold", p.sliver_quality_threshold,
+            "Tets below this Liu-Joe ratio are worked on", "", &fraction);
+  table.add("Sliver dihedral threshold", p.sliver_dihedral_threshold,
+            "... and tets with a smaller dihedral angle (degrees)", "", &degrees);
+  table.add("Optimization sweeps", p.optimization_sweeps, "Vertex optimization sweeps per round",
+            "", &counts);
+  table.add("Max flip rounds", p.max_flip_rounds, "Flip rounds at most", "", &counts);
+  table.add("Max feature displacement", p.max_feature_displacement,
+            "How far interface, boundary and curve vertices may move from their input position, "
+            "in leaf widths",
+            "", &fraction);
+  table.add("Length scale", p.length_scale,
+            "Leaf width (world units) for the displacement bound (0: the mesh's leaf size)", "",
+            std::make_unique<Double>(0).get());
+  table.add("Rounds", p.max_rounds, "Rounds of the three steps at most", "improvement-rounds",
+            &counts);
+  table.add("Target min dihedral", p.target_min_dihedral,
+            "Stop when the smallest dihedral angle (degrees) is at least this, ...", "", &degrees);
+  table.add("Target p01 dihedral", p.target_p01_dihedral,
+            "... its 1st percentile at least this, ...", "", &degrees);
+  table.add("Target min Liu-Joe", p.target_min_liu_joe,
+            "... and the smallest Liu-Joe ratio at least this", "", &fraction);
+}
+
+void declare_parameters(ParameterTable& table, HexImprovementParameters& p) {
+  table.add("Pillowing", p.pillowing,
+            "Pillow material regions with a cell on two boundary faces or a doublet");
+  table.add("Pillow offset", p.pillow_offset,
+            "New sheet vertices start this fraction of the way inward", "", &fraction,
+            positive<double>());
+  table.add("Pillow adjustments", p.pillow_adjustments,
+            "Times a region leaves cells at saddle vertices out of its shrink set (0: skipped)", "",
+            &counts);
+  table.add("Flow iterations", p.flow_iterations, "Geometric flow iterations (0: no flow)", "",
+            &counts);
+  table.add("Flow normal step", p.flow_normal_step,
+            "Fraction of the surface diffusion velocity per iteration", "", &fraction);
+  table.add("Flow tangential step", p.flow_tangential_step,
+            "Fraction of the way to the surface neighbours' centroid", "", &fraction);
+  table.add("Flow interior step", p.flow_interior_step,
+            "Fraction of the way to the volume-weighted average (interior vertices)", "",
+            &fraction);
+  table.add("Flow quality floor", p.flow_quality_floor,
+            "A flow move may not take a scaled Jacobian below min(before, this)", "", &fraction,
+            positive<double>());
+  table.add("Optimization", p.optimization, "Jacobian optimization with Ceres");
+  table.add("Target scaled Jacobian", p.target_scaled_jacobian,
+            "Cells below this free their vertices", "", &fraction, positive<double>());
+  table.add("Target step", p.target_step,
+            "Each round aims this far above the current worst cell (at most at the target)", "",
+            &fraction);
+  table.add("Optimization rounds", p.optimization_rounds, "Global rounds per cycle at most", "",
+            &counts);
+  table.add("Solver iterations", p.max_solver_iterations, "Ceres iterations per round", "",
+            &counts);
+  table.add("Condition weight", p.condition_weight,
+            "Weight of the condition number term of the cost", "",
+            std::make_unique<Double>(0).get());
+  table.add("Oddy weight", p.oddy_weight, "Weight of the Oddy metric term of the cost", "",
+            std::make_unique<Double>(0).get());
+  table.add("Displacement weight", p.displacement_weight,
+            "Pull to the start position, per leaf width of displacement", "",
+            std::make_unique<Double>(0).get());
+  table.add("Local sweeps", p.local_sweeps,
+            "Passes optimizing single vertices of bad cells after the rounds (0: none)", "",
+            &counts);
+  table.add("Optimization cycles", p.optimization_cycles,
+            "Cycles of global rounds and local passes", "", &counts);
+  table.add("Local threshold", p.local_threshold,
+            "Cell corners below this scaled Jacobian get local passes", "", &fraction,
+            positive<double>());
+  table.add("Shortfall moves", p.shortfall_moves,
+            "Where a vertex cannot raise its star's worst cell, raise the others towards the "
+            "target (the worst kept)");
+  table.add("Max feature displacement", p.max_feature_displacement,
+            "How far curve and corner vertices may leave their curve in the local passes, in mean "
+            "edge lengths (0: along the curve only)",
+            "", &fraction);
+  table.add("Grow patches", p.grow_patches,
+            "Free also the vertices of the cells around a bad cell's vertices");
+}
+
+} // namespace labelmesh

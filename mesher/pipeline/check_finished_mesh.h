@@ -1,0 +1,35 @@
+// The last stage of both pipelines: statistics, quality and the conformity check of the finished
+// mesh. A mesh that is not conforming is never handed on.
+#pragma once
+
+#include "mesher/core/types.h"
+#include "mesher/elements/conformity.h"
+#include "mesher/elements/hex_conformity.h"
+#include "mesher/elements/mesh_statistics.h"
+#include "mesher/quality/hex_quality.h"
+#include "mesher/quality/quality_summary.h"
+#include "mesher/report/phase_log.h"
+
+namespace labelmesh {
+
+// Mesh: SimplexMesh<dim> or CubeMesh<dim>; Report: TetMeshReport or HexMeshReport.
+template <class Mesh, class Report>
+void check_finished_mesh(const Mesh& mesh, const bool check_conformity_too, Report& report,
+                         PhaseLog* log) {
+  if (log)
+    log->begin("statistics and quality");
+  report.statistics = compute_statistics(mesh);
+  report.quality = summarize_quality(mesh);
+  if (check_conformity_too) {
+    if (log)
+      log->begin("conformity check");
+    report.conformity = check_conformity(mesh);
+    if (!report.conformity->ok())
+      throw Error("internal error: the mesh is not conforming (" + report.conformity->summary() +
+                  "); please report this input");
+  }
+  if (log)
+    log->end();
+}
+
+} // namespace labelmesh

@@ -1,0 +1,73 @@
+// The tetrahedral pipeline in one call, in the manner of CGAL's make_mesh_3: a label map (or soft
+// segmentation) in, a conforming, improved mesh of all its materials and one report out.
+//
+//   elements      mesh_simplices (elements/simplex_builder.h): octree leaves, Hermite data,
+//                 one QEF minimizer per cell, edge-based tetrahedra (triangles in 2D);
+//   improvement   improve_tet_mesh (improvement/tet/): edge contraction, geometric flow and
+//                 sliver removal, 3D only;
+//   checks        statistics, quality, the conformity check.
+//
+// Every stage stays callable on its own; this is what the CLI, fem/ and the examples run.
+#pragma once
+
+#include "mesher/core/meshing_parameters.h"
+#include "mesher/elements/conformity.h"
+#include "mesher/elements/mesh_statistics.h"
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/tet_improvement_report.h"
+#include "mesher/quality/quality_summary.h"
+#include "mesher/report/phase_log.h"
+#include "mesher/volume/label_volume.h"
+
+#include <optional>
+#include <utility>
+#include <vector>
+
+namespace labelmesh {
+
+struct TetMeshParameters {
+  MeshingParameters meshing;
+  // Tetrahedra only: triangles are kept as built. improvement.threads and (when 0)
+  // improvement.length_scale are taken from the meshing.
+  bool improve = true;
+  TetImprovementParameters improvement;
+  bool check_conformity = true;
+};
+
+// What the pipeline did and measured, typed; mesher/report/ turns it into JSON and text.
+struct TetMeshReport {
+  SimplexBuildStatistics build;
+  std::optional<TetImprovementReport> improvement; // tetrahedra with improve
+  MeshStatistics statistics;
+  QualitySummary quality;
+  std::optional<ConformityReport> conformity; // with check_conformity
+  // Meshed labels that have no cell at this size, with their voxel counts.
+  std::vector<std::pair<Label, std::size_t>> vanished_labels;
+};
+
+template <int dim>
+struct TetMeshResult {
+  SimplexMesh<dim> mesh;
+  TetMeshReport report;
+};
+
+// Throws Error if every meshed label vanishes at this size (the message names them and the
+// remedy), and if the finished mesh is not conforming (an internal error).
+template <int dim>
+TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
+                                     const TetMeshParameters& parameters, PhaseLog* log = nullptr);
+
+inline TetMeshResult<3> make_tet_mesh(const LabelVolume<3>& volume,
+                                      const TetMeshParameters& parameters = {},
+                                      PhaseLog* log = nullptr) {
+  return make_simplex_mesh<3>(volume, parameters, log);
+}
+
+inline TetMeshResult<2> make_tri_mesh(const LabelVolume<2>& volume,
+                                      const TetMeshParameters& parameters = {},
+                                      PhaseLog* log = nullptr) {
+  return make_simplex_mesh<2>(volume, parameters, log);
+}
+
+} // namespace labelmesh
