@@ -18,14 +18,30 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
-find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta
-  ITKIOTIFF ITKIOVTK ITKIOMRC ITKIOGIPL ITKIOMINC ITKImageIntensity)
+# The ITK modules labelmesh_io links (labelmeshConfig.cmake finds the same ones).
+set(LABELMESH_ITK_COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOTIFF
+  ITKIOVTK ITKIOMRC ITKIOGIPL ITKIOMINC ITKImageIntensity)
+find_package(ITK REQUIRED COMPONENTS ${LABELMESH_ITK_COMPONENTS})
 find_package(deal.II 9.4 REQUIRED HINTS ${DEAL_II_DIR} /usr/share/cmake/deal.II)
+# deal.II's usage requirements as the target labelmesh::deal_ii, in the flavour
+# deal_ii_setup_target picks for this build type.
+if(CMAKE_BUILD_TYPE STREQUAL "Debug" AND DEAL_II_BUILD_TYPE MATCHES "Debug")
+  set(LABELMESH_DEAL_II_FLAVOR DEBUG)
+else()
+  set(LABELMESH_DEAL_II_FLAVOR RELEASE)
+endif()
+include(cmake/labelmeshDealII.cmake)
 find_package(GTest REQUIRED)
 
 enable_testing()
+# Install directories (CMAKE_INSTALL_INCLUDEDIR and so on), used by the targets' include paths.
+include(GNUInstallDirs)
 
 add_subdirectory(mesher)
 add_subdirectory(fem)
 add_subdirectory(examples)
 add_subdirectory(tests)
+
+# cmake --install: headers, libraries, the CLI, parameters/*.prm and the CMake package
+# (find_package(labelmesh), targets labelmesh::core, ::io, ::dealii, ::fem).
+include(cmake/install.cmake)

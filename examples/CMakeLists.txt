@@ -6,7 +6,8 @@
 foreach(example poisson elasticity convergence)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cc)
     add_executable(${example} ${example}.cc)
-    target_link_libraries(${example} labelmesh_fem labelmesh_dealii labelmesh_io labelmesh_core)
+    target_link_libraries(${example}
+      labelmesh::fem labelmesh::dealii labelmesh::io labelmesh::core)
     target_compile_definitions(${example} PRIVATE LABELMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     deal_ii_setup_target(${example})
   endif()

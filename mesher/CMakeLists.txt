@@ -6,8 +6,14 @@ file(GLOB LABELMESH_CORE_SOURCES CONFIGURE_DEPENDS
   report/*.cc improvement/tet/*.cc improvement/hex/*.cc pipeline/*.cc)
 list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
 
+# Targets are named labelmesh_*; the aliases labelmesh::core, ::io, ::dealii are the names an
+# installed labelmesh exports (cmake/install.cmake, EXPORT_NAME).
 add_library(labelmesh_core STATIC ${LABELMESH_CORE_SOURCES})
-target_include_directories(labelmesh_core PUBLIC ${PROJECT_SOURCE_DIR})
+add_library(labelmesh::core ALIAS labelmesh_core)
+set_target_properties(labelmesh_core PROPERTIES EXPORT_NAME core)
+# Includes are "mesher/..." from the repository root, "mesher/..." from include/labelmesh installed.
+target_include_directories(labelmesh_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/labelmesh>)
 target_link_libraries(labelmesh_core PUBLIC Eigen3::Eigen Threads::Threads)
 # Ceres: the Jacobian optimization of hex meshes (improvement/hex/jacobian_optimization.cc), private to the
 # core.
@@ -18,6 +24,8 @@ target_compile_options(labelmesh_core PRIVATE -Wall -Wextra)
 # Image input through ITK (NIfTI, NRRD, MetaImage, MRC, TIFF, VTK).
 file(GLOB LABELMESH_IO_SOURCES CONFIGURE_DEPENDS volume/read_*.cc)
 add_library(labelmesh_io STATIC ${LABELMESH_IO_SOURCES})
+add_library(labelmesh::io ALIAS labelmesh_io)
+set_target_properties(labelmesh_io PROPERTIES EXPORT_NAME io)
 target_include_directories(labelmesh_io PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(labelmesh_io PUBLIC labelmesh_core PRIVATE ${ITK_LIBRARIES})
 
@@ -25,8 +33,11 @@ target_link_libraries(labelmesh_io PUBLIC labelmesh_core PRIVATE ${ITK_LIBRARIES
 file(GLOB LABELMESH_DEALII_SOURCES CONFIGURE_DEPENDS dealii/*.cc)
 if(LABELMESH_DEALII_SOURCES)
   add_library(labelmesh_dealii STATIC ${LABELMESH_DEALII_SOURCES})
-  target_link_libraries(labelmesh_dealii labelmesh_core)
-  deal_ii_setup_target(labelmesh_dealii)
+  add_library(labelmesh::dealii ALIAS labelmesh_dealii)
+  set_target_properties(labelmesh_dealii PROPERTIES EXPORT_NAME dealii)
+  # deal.II PUBLIC through labelmesh::deal_ii (cmake/labelmeshDealII.cmake), not
+  # deal_ii_setup_target: its include directories would stay private to this target.
+  target_link_libraries(labelmesh_dealii PUBLIC labelmesh::deal_ii labelmesh_core)
 endif()
 
 file(GLOB LABELMESH_CLI_SOURCES CONFIGURE_DEPENDS cli/*.cc)

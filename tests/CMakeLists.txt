@@ -7,7 +7,7 @@ set(LABELMESH_DATA_DIR ${PROJECT_SOURCE_DIR}/examples/data)
 # Core tests: no deal.II, no ITK; quick to build.
 file(GLOB CORE_TEST_SOURCES CONFIGURE_DEPENDS unit/*.cc)
 add_executable(core_tests ${CORE_TEST_SOURCES})
-target_link_libraries(core_tests labelmesh_core GTest::gtest_main)
+target_link_libraries(core_tests labelmesh::core GTest::gtest_main)
 target_compile_definitions(core_tests PRIVATE LABELMESH_DATA_DIR="${LABELMESH_DATA_DIR}")
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
 
@@ -16,7 +16,7 @@ file(GLOB IO_TEST_SOURCES CONFIGURE_DEPENDS io/*.cc)
 if(IO_TEST_SOURCES)
   add_executable(io_tests ${IO_TEST_SOURCES})
   target_include_directories(io_tests PRIVATE ${ITK_INCLUDE_DIRS})
-  target_link_libraries(io_tests labelmesh_io labelmesh_core ${ITK_LIBRARIES} GTest::gtest_main)
+  target_link_libraries(io_tests labelmesh::io labelmesh::core ${ITK_LIBRARIES} GTest::gtest_main)
   target_compile_definitions(io_tests PRIVATE LABELMESH_DATA_DIR="${LABELMESH_DATA_DIR}")
   gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
 endif()
@@ -25,7 +25,7 @@ endif()
 file(GLOB DEALII_TEST_SOURCES CONFIGURE_DEPENDS dealii/*.cc)
 if(DEALII_TEST_SOURCES)
   add_executable(dealii_tests ${DEALII_TEST_SOURCES})
-  target_link_libraries(dealii_tests labelmesh_dealii labelmesh_io labelmesh_core GTest::gtest)
+  target_link_libraries(dealii_tests labelmesh::dealii labelmesh::io labelmesh::core GTest::gtest)
   target_compile_definitions(dealii_tests PRIVATE LABELMESH_DATA_DIR="${LABELMESH_DATA_DIR}")
   deal_ii_setup_target(dealii_tests)
   gtest_discover_tests(dealii_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
@@ -38,6 +38,16 @@ foreach(script ${CLI_TESTS})
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:labelmesh> ${LABELMESH_DATA_DIR})
   set_tests_properties(cli.${name} PROPERTIES TIMEOUT 900)
 endforeach()
+
+# The installed package (issue 15): cmake --install into build/tests/install/work/prefix, then an
+# out-of-tree project (tests/install/consumer) built against it with find_package(labelmesh).
+if(TARGET labelmesh AND TARGET labelmesh::fem)
+  add_test(NAME install.find_package
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/find_package.sh ${CMAKE_COMMAND}
+      ${CMAKE_GENERATOR} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+      ${CMAKE_CURRENT_BINARY_DIR}/install/work ${LABELMESH_DATA_DIR}/brodmann/brodmann.nii.gz)
+  set_tests_properties(install.find_package PROPERTIES TIMEOUT 900)
+endif()
 
 # Corrupt and hostile inputs, output collisions (tests/fuzz/README.md).
 add_subdirectory(fuzz)

@@ -3,14 +3,14 @@
 set(FEM_TEST_DEFINITIONS LABELMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(fem_tests main.cc poisson_test.cc elasticity_test.cc convergence_test.cc)
-target_link_libraries(fem_tests labelmesh_fem labelmesh_dealii labelmesh_io labelmesh_core
+target_link_libraries(fem_tests labelmesh::fem labelmesh::dealii labelmesh::io labelmesh::core
   GTest::gtest)
 target_compile_definitions(fem_tests PRIVATE ${FEM_TEST_DEFINITIONS})
 deal_ii_setup_target(fem_tests)
 gtest_discover_tests(fem_tests TEST_PREFIX fem. DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
 
 add_executable(fem_mpi_tests main.cc mpi_test.cc)
-target_link_libraries(fem_mpi_tests labelmesh_fem labelmesh_dealii labelmesh_io labelmesh_core
+target_link_libraries(fem_mpi_tests labelmesh::fem labelmesh::dealii labelmesh::io labelmesh::core
   GTest::gtest)
 target_compile_definitions(fem_mpi_tests PRIVATE ${FEM_TEST_DEFINITIONS})
 deal_ii_setup_target(fem_mpi_tests)
