@@ -207,7 +207,9 @@ expect_error "--size abc" "size" -- mesh "$BRODMANN" -o "$O/x.vtu" --size abc
 new_case
 expect_error "--size nan" "size" -- mesh "$BRODMANN" -o "$O/x.vtu" --size nan
 new_case
-expect_error "--threads 0" "threads" -- mesh "$BRODMANN" -o "$O/x.vtu" --threads 0
+expect_error "--threads 1025" "threads" -- mesh "$BRODMANN" -o "$O/x.vtu" --threads 1025
+new_case
+expect_error "--threads -1" "threads" -- mesh "$BRODMANN" -o "$O/x.vtu" --threads -1
 new_case
 expect_error "unknown option" "frobnicate" -- mesh "$BRODMANN" -o "$O/x.vtu" --frobnicate
 new_case

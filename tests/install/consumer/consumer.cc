@@ -3,7 +3,7 @@
 // an image header through labelmesh::io.
 // Usage: consumer PATH/TO/label_map   (e.g. examples/data/brodmann/brodmann.nii.gz)
 #include "mesher/dealii/to_dealii.h"
-#include "mesher/elements/simplex_builder.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/volume/phantoms.h"
 #include "mesher/volume/read_label_volume.h"
 
@@ -24,7 +24,12 @@ int main(int argc, char** argv) {
     // Core 1 (r < 0.25) in shell 2 (0.25 < r < 0.40) in background 0, 32 voxels per unit length.
     const std::size_t n = 32;
     const auto volume = labelmesh::phantoms::nested_spheres<3>(n);
-    const labelmesh::TetMesh mesh = labelmesh::mesh_tetrahedra(volume, {});
+    // The whole pipeline, as the CLI runs it: build, improve, check.
+    const auto [mesh, report] = labelmesh::make_tet_mesh(volume);
+    if (!report.conformity || !report.conformity->ok() || !report.improvement) {
+      std::fprintf(stderr, "make_tet_mesh: no conformity check or no improvement report\n");
+      return 1;
+    }
 
     dealii::Triangulation<3> tria;
     labelmesh::to_dealii(mesh, tria);
