@@ -9,7 +9,7 @@ list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
 add_library(labelmesh_core STATIC ${LABELMESH_CORE_SOURCES})
 target_include_directories(labelmesh_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(labelmesh_core PUBLIC Eigen3::Eigen Threads::Threads)
-# Ceres: the Jacobian optimization of hex meshes (improvement/hex/jacobian_optimization.cc), private to the
+# Ceres: the Jacobian optimization of hex meshes (improvement/hex/jacobian_*.cc), private to the
 # core.
 find_package(Ceres REQUIRED)
 target_link_libraries(labelmesh_core PRIVATE Ceres::ceres)

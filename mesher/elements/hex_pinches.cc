@@ -1,31 +1,15 @@
 #include "mesher/elements/hex_pinches.h"
 
+#include "mesher/core/union_find.h"
 #include "mesher/elements/hex_conformity.h"
 
 #include <algorithm>
-#include <numeric>
 
 namespace labelmesh {
 
 namespace {
 
 constexpr std::uint32_t none = ~std::uint32_t(0);
-
-struct Groups {
-  std::vector<std::uint32_t> parent;
-  explicit Groups(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x)
-      x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void join(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b)
-      parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 template <int dim>
 typename CubeMesh<dim>::Facet face_of(const CubeMesh<dim>& mesh, std::size_t c, int f) {
@@ -74,7 +58,7 @@ template <int dim>
 std::vector<std::uint32_t> vertex_groups(const CubeMesh<dim>& mesh, const Adjacency<dim>& a,
                                          std::uint32_t v) {
   const std::size_t begin = a.offsets[v], n = a.offsets[v + 1] - begin;
-  Groups groups(n);
+  UnionFind groups(n);
   for (std::size_t i = 0; i < n; ++i) {
     const auto c = a.cells[begin + i];
     int k = 0;
@@ -129,7 +113,7 @@ PinchCount count_pinches(const CubeMesh<dim>& mesh) {
       std::size_t j = i + 1;
       while (j < edges.size() && edges[j].first == edges[i].first)
         ++j;
-      Groups groups(j - i);
+      UnionFind groups(j - i);
       const auto [p, q] = edges[i].first;
       for (std::size_t x = i; x < j; ++x) {
         const auto c = edges[x].second;

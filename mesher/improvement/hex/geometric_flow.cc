@@ -34,17 +34,7 @@ public:
         normals_(box_plane_normals(mesh)) {
     feature_facets(mesh, facets_, keys_, n_keys_);
     // Feature facets around each vertex (CSR).
-    facet_offsets_.assign(mesh.n_vertices() + 1, 0);
-    for (const auto& f : facets_)
-      for (const auto v : f)
-        ++facet_offsets_[v + 1];
-    for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
-      facet_offsets_[v + 1] += facet_offsets_[v];
-    vertex_facets_.resize(facet_offsets_.back());
-    std::vector<std::uint32_t> fill(facet_offsets_.begin(), facet_offsets_.end() - 1);
-    for (std::size_t f = 0; f < facets_.size(); ++f)
-      for (const auto v : facets_[f])
-        vertex_facets_[fill[v]++] = static_cast<std::uint32_t>(f);
+    facets_by_vertex(facets_, mesh.n_vertices(), facet_offsets_, vertex_facets_);
     // Box surfaces (keys of boundary facets with a box id) get no normal motion.
     box_key_.assign(n_keys_, 0);
     for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)

@@ -74,6 +74,24 @@ template <int dim>
 void feature_facets(const CubeMesh<dim>& mesh, std::vector<typename CubeMesh<dim>::Facet>& facets,
                     std::vector<std::uint32_t>& keys, std::size_t& n_keys);
 
+// The facets around each vertex (CSR): vertex v's are vertex_facets[offsets[v], offsets[v + 1]).
+template <std::size_t n>
+void facets_by_vertex(const std::vector<std::array<std::uint32_t, n>>& facets,
+                      std::size_t n_vertices, std::vector<std::uint32_t>& offsets,
+                      std::vector<std::uint32_t>& vertex_facets) {
+  offsets.assign(n_vertices + 1, 0);
+  for (const auto& f : facets)
+    for (const auto v : f)
+      ++offsets[v + 1];
+  for (std::size_t v = 0; v < n_vertices; ++v)
+    offsets[v + 1] += offsets[v];
+  vertex_facets.resize(offsets.back());
+  std::vector<std::uint32_t> fill(offsets.begin(), offsets.end() - 1);
+  for (std::size_t f = 0; f < facets.size(); ++f)
+    for (const auto v : facets[f])
+      vertex_facets[fill[v]++] = static_cast<std::uint32_t>(f);
+}
+
 // Vector area of a facet: for a quad the half cross product of its diagonals (exact for the
 // bilinear patch's projected area), for a segment its length along the right-hand normal.
 template <int dim>
