@@ -2,6 +2,7 @@
 #include "mesher/volume/header_text.h"
 
 #include "mesher/core/types.h"
+#include "mesher/volume/read_meta_header.h"
 
 #include <algorithm>
 #include <cctype>
@@ -251,15 +252,10 @@ void check_nrrd(Checker& c, std::istream& in) {
 
 void check_metaimage(Checker& c, const std::string& filename, std::istream& in,
                      std::uintmax_t file_size) {
-  std::string line, dims, channels = "1";
+  std::string dims, channels = "1";
   bool ascii = false;
   double header_size = 0;
-  for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
-    const auto eq = line.find('=');
-    if (eq == std::string::npos)
-      continue;
-    const std::string key = trim(line.substr(0, eq));
-    const std::string value = trim(line.substr(eq + 1));
+  for_each_meta_field(in, [&](const std::string& key, const std::string& value) {
     if (key == "NDims") {
       const double d = parse_double(value);
       if (!(d >= 1 && d <= 16) || d != std::floor(d))
@@ -321,9 +317,10 @@ void check_metaimage(Checker& c, const std::string& filename, std::istream& in,
           check_ascii_values(c, values, product(dims) * product(channels), "its ASCII data");
         }
       }
-      return;
+      return false;
     }
-  }
+    return true;
+  });
 }
 
 // Legacy VTK structured points: ITK reads files without the VTK header line, and ASCII data
