@@ -1,5 +1,6 @@
 #include "mesher/elements/conformity.h"
 
+#include "mesher/elements/conformity_tally.h"
 #include "mesher/elements/facet_buckets.h"
 
 #include <algorithm>
@@ -48,9 +49,9 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
                                        f = mesh.interface_facets[i];
                                        item = static_cast<std::uint32_t>(i);
                                      });
-  std::vector<char> boundary_matched(mesh.boundary_facets.size(), 0);
-  std::vector<char> interface_matched(mesh.interface_facets.size(), 0);
-
+  // Unlike the hex check, two cells on the same side of a facet are not counted (as before).
+  ConformityTally<dim, SimplexMesh<dim>, bool (*)(const typename FacetBuckets<dim>::Entry&)> tally(
+      mesh, report, [](const typename FacetBuckets<dim>::Entry& e) { return e.even; }, false);
   for (std::size_t v = 0; v < cells.n_vertices(); ++v)
     for (auto e = cells.begin(v); e != cells.end(v);) {
       auto group_end = e + 1;
@@ -59,68 +60,11 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
       Facet f;
       f[0] = static_cast<std::uint32_t>(v);
       std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
-      const auto n = group_end - e;
-      if (n > 2)
-        ++report.over_shared_facets;
-      else if (n == 1) {
-        ++report.boundary_facets;
-        const auto [lo, hi] = boundary.find(f);
-        if (lo == hi)
-          ++report.open_facets;
-        else {
-          for (auto b = lo; b != hi; ++b)
-            boundary_matched[b->item] = 1;
-          if (hi - lo > 1)
-            ++report.unmatched_boundary_facets;
-          if (lo->even != e->even)
-            ++report.misoriented_boundary_facets;
-        }
-      } else {
-        const Label a = mesh.materials[e->item], b = mesh.materials[(e + 1)->item];
-        const auto [lo, hi] = interfaces.find(f);
-        if (a == b) {
-          ++report.interior_facets;
-          if (lo != hi)
-            ++report.interface_mismatches;
-        } else {
-          ++report.interface_facets;
-          bool good = hi - lo == 1;
-          if (good) {
-            interface_matched[lo->item] = 1;
-            const auto& pair = mesh.interface_materials[lo->item];
-            // Listed facets point from the smaller label into the larger one: outward of the
-            // smaller label's cell.
-            const auto& from = mesh.materials[e->item] == pair[0] ? *e : *(e + 1);
-            good = pair[0] == std::min(a, b) && pair[1] == std::max(a, b) && lo->even == from.even;
-          }
-          if (!good)
-            ++report.interface_mismatches;
-        }
-      }
+      tally.add(
+          e, group_end, [&] { return boundary.find(f); }, [&] { return interfaces.find(f); });
       e = group_end;
     }
-  for (const char m : boundary_matched)
-    if (!m)
-      ++report.unmatched_boundary_facets;
-  for (const char m : interface_matched)
-    if (!m)
-      ++report.interface_mismatches;
-
-  std::vector<char> used(mesh.n_vertices(), 0);
-  for (const auto& cell : mesh.cells)
-    for (const auto v : cell)
-      used[v] = 1;
-  for (const char u : used)
-    if (!u)
-      ++report.unused_vertices;
-  std::vector<std::array<double, dim>> positions(mesh.n_vertices());
-  for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
-    for (int d = 0; d < dim; ++d)
-      positions[v][d] = mesh.vertices[v][d];
-  std::sort(positions.begin(), positions.end());
-  for (std::size_t v = 1; v < positions.size(); ++v)
-    if (positions[v] == positions[v - 1])
-      ++report.duplicate_vertices;
+  tally.finish();
   return report;
 }
 

@@ -1,5 +1,6 @@
 #include "mesher/elements/hex_conformity.h"
 
+#include "mesher/elements/conformity_tally.h"
 #include "mesher/quality/hex_quality.h"
 
 #include <algorithm>
@@ -96,77 +97,18 @@ ConformityReport check_conformity(const CubeMesh<dim>& mesh) {
   std::sort(cells.begin(), cells.end());
   const auto boundary = listed_entries<dim>(mesh.boundary_facets);
   const auto interfaces = listed_entries<dim>(mesh.interface_facets);
-  std::vector<char> boundary_matched(mesh.boundary_facets.size(), 0);
-  std::vector<char> interface_matched(mesh.interface_facets.size(), 0);
-
+  ConformityTally<dim, CubeMesh<dim>, bool (*)(const FacetEntry<dim>&)> tally(
+      mesh, report, [](const FacetEntry<dim>& e) { return e.forward; }, true);
   for (auto e = cells.begin(); e != cells.end();) {
     auto group_end = e + 1;
     while (group_end != cells.end() && group_end->key == e->key)
       ++group_end;
-    const auto n = group_end - e;
-    if (n > 2)
-      ++report.over_shared_facets;
-    else if (n == 1) {
-      ++report.boundary_facets;
-      const auto [lo, hi] = find_all<dim>(boundary, e->key);
-      if (lo == hi)
-        ++report.open_facets;
-      else {
-        for (auto b = lo; b != hi; ++b)
-          boundary_matched[b->item] = 1;
-        if (hi - lo > 1)
-          ++report.unmatched_boundary_facets;
-        if (lo->forward != e->forward)
-          ++report.misoriented_boundary_facets;
-      }
-    } else {
-      const auto& other = *(e + 1);
-      const Label a = mesh.materials[e->item], b = mesh.materials[other.item];
-      const auto [lo, hi] = find_all<dim>(interfaces, e->key);
-      if (e->forward == other.forward)
-        ++report.interface_mismatches; // two cells on the same side of the facet
-      if (a == b) {
-        ++report.interior_facets;
-        if (lo != hi)
-          ++report.interface_mismatches;
-      } else {
-        ++report.interface_facets;
-        bool good = hi - lo == 1;
-        if (good) {
-          interface_matched[lo->item] = 1;
-          const auto& pair = mesh.interface_materials[lo->item];
-          const auto& from = a < b ? *e : other;
-          good =
-              pair[0] == std::min(a, b) && pair[1] == std::max(a, b) && lo->forward == from.forward;
-        }
-        if (!good)
-          ++report.interface_mismatches;
-      }
-    }
+    tally.add(
+        e, group_end, [&] { return find_all<dim>(boundary, e->key); },
+        [&] { return find_all<dim>(interfaces, e->key); });
     e = group_end;
   }
-  for (const char m : boundary_matched)
-    if (!m)
-      ++report.unmatched_boundary_facets;
-  for (const char m : interface_matched)
-    if (!m)
-      ++report.interface_mismatches;
-
-  std::vector<char> used(mesh.n_vertices(), 0);
-  for (const auto& cell : mesh.cells)
-    for (const auto v : cell)
-      used[v] = 1;
-  for (const char u : used)
-    if (!u)
-      ++report.unused_vertices;
-  std::vector<std::array<double, dim>> positions(mesh.n_vertices());
-  for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
-    for (int d = 0; d < dim; ++d)
-      positions[v][d] = mesh.vertices[v][d];
-  std::sort(positions.begin(), positions.end());
-  for (std::size_t v = 1; v < positions.size(); ++v)
-    if (positions[v] == positions[v - 1])
-      ++report.duplicate_vertices;
+  tally.finish();
   return report;
 }
 

@@ -1,0 +1,113 @@
+// What the conformity checks of simplex meshes (conformity.cc) and of quad / hex meshes
+// (hex_conformity.cc) share: the counts of one facet from the cells that have it and the listed
+// boundary and interface facets with its vertices, the listed facets no cell has, and the unused
+// and duplicate vertices. The two differ in how they find the cells of a facet (sorted vertex
+// sets there, cyclic order here) and in what a facet's direction is: they pass that in.
+#pragma once
+
+#include "mesher/elements/conformity.h"
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+namespace labelmesh {
+
+// Mesh: SimplexMesh<dim> or CubeMesh<dim>. Facet entries (of cells and of listed facets) have
+// .item, the cell or listed facet, and forward(entry) tells whether that facet runs in the
+// direction of its canonical form.
+template <int dim, class Mesh, class Forward>
+class ConformityTally {
+public:
+  // same_side_counts: two cells on the same side of a shared facet are an interface mismatch.
+  ConformityTally(const Mesh& mesh, ConformityReport& report, Forward forward,
+                  bool same_side_counts)
+      : mesh_(mesh), report_(report), forward_(forward), same_side_counts_(same_side_counts),
+        boundary_matched_(mesh.boundary_facets.size(), 0),
+        interface_matched_(mesh.interface_facets.size(), 0) {}
+
+  // The entries [e, end) of the cells that have one facet; find_boundary() and find_interface()
+  // return the listed boundary and interface facets with its vertices as [lo, hi).
+  template <class Iterator, class FindBoundary, class FindInterface>
+  void add(Iterator e, Iterator end, const FindBoundary& find_boundary,
+           const FindInterface& find_interface) {
+    const auto n = end - e;
+    if (n > 2)
+      ++report_.over_shared_facets;
+    else if (n == 1) {
+      ++report_.boundary_facets;
+      const auto [lo, hi] = find_boundary();
+      if (lo == hi)
+        ++report_.open_facets;
+      else {
+        for (auto b = lo; b != hi; ++b)
+          boundary_matched_[b->item] = 1;
+        if (hi - lo > 1)
+          ++report_.unmatched_boundary_facets;
+        if (forward_(*lo) != forward_(*e))
+          ++report_.misoriented_boundary_facets;
+      }
+    } else {
+      const auto& other = *(e + 1);
+      const Label a = mesh_.materials[e->item], b = mesh_.materials[other.item];
+      const auto [lo, hi] = find_interface();
+      if (same_side_counts_ && forward_(*e) == forward_(other))
+        ++report_.interface_mismatches; // two cells on the same side of the facet
+      if (a == b) {
+        ++report_.interior_facets;
+        if (lo != hi)
+          ++report_.interface_mismatches;
+      } else {
+        ++report_.interface_facets;
+        bool good = hi - lo == 1;
+        if (good) {
+          interface_matched_[lo->item] = 1;
+          const auto& pair = mesh_.interface_materials[lo->item];
+          // Listed facets point from the smaller label into the larger one: outward of the
+          // smaller label's cell.
+          const auto& from = a < b ? *e : other;
+          good = pair[0] == std::min(a, b) && pair[1] == std::max(a, b) &&
+                 forward_(*lo) == forward_(from);
+        }
+        if (!good)
+          ++report_.interface_mismatches;
+      }
+    }
+  }
+
+  // Once every facet is added: the listed facets no cell has, and the vertices no cell uses or
+  // that share their position with another.
+  void finish() {
+    for (const char m : boundary_matched_)
+      if (!m)
+        ++report_.unmatched_boundary_facets;
+    for (const char m : interface_matched_)
+      if (!m)
+        ++report_.interface_mismatches;
+
+    std::vector<char> used(mesh_.n_vertices(), 0);
+    for (const auto& cell : mesh_.cells)
+      for (const auto v : cell)
+        used[v] = 1;
+    for (const char u : used)
+      if (!u)
+        ++report_.unused_vertices;
+    std::vector<std::array<double, dim>> positions(mesh_.n_vertices());
+    for (std::size_t v = 0; v < mesh_.n_vertices(); ++v)
+      for (int d = 0; d < dim; ++d)
+        positions[v][d] = mesh_.vertices[v][d];
+    std::sort(positions.begin(), positions.end());
+    for (std::size_t v = 1; v < positions.size(); ++v)
+      if (positions[v] == positions[v - 1])
+        ++report_.duplicate_vertices;
+  }
+
+private:
+  const Mesh& mesh_;
+  ConformityReport& report_;
+  Forward forward_;
+  bool same_side_counts_;
+  std::vector<char> boundary_matched_, interface_matched_;
+};
+
+} // namespace labelmesh
