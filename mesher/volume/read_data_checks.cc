@@ -1,3 +1,5 @@
+// Checks that a file holds the voxel data its header promises (read_data_checks.h): apart from
+// read_label_volume.cc, which only opens, checks, reads and converts.
 #include "mesher/volume/read_data_checks.h"
 #include "mesher/volume/header_text.h"
 

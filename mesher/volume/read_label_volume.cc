@@ -510,9 +510,8 @@ void announce_geometry(const ReadOptions& options, const LabelVolume<dim>& volum
         std::vector<double>(volume.spacing.begin(), volume.spacing.end()));
 }
 
-// before_allocating runs once the file is known to hold what its header promises (a
-// truncated_message file is its own fault, whatever else a caller would refuse), before anything is
-// allocated.
+// before_allocating runs once the file is known to hold what its header promises (a truncated
+// file is its own fault, whatever else a caller would refuse), before anything is allocated.
 std::vector<unsigned char> read_pixels(ImageFile& f,
                                        const std::function<void()>& before_allocating = {}) {
   // The header's promise is checked against the file first.

@@ -1,3 +1,4 @@
+// The one MetaImage header parser's field reader (read_meta_header.h).
 #include "mesher/volume/read_meta_header.h"
 
 #include <cstdlib>
