@@ -15,7 +15,7 @@ set_target_properties(labelmesh_core PROPERTIES EXPORT_NAME core)
 target_include_directories(labelmesh_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/labelmesh>)
 target_link_libraries(labelmesh_core PUBLIC Eigen3::Eigen Threads::Threads)
-# Ceres: the Jacobian optimization of hex meshes (improvement/hex/jacobian_optimization.cc), private to the
+# Ceres: the Jacobian optimization of hex meshes (improvement/hex/jacobian_*.cc), private to the
 # core.
 find_package(Ceres REQUIRED)
 target_link_libraries(labelmesh_core PRIVATE Ceres::ceres)
