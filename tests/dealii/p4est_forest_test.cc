@@ -242,7 +242,7 @@ TEST(HexP4est, DirectForestMatchesTheDistributedTriangulation) {
 // without; every rank then drops its deal.II triangulation and hands the mesh to p4est directly,
 // where at most 100,000 cells (left of the 10th percentile of cell centres) are refined. For the
 // meshes of millions of cells that parallel::distributed::Triangulation cannot take on this
-// machine (README "p4est for meshes of millions of hexes").
+// machine (tests/benchmarks/README.md, "p4est for meshes of millions of hexes").
 TEST(HexP4est, DirectForestFromEnvironmentFiles) {
   const char* files = std::getenv("LABELMESH_HEX_FOREST_FILES");
   if (files == nullptr)
