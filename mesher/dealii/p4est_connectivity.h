@@ -5,9 +5,9 @@
 // triangulation of the whole coarse mesh on every rank, with per-vertex and per-edge lists of
 // cell iterators and a hierarchical reordering (SparsityTools::reorder_hierarchical) of all coarse
 // cells. For coarse meshes of millions of cells that costs far more memory and time than p4est
-// itself (measured with deal.II 9.4.1: README, "p4est for meshes of millions of hexes"). Here
-// p4est derives faces, edges and corners from the cells' vertices (p8est_connectivity_complete):
-// about 200 bytes per tree.
+// itself (measured with deal.II 9.4.1: tests/benchmarks/README.md, "p4est for meshes of millions
+// of hexes"). Here p4est derives faces, edges and corners from the cells' vertices
+// (p8est_connectivity_complete): about 200 bytes per tree.
 #pragma once
 
 #include "mesher/elements/cube_mesh.h"
