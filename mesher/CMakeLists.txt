@@ -3,7 +3,7 @@
 
 file(GLOB LABELMESH_CORE_SOURCES CONFIGURE_DEPENDS
   volume/*.cc octree/*.cc hermite/*.cc minimizers/*.cc elements/*.cc quality/*.cc output/*.cc
-  report/*.cc improvement/tet/*.cc improvement/hex/*.cc pipeline/*.cc)
+  report/*.cc improvement/tet/*.cc improvement/hex/*.cc pipeline/*.cc input/*.cc)
 list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
 
 # Targets are named labelmesh_*; the aliases labelmesh::core, ::io, ::dealii are the names an

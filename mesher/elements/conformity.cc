@@ -25,20 +25,8 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
     if (!(cell_measure(mesh, c) > 0))
       ++report.non_positive_cells;
 
-  // Every cell's facets, outward oriented: the facet opposite vertex k, in cell order, is outward
-  // for even k; odd k swap two vertices.
-  const FacetBuckets<dim> cells(mesh.n_vertices(), mesh.n_cells() * (dim + 1),
-                                [&](std::size_t i, Facet& f, std::uint32_t& item) {
-                                  const std::size_t c = i / (dim + 1);
-                                  const int k = static_cast<int>(i % (dim + 1));
-                                  int j = 0;
-                                  for (int v = 0; v <= dim; ++v)
-                                    if (v != k)
-                                      f[j++] = mesh.cells[c][v];
-                                  if (k % 2 == 1)
-                                    std::swap(f[0], f[1]);
-                                  item = static_cast<std::uint32_t>(c);
-                                });
+  // Every cell's facets, outward oriented.
+  const auto cells = outward_simplex_facets<dim>(mesh.n_vertices(), mesh.cells);
   const FacetBuckets<dim> boundary(mesh.n_vertices(), mesh.boundary_facets.size(),
                                    [&](std::size_t i, Facet& f, std::uint32_t& item) {
                                      f = mesh.boundary_facets[i];

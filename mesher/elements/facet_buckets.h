@@ -85,4 +85,24 @@ private:
   std::vector<Entry> entries_;
 };
 
+// The facets of all simplices (cells[c]: dim + 1 vertices, positively oriented), outward: the
+// facet opposite vertex k, in cell order, is outward for even k; odd k swap two vertices. The
+// item of an entry is its cell.
+template <int dim, typename Cells>
+FacetBuckets<dim> outward_simplex_facets(std::size_t n_vertices, const Cells& cells) {
+  return FacetBuckets<dim>(
+      n_vertices, cells.size() * (dim + 1),
+      [&](std::size_t i, std::array<std::uint32_t, dim>& f, std::uint32_t& item) {
+        const std::size_t c = i / (dim + 1);
+        const int k = static_cast<int>(i % (dim + 1));
+        int j = 0;
+        for (int v = 0; v <= dim; ++v)
+          if (v != k)
+            f[j++] = cells[c][v];
+        if (k % 2 == 1)
+          std::swap(f[0], f[1]);
+        item = static_cast<std::uint32_t>(c);
+      });
+}
+
 } // namespace labelmesh

@@ -1,5 +1,6 @@
 #include "mesher/output/abaqus_writer.h"
 
+#include "mesher/output/abaqus_faces.h"
 #include "mesher/output/atomic_file.h"
 #include "mesher/output/check_mesh.h"
 #include "mesher/output/text_buffer.h"
@@ -32,33 +33,12 @@ struct FacetHash {
   }
 };
 
-// Abaqus face k (S1, S2, ...) of a C3D4 / CPS3 element, by 0-based local node numbers.
-template <int dim>
-constexpr std::array<std::array<int, dim>, dim + 1> abaqus_faces();
-template <>
-constexpr std::array<std::array<int, 2>, 3> abaqus_faces<2>() {
-  return {{{0, 1}, {1, 2}, {2, 0}}};
-}
-template <>
-constexpr std::array<std::array<int, 3>, 4> abaqus_faces<3>() {
-  return {{{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}}};
-}
-
-// Abaqus face k of a CPS4 / C3D8 element, by 0-based positions in Abaqus' node order.
-template <int dim>
-constexpr std::array<std::array<int, (1 << (dim - 1))>, 2 * dim> abaqus_cube_faces() {
-  if constexpr (dim == 2)
-    return {{{0, 1}, {1, 2}, {2, 3}, {3, 0}}};
-  else
-    return {{{0, 1, 2, 3}, {4, 7, 6, 5}, {0, 4, 5, 1}, {1, 5, 6, 2}, {2, 6, 7, 3}, {3, 7, 4, 0}}};
-}
-
 template <typename Mesh, int dim>
 constexpr auto abaqus_faces_of() {
   if constexpr (internal::OutputCell<Mesh>::cube)
-    return abaqus_cube_faces<dim>();
+    return internal::abaqus_cube_faces<dim>();
   else
-    return abaqus_faces<dim>();
+    return internal::abaqus_faces<dim>();
 }
 
 // For every boundary facet the (element, face) pair that owns it.
