@@ -2,6 +2,8 @@
 // segmentation), meshes all its materials at once and writes the mesh, a report and, on request,
 // the interface surfaces. Every option is an entry of one parameter table (run_options.h): a
 // deal.II .prm file (--parameters) and the flags set the same entries, flags last.
+#include "mesher/cli/check_command.h"
+#include "mesher/cli/info_command.h"
 #include "mesher/cli/mesh_command.h"
 #include "mesher/cli/run_options.h"
 #include "mesher/core/types.h"
@@ -16,6 +18,8 @@ namespace {
 
 const char* usage = R"(usage: labelmesh mesh IMAGE -o MESH [options]
        labelmesh mesh --fractions F1,F2,... --fraction-labels L1,L2,... -o MESH [options]
+       labelmesh info IMAGE [--json]     geometry, labels, voxel counts, pieces of an image
+       labelmesh check MESH [--json]     validity, conformity, quality of a mesh (exit 1 if bad)
        labelmesh --print-parameters      the full .prm file of every option, at its default
        labelmesh --help | --version
 
@@ -67,6 +71,10 @@ int main(int argc, char** argv) {
     });
   if (command == "mesh")
     return guarded([&] { return run_mesh_command(argc, argv); });
+  if (command == "info")
+    return guarded([&] { return run_info_command(argc, argv); });
+  if (command == "check")
+    return guarded([&] { return run_check_command(argc, argv); });
   std::cerr << "labelmesh: error: "
             << (command.empty() ? "no command given" : "unknown command '" + command + "'")
             << " (usage: labelmesh mesh IMAGE -o MESH [options]; see labelmesh --help)\n";

@@ -3,6 +3,7 @@
 // UInt64 (or UInt32) block headers. Inline ASCII, base64 and compressed data are refused by name.
 #include "mesher/input/mesh_input.h"
 
+#include <cmath>
 #include <cstring>
 #include <map>
 
@@ -235,7 +236,8 @@ RawMesh read_vtu(const std::string& path, const std::string& bytes) {
   for (std::uint64_t i = 0; i < n_cells * nv; ++i) {
     const double v = element(arrays["connectivity"].type, connectivity, i);
     if (!(v >= 0 && v < double(n_points)))
-      fail("cell " + std::to_string(i / nv + 1) + " refers to point " + std::to_string(v) +
+      fail("cell " + std::to_string(i / nv + 1) + " refers to point " +
+           (std::isfinite(v) ? std::to_string(static_cast<long long>(v)) : std::string("nan")) +
            ", the file has " + std::to_string(n_points) + " (0-based)");
     raw.cells[i] = static_cast<std::uint32_t>(v);
   }
