@@ -114,6 +114,10 @@ RawMesh read_vtu(const std::string& path, const std::string& bytes) {
   if (marker == std::string_view::npos)
     fail("no '_' starting the appended data (truncated?)");
   const std::size_t base = marker + 1;
+  const auto last = bytes.find_last_not_of(" \t\r\n");
+  if (last == std::string::npos || last + 1 < 10 ||
+      bytes.compare(last + 1 - 10, 10, "</VTKFile>") != 0)
+    fail("the file does not end with </VTKFile> (truncated?)");
 
   const auto piece_at = xml.find("<Piece");
   if (piece_at == std::string_view::npos)
