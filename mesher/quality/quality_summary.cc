@@ -1,6 +1,7 @@
 #include "mesher/quality/quality_summary.h"
 
 #include "mesher/output/atomic_file.h"
+#include "mesher/report/json_text.h"
 
 #include "mesher/quality/tet_quality.h"
 #include "mesher/quality/triangle_quality.h"
@@ -149,14 +150,8 @@ FigureSpec angle_spec(std::vector<double> below, std::vector<double> above) {
 }
 
 // Numbers for JSON and SVG: locale-independent, round-trippable enough, null if not finite.
-std::string number(const double x) {
-  if (!std::isfinite(x))
-    return "null";
-  std::ostringstream out;
-  out.imbue(std::locale::classic());
-  out.precision(10);
-  out << x;
-  return out.str();
+std::string number(double x) {
+  return json_number(x);
 }
 
 std::string svg_number(const double x) {

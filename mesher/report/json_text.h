@@ -22,13 +22,13 @@ inline std::string json_string(const std::string& s) {
   return out + "\"";
 }
 
-// Ten significant digits; null if not finite.
-inline std::string json_number(double x) {
+// `digits` significant digits; null if not finite.
+inline std::string json_number(double x, int digits = 10) {
   if (!std::isfinite(x))
     return "null";
   std::ostringstream s;
   s.imbue(std::locale::classic());
-  s << std::setprecision(10) << x;
+  s << std::setprecision(digits) << x;
   return s.str();
 }
 

@@ -1,5 +1,6 @@
 #include "mesher/report/mesh_report.h"
 
+#include "mesher/report/json_text.h"
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -9,24 +10,11 @@ namespace labelmesh {
 namespace {
 
 std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\')
-      out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20)
-      continue;
-    out += c;
-  }
-  return out + "\"";
+  return json_string(s);
 }
 
 std::string number(double x) {
-  if (!std::isfinite(x))
-    return "null";
-  std::ostringstream s;
-  s.imbue(std::locale::classic());
-  s << std::setprecision(10) << x;
-  return s.str();
+  return json_number(x);
 }
 
 template <int dim>

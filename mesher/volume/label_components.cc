@@ -1,42 +1,12 @@
 #include "mesher/volume/label_components.h"
 
+#include "mesher/core/union_find.h"
+
 #include <cstdint>
 #include <limits>
 #include <vector>
 
 namespace labelmesh {
-
-namespace {
-
-// Union-find over voxel indices with path halving; a root is its own parent. Unions always keep
-// the smaller index as the root, so a root is the first voxel of its piece in scan order.
-class VoxelForest {
-public:
-  explicit VoxelForest(std::size_t n) : parent_(n) {}
-
-  void make_root(std::uint32_t x) { parent_[x] = x; }
-  bool is_root(std::uint32_t x) const { return parent_[x] == x; }
-
-  std::uint32_t root(std::uint32_t x) {
-    while (parent_[x] != x)
-      x = parent_[x] = parent_[parent_[x]];
-    return x;
-  }
-
-  void join(std::uint32_t a, std::uint32_t b) {
-    a = root(a);
-    b = root(b);
-    if (a < b)
-      parent_[b] = a;
-    else if (b < a)
-      parent_[a] = b;
-  }
-
-private:
-  std::vector<std::uint32_t> parent_;
-};
-
-} // namespace
 
 template <int dim>
 std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& volume) {
@@ -45,7 +15,7 @@ std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& v
     throw Error("counting connected components needs fewer than 2^32 voxels, the image has " +
                 std::to_string(n));
   std::map<Label, LabelComponents<dim>> result;
-  VoxelForest forest(n);
+  UnionFind forest(n); // one uint32 per voxel
   std::array<std::size_t, dim> stride;
   stride[0] = 1;
   for (int d = 1; d < dim; ++d)
@@ -71,7 +41,6 @@ std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& v
       box->upper[d] = std::max(box->upper[d], i[d]);
     }
     const auto x = static_cast<std::uint32_t>(p);
-    forest.make_root(x);
     for (int d = 0; d < dim; ++d)
       if (i[d] > 0 && volume.labels[p - stride[d]] == l)
         forest.join(x, static_cast<std::uint32_t>(p - stride[d]));
@@ -80,7 +49,7 @@ std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& v
         i[d] = 0;
   }
   for (std::size_t p = 0; p < n; ++p)
-    if (forest.is_root(static_cast<std::uint32_t>(p))) {
+    if (forest.parent[p] == p) {
       if (!box || volume.labels[p] != last) {
         box = &result[volume.labels[p]];
         last = volume.labels[p];

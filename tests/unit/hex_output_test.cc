@@ -8,6 +8,8 @@
 #include "mesher/output/write_mesh.h"
 #include "mesher/volume/phantoms.h"
 
+#include "tests/temp_dir.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -22,24 +24,6 @@ namespace labelmesh {
 namespace {
 
 namespace fs = std::filesystem;
-
-class TempDir {
-public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "labelmesh-hexout-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr)
-      throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
-private:
-  fs::path path_;
-};
 
 std::string slurp(const std::string& filename) {
   std::ifstream in(filename, std::ios::binary);

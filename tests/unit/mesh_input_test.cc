@@ -14,6 +14,8 @@
 #include "mesher/volume/label_components.h"
 #include "mesher/volume/phantoms.h"
 
+#include "tests/temp_dir.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -26,26 +28,6 @@
 
 namespace labelmesh {
 namespace {
-
-namespace fs = std::filesystem;
-
-class TempDir {
-public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "labelmesh-input-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr)
-      throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
-private:
-  fs::path path_;
-};
 
 const std::vector<std::string> formats = {".vtu", ".msh", ".mesh", ".inp"};
 

@@ -6,8 +6,10 @@
 #include "mesher/output/write_mesh.h"
 #include "mesher/quality/quality_summary.h"
 
+#include "tests/temp_dir.h"
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
@@ -31,34 +33,6 @@ namespace {
 namespace fs = std::filesystem;
 
 // A fresh directory, removed with everything in it at the end of the test.
-class TempDir {
-public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "labelmesh-output-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr)
-      throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ignored);
-    fs::remove_all(path_, ignored);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
-  std::vector<std::string> entries() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(path_))
-      names.push_back(entry.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-private:
-  fs::path path_;
-};
-
 std::string read_file(const std::string& filename) {
   std::ifstream in(filename, std::ios::binary);
   std::ostringstream text;

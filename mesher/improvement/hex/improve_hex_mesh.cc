@@ -3,6 +3,7 @@
 #include "mesher/elements/hex_conformity.h"
 #include "mesher/improvement/hex/topology.h"
 #include "mesher/quality/hex_quality.h"
+#include "mesher/report/json_text.h"
 
 #include <algorithm>
 #include <chrono>
@@ -17,12 +18,7 @@ namespace labelmesh::hex {
 namespace {
 
 std::string number(double x) {
-  if (!std::isfinite(x))
-    return "null";
-  std::ostringstream s;
-  s.imbue(std::locale::classic());
-  s << std::setprecision(6) << x;
-  return s.str();
+  return json_number(x, 6);
 }
 
 template <int dim>
