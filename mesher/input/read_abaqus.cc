@@ -171,8 +171,8 @@ RawMesh read_abaqus(const std::string& path, const std::string& bytes) {
       surface_ids.push_back(boundary);
     }
   }
-  if (element_type.empty())
-    r.fail("no *ELEMENT block");
+  if (element_type.empty() || element_ids.empty())
+    r.fail(element_type.empty() ? "no *ELEMENT block" : "no elements (truncated?)");
 
   // Nodes and elements by id: each must be a permutation of 1..N.
   const auto positions = [&](const std::vector<std::int64_t>& ids, const std::string& what) {

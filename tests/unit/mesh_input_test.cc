@@ -142,67 +142,65 @@ TEST(MeshInput, TruncatedFilesAreRefused) {
       const std::string path = dir.file(std::string(cube ? "h" : "t") + extension);
       cube ? write_mesh(hexes, path) : write_mesh(tets, path);
       const std::string bytes = slurp(path);
-      for (const double keep : {0.0, 0.01, 0.3, 0.5, 0.9, 0.999}) {
-        SCOPED_TRACE(path + " cut to " + std::to_string(keep));
+      std::vector<std::size_t> lengths;
+      for (const double keep : {0.0, 0.01, 0.3, 0.5, 0.9, 0.999})
+        lengths.push_back(std::size_t(double(bytes.size()) * keep));
+      // Right after a section's first line: the section is announced but holds nothing.
+      for (const std::string keyword :
+           {"*NODE", "*ELEMENT", "$Nodes", "$Elements", "Vertices", "Tetrahedra", "Hexahedra"})
+        if (const auto at = bytes.find(keyword + "\n"); at != std::string::npos)
+          lengths.push_back(at + keyword.size() + 1);
+        else if (const auto at = bytes.find(keyword + ","); at != std::string::npos)
+          lengths.push_back(bytes.find('\n', at) + 1);
+      for (const std::size_t length : lengths) {
+        SCOPED_TRACE(path + " cut to " + std::to_string(length) + " bytes");
         const std::string cut = dir.file("cut" + extension);
-        spit(cut, bytes.substr(0, std::size_t(double(bytes.size()) * keep)));
+        spit(cut, bytes.substr(0, length));
         expect_refused(cut);
       }
     }
 }
 
+// A copy of the file `from` with the word at `at` (up to the next space or comma) replaced:
+// written as `name` in dir, which must be refused naming `expected`.
+void expect_corrupt_refused(const TempDir& dir, const std::string& from, std::size_t at,
+                            const std::string& word, const std::string& name,
+                            const std::string& expected) {
+  std::string bytes = slurp(dir.file(from));
+  ASSERT_LT(at, bytes.size());
+  bytes.replace(at, bytes.find_first_of(" ,\n", at) - at, word);
+  spit(dir.file(name), bytes);
+  expect_refused(dir.file(name), expected);
+}
+
+// Where the line after the line after `keyword` starts (the first item of a Medit section).
+std::size_t first_item(const std::string& text, const std::string& keyword) {
+  return text.find('\n', text.find(keyword + "\n") + keyword.size() + 1) + 1;
+}
+
 TEST(MeshInput, IndicesOutOfRangeAndBadNumbersAreRefused) {
   TempDir dir;
   const TriMesh mesh = mesh_triangles(phantoms::nested_spheres<2>(12), {});
-  const std::string n = std::to_string(mesh.n_vertices());
   const std::string big = std::to_string(mesh.n_vertices() + 7);
-  // Medit: the first triangle's first vertex; a coordinate; the vertex count.
+  // Medit: the first triangle's first vertex, a coordinate, the vertex count.
   write_mesh(mesh, dir.file("a.mesh"));
   const std::string medit = slurp(dir.file("a.mesh"));
-  const auto after = [&](const std::string& text, const std::string& keyword) {
-    return text.find('\n', text.find(keyword + "\n") + keyword.size() + 1) + 1;
-  };
-  {
-    std::string b = medit;
-    const std::size_t at = after(b, "Triangles");
-    b.replace(at, b.find(' ', at) - at, big);
-    spit(dir.file("index.mesh"), b);
-    expect_refused(dir.file("index.mesh"), "out of range");
-  }
-  {
-    std::string b = medit;
-    const std::size_t at = after(b, "Vertices");
-    b.replace(at, b.find(' ', at) - at, "nan");
-    spit(dir.file("nan.mesh"), b);
-    expect_refused(dir.file("nan.mesh"), "not a finite number");
-  }
-  {
-    std::string b = medit;
-    const std::size_t at = b.find("Vertices\n") + 9;
-    b.replace(at, n.size(), "99999999999");
-    spit(dir.file("count.mesh"), b);
-    expect_refused(dir.file("count.mesh"), "bytes left");
-  }
-  // Gmsh: a node of the first element.
+  expect_corrupt_refused(dir, "a.mesh", first_item(medit, "Triangles"), big, "index.mesh",
+                         "out of range");
+  expect_corrupt_refused(dir, "a.mesh", first_item(medit, "Vertices"), "nan", "nan.mesh",
+                         "not a finite number");
+  expect_corrupt_refused(dir, "a.mesh", medit.find("Vertices\n") + 9, "99999999999", "count.mesh",
+                         "bytes left");
+  // Gmsh: the first node of the first element (after the section and block headers and its tag).
   write_mesh(mesh, dir.file("a.msh"));
-  {
-    std::string b = slurp(dir.file("a.msh"));
-    const std::size_t block = b.find('\n', b.find('\n', b.find("$Elements\n") + 10) + 1) + 1;
-    const std::size_t node = b.find(' ', block) + 1;
-    b.replace(node, b.find(' ', node) - node, big);
-    spit(dir.file("index.msh"), b);
-    expect_refused(dir.file("index.msh"), "out of range");
-  }
-  // Abaqus: an element's node.
+  const std::string msh = slurp(dir.file("a.msh"));
+  const std::size_t block = msh.find('\n', msh.find('\n', msh.find("$Elements\n") + 10) + 1) + 1;
+  expect_corrupt_refused(dir, "a.msh", msh.find(' ', block) + 1, big, "index.msh", "out of range");
+  // Abaqus: the first node of the first element.
   write_mesh(mesh, dir.file("a.inp"));
-  {
-    std::string b = slurp(dir.file("a.inp"));
-    const std::size_t line = b.find('\n', b.find("*ELEMENT")) + 1;
-    const std::size_t node = b.find(", ", line) + 2;
-    b.replace(node, b.find(',', node) - node, big);
-    spit(dir.file("index.inp"), b);
-    expect_refused(dir.file("index.inp"), "refers to node");
-  }
+  const std::string inp = slurp(dir.file("a.inp"));
+  expect_corrupt_refused(dir, "a.inp", inp.find(", ", inp.find('\n', inp.find("*ELEMENT"))) + 2,
+                         big, "index.inp", "refers to node");
   // VTU: a connectivity entry (raw Int32 after the 8-byte block header).
   write_mesh(mesh, dir.file("a.vtu"));
   {
