@@ -94,28 +94,27 @@ expect_error "info with an unknown option" "unknown option"
 
 # --- check every format and element type -----------------------------------------------------
 made=()
-for elements in tet hex; do
-  for ext in vtu msh mesh inp; do
-    # Hex improvement takes seconds: the improved mesh once, raw ones for the other formats.
-    extra=()
-    [[ $elements == hex && $ext != msh ]] && extra=(--no-improve)
-    run_lm "$W" mesh "$W/blobs.nii" -o "$W/$elements.$ext" --elements "$elements" --quiet "${extra[@]}"
-    if [[ $RC -ne 0 ]]; then
-      fail "mesh blobs --elements $elements into .$ext" "exit $RC: $(last_stderr)"
-    else
-      made+=("$W/$elements.$ext")
-    fi
-  done
-done
-for elements in tri quad; do
-  for ext in vtu msh mesh inp; do
-    run_lm "$W" mesh "$W/square2d.nii" -o "$W/$elements.$ext" --elements "$elements" --quiet
-    if [[ $RC -ne 0 ]]; then
-      fail "mesh square2d --elements $elements into .$ext" "exit $RC: $(last_stderr)"
-    else
-      made+=("$W/$elements.$ext")
-    fi
-  done
+# mesh_into IMAGE ELEMENTS EXT [OPTIONS...]: meshes IMAGE into $W/ELEMENTS.EXT, adding it to made.
+mesh_into() {
+  local image=$1 elements=$2 ext=$3
+  shift 3
+  run_lm "$W" mesh "$image" -o "$W/$elements.$ext" --elements "$elements" --quiet "$@"
+  if [[ $RC -ne 0 ]]; then
+    fail "mesh $(basename "$image") --elements $elements into .$ext" "exit $RC: $(last_stderr)"
+  else
+    made+=("$W/$elements.$ext")
+  fi
+}
+for ext in vtu msh mesh inp; do
+  mesh_into "$W/blobs.nii" tet "$ext"
+  # Hex improvement takes seconds: the improved mesh once, raw ones for the other formats.
+  if [[ $ext == msh ]]; then
+    mesh_into "$W/blobs.nii" hex "$ext"
+  else
+    mesh_into "$W/blobs.nii" hex "$ext" --no-improve
+  fi
+  mesh_into "$W/square2d.nii" tri "$ext"
+  mesh_into "$W/square2d.nii" quad "$ext"
 done
 for mesh in "${made[@]}"; do
   name=$(basename "$mesh")
