@@ -3,6 +3,8 @@
 #   poisson      the Brodmann atlas, -div(k grad u) = f with k per Brodmann area
 #   elasticity   the frog tissue map, a heterogeneous block under load, von Mises stress
 #   convergence  nested spheres from soft and binary images: labelmesh vs. voxel staircase
+# and one that takes its options from the command line and does without fem/:
+#   heterogeneous_poisson  labelmesh in a plain deal.II program (its own assembly and solve)
 foreach(example poisson elasticity convergence)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cc)
     add_executable(${example} ${example}.cc)
@@ -12,3 +14,10 @@ foreach(example poisson elasticity convergence)
     deal_ii_setup_target(${example})
   endif()
 endforeach()
+
+# Only the mesher and deal.II: what a deal.II user's own program links (see its header).
+add_executable(heterogeneous_poisson heterogeneous_poisson.cc)
+target_link_libraries(heterogeneous_poisson labelmesh::dealii labelmesh::io)
+target_compile_definitions(heterogeneous_poisson PRIVATE
+  LABELMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+deal_ii_setup_target(heterogeneous_poisson)

@@ -64,5 +64,19 @@ if(TARGET dealii_tests)
   endif()
 endif()
 
-# fem/ (issue 5): Poisson and elasticity tests, serial and on 2 MPI ranks.
+# fem/ (issue 5): Poisson and elasticity tests, serial and on 2 MPI ranks; the tutorial programs.
 add_subdirectory(fem)
+
+# The tutorial without fem/ (examples/heterogeneous_poisson.cc) exits with 1 if one of its checks
+# fails: on the Brodmann atlas at 8 mm elements, and on the nested spheres at 32^3 voxels.
+if(TARGET heterogeneous_poisson)
+  set(RUN_EXAMPLE bash ${CMAKE_CURRENT_SOURCE_DIR}/fem/run_example.sh)
+  add_test(NAME examples.heterogeneous_poisson
+    COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/heterogeneous_poisson
+      heterogeneous_poisson.vtu $<TARGET_FILE:heterogeneous_poisson> --size 8)
+  add_test(NAME examples.heterogeneous_poisson.phantom
+    COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/heterogeneous_poisson-phantom
+      heterogeneous_poisson.vtu $<TARGET_FILE:heterogeneous_poisson> --phantom 32)
+  set_tests_properties(examples.heterogeneous_poisson examples.heterogeneous_poisson.phantom
+    PROPERTIES TIMEOUT 300)
+endif()
