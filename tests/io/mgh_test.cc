@@ -4,6 +4,7 @@
 // it.
 #include "mesher/volume/read_label_volume.h"
 #include "tests/io/expect_error.h"
+#include "tests/io/scratch_dir.h"
 
 // System Eigen in full before ITK, whose bundled Eigen 3.3 shares its include guards.
 #include <Eigen/Dense>
@@ -33,28 +34,6 @@ namespace labelmesh {
 namespace {
 
 namespace fs = std::filesystem;
-
-// One scratch directory per test process, removed at exit.
-class TempDir : public ::testing::Environment {
-public:
-  static fs::path path() {
-    static const fs::path dir = [] {
-      fs::path p = fs::temp_directory_path() / ("labelmesh_mgh_" + std::to_string(::getpid()));
-      fs::create_directories(p);
-      return p;
-    }();
-    return dir;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(path(), ec);
-  }
-};
-const auto* const temp_dir_environment = ::testing::AddGlobalTestEnvironment(new TempDir);
-
-std::string temp(const std::string& name) {
-  return (TempDir::path() / name).string();
-}
 
 // A read error as every test expects it, and naming the file it cannot read.
 void expect_error(const std::function<void()>& f, const std::string& needle) {

@@ -2,6 +2,7 @@
 // in every supported format, and bad input, which must surface as one-line labelmesh::Error.
 #include "mesher/volume/read_label_volume.h"
 #include "tests/io/expect_error.h"
+#include "tests/io/scratch_dir.h"
 
 // System Eigen in full before ITK, whose bundled Eigen 3.3 shares its include guards.
 #include <Eigen/Dense>
@@ -35,28 +36,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string data_dir = LABELMESH_DATA_DIR;
-
-// One scratch directory per test process, removed at exit.
-class TempDir : public ::testing::Environment {
-public:
-  static fs::path path() {
-    static const fs::path dir = [] {
-      fs::path p = fs::temp_directory_path() / ("labelmesh_io_" + std::to_string(::getpid()));
-      fs::create_directories(p);
-      return p;
-    }();
-    return dir;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(path(), ec);
-  }
-};
-const auto* const temp_dir_environment = ::testing::AddGlobalTestEnvironment(new TempDir);
-
-std::string temp(const std::string& name) {
-  return (TempDir::path() / name).string();
-}
 
 // ---------------------------------------------------------------------------------------------
 // Writing test images with ITK.
@@ -736,7 +715,7 @@ TEST(ReadErrors, MissingFile) {
                "does_not_exist.nii.gz': no such file");
   expect_error([] { image_dimension(temp("does_not_exist.nii.gz")); }, "no such file");
   expect_error([] { read_label_volume<3>(""); }, "no such file");
-  expect_error([] { read_label_volume<3>(TempDir::path().string()); }, "is a directory");
+  expect_error([] { read_label_volume<3>(ScratchDir::path().string()); }, "is a directory");
 }
 
 // Noise does not compress, so a cut lands deep in the voxel data.
