@@ -1,5 +1,7 @@
 #include "mesher/cli/info_command.h"
 
+#include "mesher/core/text_lists.h"
+
 #include "mesher/report/json_text.h"
 #include "mesher/report/mesh_report.h"
 #include "mesher/volume/label_components.h"
@@ -21,26 +23,11 @@ struct InfoOptions {
   bool json = false;
 };
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream in(text);
-  while (std::getline(in, part, ','))
-    if (!part.empty())
-      parts.push_back(part);
-  return parts;
-}
-
 Label label_value(const std::string& option, const std::string& text) {
-  try {
-    std::size_t used = 0;
-    const long long x = std::stoll(text, &used);
-    if (used == text.size() && x >= std::numeric_limits<Label>::min() &&
-        x <= std::numeric_limits<Label>::max())
-      return static_cast<Label>(x);
-  } catch (const std::exception&) {
-  }
-  throw Error(option + " expects integer labels, got '" + text + "'");
+  Label label = 0;
+  if (!parse_label(text, label).empty())
+    throw Error(option + " expects integer labels, got '" + text + "'");
+  return label;
 }
 
 InfoOptions parse_info_options(int argc, char** argv) {

@@ -189,7 +189,7 @@ void check_run_files(const RunOptions& o) {
 
 int run_mesh_command(int argc, char** argv) {
   const RunOptions o = parse_command_line(argc, argv);
-  check_run_files(o);
+  check_run_files(o); // before the input is read: a collision is named, not a read error
   const int dim = image_dimension_of(o);
   std::string elements = o.elements;
   if (elements == "auto")

@@ -1,6 +1,7 @@
 #include "mesher/cli/run_options.h"
 
 #include "mesher/cli/parameter_file_check.h"
+#include "mesher/core/text_lists.h"
 #include "mesher/dealii/declare_parameters.h"
 #include "mesher/output/write_mesh.h"
 
@@ -19,19 +20,10 @@ std::function<std::string(const std::string&)> set_text(std::string& field) {
   };
 }
 
-std::vector<std::string> split_files(const std::string& text) {
-  std::vector<std::string> files;
-  std::string part;
-  std::istringstream in(text);
-  while (std::getline(in, part, ','))
-    if (!part.empty())
-      files.push_back(part);
-  return files;
-}
-
 } // namespace
 
 void declare_run_parameters(ParameterTable& table, RunOptions& o) {
+  static const dealii::Patterns::Double seconds(0, 1e7);
   o.mesh.threads = std::max(1u, std::thread::hardware_concurrency());
   table.enter_subsection("Input");
   table.add_parsed("Image", "",
@@ -41,7 +33,7 @@ void declare_run_parameters(ParameterTable& table, RunOptions& o) {
                    "Soft segmentation instead of a label map: one fraction image per material "
                    "(or one 4D image), F1,F2,...",
                    "fractions", [&o](const std::string& text) {
-                     o.fraction_files = split_files(text);
+                     o.fraction_files = split_list(text);
                      return std::string();
                    });
   table.add_parsed(
@@ -59,7 +51,7 @@ void declare_run_parameters(ParameterTable& table, RunOptions& o) {
   declare_parameters(table, o.mesh);
   table.add("Time limit", o.time_limit,
             "Stop cleanly after this many seconds, leaving no output (exit status 124; 0: none)",
-            "time-limit", std::make_unique<dealii::Patterns::Double>(0, 1e7).get());
+            "time-limit", &seconds);
   table.leave_subsection();
 
   table.enter_subsection("Output");

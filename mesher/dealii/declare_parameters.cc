@@ -1,5 +1,7 @@
 #include "mesher/dealii/declare_parameters.h"
 
+#include "mesher/core/text_lists.h"
+
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -12,34 +14,6 @@ namespace {
 using dealii::Patterns::Double;
 using dealii::Patterns::Integer;
 
-std::vector<std::string> split(const std::string& text, const char separator = ',') {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream in(text);
-  while (std::getline(in, part, separator)) {
-    part.erase(0, part.find_first_not_of(" \t"));
-    part.erase(part.find_last_not_of(" \t") + 1);
-    if (!part.empty())
-      parts.push_back(part);
-  }
-  return parts;
-}
-
-std::string parse_label(const std::string& text, Label& label) {
-  try {
-    std::size_t used = 0;
-    const long x = std::stol(text, &used);
-    if (used != text.size())
-      return "'" + text + "' is not a label (an integer)";
-    if (x < std::numeric_limits<Label>::min() || x > std::numeric_limits<Label>::max())
-      return "label " + text + " is out of range";
-    label = static_cast<Label>(x);
-    return "";
-  } catch (const std::exception&) {
-    return "'" + text + "' is not a label (an integer)";
-  }
-}
-
 // A check for ParameterTable::add: the value must be positive.
 template <class T>
 std::function<std::string(const T&)> positive() {
@@ -47,6 +21,11 @@ std::function<std::string(const T&)> positive() {
 }
 
 const Integer counts(0, 1000);
+const Double non_negative(0);
+const Double at_least_one(1);
+const Double quarter(0, 0.25);
+const Double half(0, 0.5);
+const Integer smoothing_passes(0, 4);
 const Double fraction(0, 1);
 const Double degrees(0, 90);
 
@@ -54,7 +33,7 @@ const Double degrees(0, 90);
 
 std::string parse_label_list(const std::string& text, std::vector<Label>& labels) {
   labels.clear();
-  for (const auto& part : split(text)) {
+  for (const auto& part : split_list(text)) {
     Label l = 0;
     if (const std::string problem = parse_label(part, l); !problem.empty())
       return problem;
@@ -74,7 +53,7 @@ void declare_parameters(ParameterTable& table, ReadOptions& options) {
           return "";
         }
         std::vector<double> spacing;
-        for (const auto& s : split(text)) {
+        for (const auto& s : split_list(text)) {
           std::size_t used = 0;
           double x = 0;
           try {
@@ -94,8 +73,8 @@ void declare_parameters(ParameterTable& table, ReadOptions& options) {
   table.add_parsed("Merge", "", "Relabelling before meshing, A:B,C:D (A becomes B)", "merge",
                    [&options](const std::string& text) -> std::string {
                      std::map<Label, Label> merge;
-                     for (const auto& pair : split(text)) {
-                       const auto ab = split(pair, ':');
+                     for (const auto& pair : split_list(text)) {
+                       const auto ab = split_list(pair, ':');
                        if (ab.size() != 2)
                          return "expects A:B pairs, got '" + pair + "'";
                        Label a = 0, b = 0;
@@ -117,7 +96,7 @@ void declare_parameters(ParameterTable& table, MeshingParameters& p) {
   table.add("Size", p.size,
             "Target edge length in world units, rounded to a power of two of voxels (0: the voxel "
             "size)",
-            "size", std::make_unique<Double>(0).get());
+            "size", &non_negative);
   table.add_parsed("Labels", "",
                    "Labels to mesh, e.g. 1,2,5 (empty: every label in the image but the "
                    "background); the others still bound the mesh",
@@ -134,24 +113,20 @@ void declare_parameters(ParameterTable& table, MeshingParameters& p) {
   table.add("Indicator smoothing passes", p.indicator_smoothing_passes,
             "Binomial smoothing passes of the material indicators for the Hermite normals (label "
             "maps; soft segmentations use 0 unless this is set)",
-            "smoothing", std::make_unique<Integer>(0, 4).get());
+            "smoothing", &smoothing_passes);
   table.add("Smoothed interface positions", p.smoothed_interface_positions,
             "Label maps: interface points at the smoothed indicators' crossing instead of edge "
             "midpoints (smoother, but thin regions shrink)",
             "smoothed-positions");
   table.add("QEF truncation", p.qef_truncation,
             "Singular values of the QEF below this fraction of the largest are truncated", "",
-            &fraction, std::function<std::string(const double&)>([](const double& x) {
-              return x > 0 && x < 1 ? "" : "must lie in (0, 1)";
-            }));
+            &fraction, [](const double& x) { return x > 0 && x < 1 ? "" : "must lie in (0, 1)"; });
   table.add("Cell margin", p.cell_margin,
-            "Minimizers stay this fraction of a cell width away from the cell faces", "",
-            std::make_unique<Double>(0, 0.25).get(),
-            std::function<std::string(const double&)>(
-                [](const double& x) { return x < 0.25 ? "" : "must lie in [0, 0.25)"; }));
+            "Minimizers stay this fraction of a cell width away from the cell faces", "", &quarter,
+            [](const double& x) { return x < 0.25 ? "" : "must lie in [0, 0.25)"; });
   table.add("Minimum relative volume", p.min_relative_volume,
             "Smallest element volume, relative to its volume with all minimizers at cell centres",
-            "min-relative-volume", std::make_unique<Double>(0, 0.5).get(), positive<double>());
+            "min-relative-volume", &half, positive<double>());
   table.add("One piece blocks", p.one_piece_blocks,
             "Hexahedra: relabel grid points so that each material is one piece at junctions of "
             "three labels (false keeps a material touching itself there)",
@@ -170,10 +145,9 @@ void declare_parameters(ParameterTable& table, TetImprovementParameters& p) {
   table.add("Edge contraction", p.edge_contraction,
             "Contract the shortest edge of the elements with the worst edge ratio");
   table.add("Edge ratio threshold", p.edge_ratio_threshold,
-            "Contract until no element's edge ratio exceeds this", "edge-ratio",
-            std::make_unique<Double>(1).get(),
-            std::function<std::string(const double&)>(
-                [](const double& x) { return x > 1 ? "" : "must be larger than 1"; }));
+            "Contract until no element's edge ratio exceeds this", "edge-ratio", &at_least_one,
+
+            [](const double& x) { return x > 1 ? "" : "must be larger than 1"; });
   table.add("Max contraction rounds", p.max_contraction_rounds, "Edge contraction rounds at most",
             "", &counts);
   table.add("Geometric flow", p.geometric_flow,
@@ -207,7 +181,7 @@ void declare_parameters(ParameterTable& table, TetImprovementParameters& p) {
             "", &fraction);
   table.add("Length scale", p.length_scale,
             "Leaf width (world units) for the displacement bound (0: the mesh's leaf size)", "",
-            std::make_unique<Double>(0).get());
+            &non_negative);
   table.add("Rounds", p.max_rounds, "Rounds of the three steps at most", "improvement-rounds",
             &counts);
   table.add("Target min dihedral", p.target_min_dihedral,
@@ -250,13 +224,11 @@ void declare_parameters(ParameterTable& table, HexImprovementParameters& p) {
   table.add("Solver iterations", p.max_solver_iterations, "Ceres iterations per round", "",
             &counts);
   table.add("Condition weight", p.condition_weight,
-            "Weight of the condition number term of the cost", "",
-            std::make_unique<Double>(0).get());
+            "Weight of the condition number term of the cost", "", &non_negative);
   table.add("Oddy weight", p.oddy_weight, "Weight of the Oddy metric term of the cost", "",
-            std::make_unique<Double>(0).get());
+            &non_negative);
   table.add("Displacement weight", p.displacement_weight,
-            "Pull to the start position, per leaf width of displacement", "",
-            std::make_unique<Double>(0).get());
+            "Pull to the start position, per leaf width of displacement", "", &non_negative);
   table.add("Local sweeps", p.local_sweeps,
             "Passes optimizing single vertices of bad cells after the rounds (0: none)", "",
             &counts);

@@ -150,15 +150,20 @@ void ParameterTable::set_flag(const std::string& flag, const std::string& value)
     throw Error(flag + " expects " + pattern_text(pattern) + ", got '" + text + "'");
   for (const auto& s : f->subsections)
     prm_.enter_subsection(s);
+  const auto leave = [&] {
+    for (std::size_t i = 0; i < f->subsections.size(); ++i)
+      prm_.leave_subsection();
+  };
   try {
     prm_.set(f->entry, text);
   } catch (const Error& e) {
-    for (std::size_t i = 0; i < f->subsections.size(); ++i)
-      prm_.leave_subsection();
+    leave();
     throw Error(flag + ": " + e.what());
+  } catch (...) {
+    leave();
+    throw;
   }
-  for (std::size_t i = 0; i < f->subsections.size(); ++i)
-    prm_.leave_subsection();
+  leave();
 }
 
 bool ParameterTable::was_set(const std::string& path) const {

@@ -19,6 +19,12 @@
 namespace labelmesh {
 
 class ParameterTable {
+  // Keeps check out of the deduction of T, so that a plain lambda can be passed.
+  template <class U>
+  struct Identity {
+    using type = U;
+  };
+
 public:
   struct Flag {
     std::string flag; // "--size"
@@ -46,7 +52,7 @@ public:
   template <class T>
   void add(const std::string& entry, T& field, const std::string& documentation,
            const std::string& flag = "", const dealii::Patterns::PatternBase* pattern = nullptr,
-           std::function<std::string(const T&)> check = {}) {
+           typename Identity<std::function<std::string(const T&)>>::type check = {}) {
     std::unique_ptr<dealii::Patterns::PatternBase> own =
         pattern ? pattern->clone() : dealii::Patterns::Tools::Convert<T>::to_pattern();
     const std::string text = dealii::Patterns::Tools::Convert<T>::to_string(field, *own);

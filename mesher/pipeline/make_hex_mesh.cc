@@ -13,8 +13,7 @@ HexMeshResult<dim> make_cube_mesh(const LabelVolume<dim>& volume,
   CubeMesh<dim>& mesh = result.mesh;
   HexMeshReport& report = result.report;
   mesh = mesh_cubes<dim>(volume, parameters.meshing, log, &report.build);
-  report.vanished_labels = vanished_labels(volume, report.build.meshed_labels, mesh.materials);
-  check_labels_kept(report.vanished_labels, mesh.materials.empty(), report.build.leaf_size, log);
+  report.vanished_labels = check_labels_kept(volume, report.build, mesh.materials, log);
 
   if (parameters.improve) {
     if (log)

@@ -13,8 +13,7 @@ TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
   SimplexMesh<dim>& mesh = result.mesh;
   TetMeshReport& report = result.report;
   mesh = mesh_simplices<dim>(volume, parameters.meshing, log, &report.build);
-  report.vanished_labels = vanished_labels(volume, report.build.meshed_labels, mesh.materials);
-  check_labels_kept(report.vanished_labels, mesh.materials.empty(), report.build.leaf_size, log);
+  report.vanished_labels = check_labels_kept(volume, report.build, mesh.materials, log);
 
   if constexpr (dim == 3)
     if (parameters.improve) {

@@ -41,21 +41,32 @@ std::string label_list(const std::vector<std::pair<Label, std::size_t>>& vanishe
 
 } // namespace
 
-void check_labels_kept(const std::vector<std::pair<Label, std::size_t>>& vanished,
-                       const bool mesh_is_empty, const double leaf_size, const PhaseLog* log) {
+template <int dim>
+std::vector<std::pair<Label, std::size_t>>
+check_labels_kept(const LabelVolume<dim>& volume, const SimplexBuildStatistics& build,
+                  const std::vector<Label>& materials, const PhaseLog* log) {
+  auto vanished = vanished_labels(volume, build.meshed_labels, materials);
   std::ostringstream size;
-  size << leaf_size;
-  if (mesh_is_empty)
+  size << build.leaf_size;
+  if (materials.empty())
     throw Error("the mesh is empty: every meshed label vanished at leaf size " + size.str() + " (" +
                 label_list(vanished) + "); use a smaller --size");
   if (!vanished.empty() && log)
     log->note("labels with no cell at leaf size " + size.str() + ": " + label_list(vanished) +
               " (a smaller --size keeps them)");
+  return vanished;
 }
 
 template std::vector<std::pair<Label, std::size_t>>
 vanished_labels<2>(const LabelVolume<2>&, const std::vector<Label>&, const std::vector<Label>&);
 template std::vector<std::pair<Label, std::size_t>>
 vanished_labels<3>(const LabelVolume<3>&, const std::vector<Label>&, const std::vector<Label>&);
+
+template std::vector<std::pair<Label, std::size_t>>
+check_labels_kept<2>(const LabelVolume<2>&, const SimplexBuildStatistics&,
+                     const std::vector<Label>&, const PhaseLog*);
+template std::vector<std::pair<Label, std::size_t>>
+check_labels_kept<3>(const LabelVolume<3>&, const SimplexBuildStatistics&,
+                     const std::vector<Label>&, const PhaseLog*);
 
 } // namespace labelmesh

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "mesher/core/types.h"
+#include "mesher/elements/simplex_builder.h"
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"
 
@@ -18,9 +19,12 @@ std::vector<std::pair<Label, std::size_t>> vanished_labels(const LabelVolume<dim
                                                            const std::vector<Label>& meshed,
                                                            const std::vector<Label>& materials);
 
-// Throws Error if no meshed label is left ("use a smaller --size"); otherwise notes the lost
-// ones in the log.
-void check_labels_kept(const std::vector<std::pair<Label, std::size_t>>& vanished,
-                       bool mesh_is_empty, double leaf_size, const PhaseLog* log);
+// The vanished labels of a freshly built mesh (build.meshed_labels against materials). Throws
+// Error if no meshed label is left ("use a smaller --size"); otherwise notes the lost ones in
+// the log.
+template <int dim>
+std::vector<std::pair<Label, std::size_t>>
+check_labels_kept(const LabelVolume<dim>& volume, const SimplexBuildStatistics& build,
+                  const std::vector<Label>& materials, const PhaseLog* log);
 
 } // namespace labelmesh
