@@ -4,12 +4,39 @@
 
 #include "mesher/core/types.h"
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
 #include <vector>
 
 namespace labelmesh {
+
+// A box of world coordinates (z ignored in 2D) in which leaves are at most `size` wide.
+struct SizeBox {
+  std::array<double, 3> lower{}, upper{};
+  double size = 0;
+};
+
+// The adaptive octree (mesher/octree/adaptive_octree.h): leaves are as coarse as max_size allows
+// and as fine as the smallest of the criteria asks for, each leaf's width the power of two of
+// the finest width closest to it. All sizes are world units; 0 means the default.
+struct AdaptivityParameters {
+  bool enabled = false;
+  double min_size = 0;       // finest leaves; default the voxel size (smaller: below a voxel)
+  double max_size = 0;       // coarsest leaves; default 16 voxels, capped by the image
+  double interface_size = 0; // leaves holding two labels; default min_size
+
+  std::map<Label, double> size_per_label; // leaves holding the label
+  std::vector<SizeBox> boxes;
+  // A size h(x) at world points (z = 0 in 2D), evaluated at the corners and the centre of a
+  // leaf; called concurrently. The CLI makes it from a deal.II FunctionParser expression.
+  std::function<double(const std::array<double, 3>&)> size_function;
+
+  // Beyond 2:1 across faces, edges and corners: every leaf within `grading` of its own widths
+  // of a finer leaf is at most one level coarser than it (1: plain 2:1 balance).
+  unsigned int grading = 1;
+};
 
 struct MeshingParameters {
   // Target edge length in world units; 0 means the voxel size. The octree leaf level is the
@@ -47,6 +74,8 @@ struct MeshingParameters {
   // (make_point_labels_manifold). A material touching itself at such a junction leaves convex
   // corners whose sheet cells stay below a scaled Jacobian of 0.58. False keeps those touches.
   bool one_piece_blocks = true;
+
+  AdaptivityParameters adaptivity;
 
   unsigned int threads = 1;
   bool verbose = false;

@@ -1,6 +1,7 @@
 #include "mesher/elements/simplex_builder.h"
 
 #include "mesher/core/parallel.h"
+#include "mesher/elements/adaptive_simplex_builder.h"
 #include "mesher/hermite/hermite_data.h"
 #include "mesher/minimizers/leaf_minimizers.h"
 #include "mesher/octree/leaf_lattice.h"
@@ -476,6 +477,9 @@ SimplexMesh<dim> mesh_simplices(const LabelVolume<dim>& volume, const MeshingPar
                                 PhaseLog* log, SimplexBuildStatistics* statistics) {
   PhaseLog quiet;
   SimplexBuildStatistics ignored;
+  if (parameters.adaptivity.enabled)
+    return mesh_simplices_adaptive(volume, parameters, log ? *log : quiet,
+                                   statistics ? *statistics : ignored);
   SimplexBuilder<dim> builder(volume, parameters, log ? *log : quiet,
                               statistics ? *statistics : ignored);
   return builder.run();

@@ -32,6 +32,11 @@ struct SimplexBuildStatistics {
   // folded blocks left.
   std::size_t n_relabelled_points = 0, n_folded_blocks = 0;
   std::vector<Label> meshed_labels;
+  // Adaptive octree: leaves per level (level 0 the finest, of width leaf_size), the finest
+  // level in voxels (negative below a voxel), and the ghost cells closing the box.
+  std::vector<std::size_t> leaves_per_level;
+  int finest_level = 0;
+  std::size_t n_ghost_cells = 0;
 };
 
 template <int dim>

@@ -35,10 +35,7 @@ LeafMinimizers<dim>::LeafMinimizers(const LabelVolume<dim>& volume, const Octree
     : volume_(volume), octree_(octree), lattice_(lattice) {
   using Index = std::ptrdiff_t;
   const std::size_t n = lattice.total_cells;
-  target_.assign(n, Point<dim>::Zero());
-  centre_.assign(n, Point<dim>::Zero());
-  level_.assign(n, 0);
-  pulled_.assign(n, 0);
+  this->resize(n);
   std::vector<std::size_t> boundary_cells(std::max(1u, parameters.threads), 0);
   parallel_for_chunks(
       n, parameters.threads, [&](std::size_t begin, std::size_t end, unsigned int thread) {
@@ -65,12 +62,9 @@ LeafMinimizers<dim>::LeafMinimizers(const LabelVolume<dim>& volume, const Octree
               if (const auto* edge = hermite.find(lattice.point(k), d))
                 minimizer.add(edge->position, edge->normal);
             }
-          centre_[s] = box.centre();
-          target_[s] = minimizer.solve(box);
+          this->set(s, box.centre(), minimizer.solve(box), !minimizer.empty());
           if (!minimizer.empty())
             ++boundary_cells[thread];
-          else
-            level_[s] = max_pulls + 1; // interior cells sit at their centre
         }
       });
   for (const auto b : boundary_cells)

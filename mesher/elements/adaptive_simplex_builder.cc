@@ -1,0 +1,450 @@
+// Edge-based triangles and tetrahedra on the adaptive octree (seed paper, 4.3.1, 4.5).
+//
+// The same construction as the uniform lattice (simplex_builder.cc), on the units of OctreeDual:
+// each minimal edge's ring of 3 or 4 minimizers (2 in 2D) and each meshed end point form a
+// pyramid, split along the better diagonal, or a tetrahedron. Hermite data come from every
+// minimal edge whose end points differ, at whatever level; each dual cell solves one QEF over
+// the edges around it; minimizers whose elements get too small are pulled back to their cell
+// centres, as on the uniform lattice.
+#include "mesher/elements/adaptive_simplex_builder.h"
+
+#include "mesher/core/parallel.h"
+#include "mesher/hermite/interface_crossing.h"
+#include "mesher/minimizers/cell_minimizer.h"
+#include "mesher/minimizers/minimizer_positions.h"
+#include "mesher/octree/build_octree.h"
+#include "mesher/octree/octree_dual.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace labelmesh {
+
+namespace {
+
+template <int dim>
+double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
+  Matrix<dim> m;
+  for (int d = 0; d < dim; ++d)
+    m.col(d) = x[d + 1] - x[0];
+  return m.determinant() / (dim == 3 ? 6.0 : 2.0);
+}
+
+template <int dim>
+struct Crossing {
+  Point<dim> position, normal;
+};
+
+template <int dim>
+class DualMinimizers : public MinimizerPositions<dim> {
+public:
+  template <typename Box, typename Data>
+  DualMinimizers(std::size_t n, const Box& box, const Data& data, const MeshingParameters& p) {
+    this->resize(n);
+    std::vector<std::size_t> boundary(std::max(1u, p.threads), 0);
+    parallel_for_chunks(n, p.threads, [&](std::size_t begin, std::size_t end, unsigned thread) {
+      CellMinimizer<dim> minimizer(p.qef_truncation, p.cell_margin);
+      for (std::size_t c = begin; c < end; ++c) {
+        minimizer.clear();
+        data(c, minimizer);
+        const CellBox<dim> b = box(c);
+        this->set(c, b.centre(), minimizer.solve(b), !minimizer.empty());
+        boundary[thread] += !minimizer.empty();
+      }
+    });
+    for (const auto b : boundary)
+      n_boundary_cells += b;
+  }
+  std::size_t n_boundary_cells = 0;
+};
+
+template <int dim>
+class AdaptiveSimplexBuilder {
+public:
+  using Dual = OctreeDual<dim>;
+  using Unit = typename Dual::EdgeUnit;
+
+  AdaptiveSimplexBuilder(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                         PhaseLog& log, SimplexBuildStatistics& statistics)
+      : volume_(volume), parameters_(parameters), log_(log), statistics_(statistics) {}
+
+  SimplexMesh<dim> run() {
+    const auto meshed_labels = select_meshed_labels(volume_, parameters_);
+    statistics_.meshed_labels = meshed_labels;
+
+    log_.begin("octree");
+    LabelOctree<dim> octree = build_label_octree(volume_, parameters_);
+    geometry_ = octree.geometry;
+    statistics_.leaves_per_level = octree.tree.leaves_per_level();
+    statistics_.finest_level = geometry_.finest_level;
+    statistics_.leaf_size = std::ldexp(mean_voxel_size(volume_), geometry_.finest_level);
+    tree_ = &octree.tree;
+
+    log_.begin("octree dual");
+    Dual dual(octree.tree, parameters_.threads);
+    dual_ = &dual;
+    statistics_.n_leaf_points = dual.points().size();
+    statistics_.n_ghost_cells = dual.n_ghost_cells();
+
+    log_.begin("hermite data");
+    point_labels();
+    meshed_.assign(labels_.size(), 0);
+    for (std::size_t p = 0; p < labels_.size(); ++p)
+      meshed_[p] = std::binary_search(meshed_labels.begin(), meshed_labels.end(), labels_[p]);
+    hermite_data();
+
+    log_.begin("minimizers");
+    DualMinimizers<dim> minimizers(
+        dual.cells().size(), [&](std::size_t c) { return cell_box(c); },
+        [&](std::size_t c, CellMinimizer<dim>& m) {
+          const auto [begin, end] = dual.units_of_cell(c);
+          for (std::size_t k = begin; k < end; ++k) {
+            const std::int64_t h = crossing_of_unit_[dual.cell_units()[k]];
+            if (h >= 0)
+              m.add(crossings_[h].position, crossings_[h].normal);
+          }
+        },
+        parameters_);
+    minimizers_ = &minimizers;
+    statistics_.n_boundary_cells = minimizers.n_boundary_cells;
+
+    log_.begin("elements");
+    choose_diagonals_and_repair();
+    SimplexMesh<dim> mesh = emit();
+    log_.end();
+    return mesh;
+  }
+
+private:
+  // Labels of the grid points: the nearest voxel's.
+  void point_labels() {
+    const auto& points = dual_->points();
+    labels_.resize(points.size());
+    parallel_for_chunks(points.size(), parameters_.threads,
+                        [&](std::size_t begin, std::size_t end, unsigned) {
+                          for (std::size_t p = begin; p < end; ++p)
+                            labels_[p] = volume_(nearest_voxel(points[p]));
+                        });
+  }
+
+  std::array<std::ptrdiff_t, dim> nearest_voxel(const typename Dual::Coordinates& x) const {
+    std::array<std::ptrdiff_t, dim> v;
+    for (int d = 0; d < dim; ++d)
+      v[d] = std::clamp<std::ptrdiff_t>(std::llround(geometry_.voxel_coordinate(d, x[d])), 0,
+                                        static_cast<std::ptrdiff_t>(volume_.size[d]) - 1);
+    return v;
+  }
+
+  // Hermite data of every minimal edge whose end points differ.
+  void hermite_data() {
+    const auto& units = dual_->units();
+    crossing_of_unit_.assign(units.size(), -1);
+    std::vector<std::size_t> changing;
+    for (std::size_t u = 0; u < units.size(); ++u)
+      if (!units[u].is_half_edge() && labels_[units[u].low] != labels_[units[u].high])
+        changing.push_back(u);
+    crossings_.resize(changing.size());
+    const bool midpoints = !parameters_.smoothed_interface_positions && !volume_.has_fractions();
+    parallel_for_chunks(changing.size(), parameters_.threads,
+                        [&](std::size_t begin, std::size_t end, unsigned) {
+                          MaterialField<dim> field(volume_, parameters_.indicator_smoothing_passes);
+                          for (std::size_t k = begin; k < end; ++k)
+                            crossings_[k] = crossing(field, units[changing[k]], midpoints);
+                        });
+    for (std::size_t k = 0; k < changing.size(); ++k)
+      crossing_of_unit_[changing[k]] = static_cast<std::int64_t>(k);
+    statistics_.n_material_change_edges = changing.size();
+  }
+
+  Crossing<dim> crossing(const MaterialField<dim>& field, const Unit& unit, bool midpoints) const {
+    const int axis = unit.axis;
+    const auto& x0 = dual_->points()[unit.low];
+    const auto& x1 = dual_->points()[unit.high];
+    const Label a = labels_[unit.low], b = labels_[unit.high];
+    const double length = double(x1[axis] - x0[axis]) * geometry_.unit_voxels();
+    Crossing<dim> c;
+    if (geometry_.finest_level >= 0 || length >= 1) {
+      // End points on voxel centres: the search along the voxels of the edge.
+      std::array<std::ptrdiff_t, dim> from;
+      for (int d = 0; d < dim; ++d)
+        from[d] = std::llround(geometry_.voxel_coordinate(d, x0[d]));
+      locate_interface<dim>(field, from, axis, std::llround(length), a, b, midpoints, c.position,
+                            c.normal);
+      return c;
+    }
+    // Below a voxel the labels change where the nearest voxel does: between the voxels of the
+    // two end points, kept on the edge.
+    const auto from = nearest_voxel(x0);
+    locate_interface<dim>(field, from, axis, 1, a, b, midpoints, c.position, c.normal);
+    const double h = volume_.spacing[axis];
+    const double lo = geometry_.voxel_coordinate(axis, x0[axis]) * h;
+    const double span = length * h;
+    c.position[axis] = std::clamp(c.position[axis], lo + 0.02 * span, lo + 0.98 * span);
+    for (int d = 0; d < dim; ++d)
+      if (d != axis)
+        c.position[d] = geometry_.voxel_coordinate(d, x0[d]) * volume_.spacing[d];
+    return c;
+  }
+
+  // A dual cell's extent in aligned world coordinates; ghost axes are pinned to the box face.
+  CellBox<dim> cell_box(std::size_t c) const {
+    const auto& cell = dual_->cells()[c];
+    const auto& leaf = tree_->leaves()[cell.leaf];
+    CellBox<dim> box;
+    for (int d = 0; d < dim; ++d) {
+      const double h = volume_.spacing[d];
+      if (cell.outside[d] != 0) {
+        box.pinned[d] = true;
+        box.pinned_value[d] = cell.outside[d] < 0 ? -0.5 * h : (double(volume_.size[d]) - 0.5) * h;
+        box.lower[d] = box.upper[d] = box.pinned_value[d];
+      } else {
+        box.lower[d] = geometry_.voxel_coordinate(d, leaf.anchor[d]) * h;
+        box.upper[d] = geometry_.voxel_coordinate(d, leaf.anchor[d] + leaf.width()) * h;
+      }
+    }
+    return box;
+  }
+
+  Point<dim> point_position(std::uint32_t p) const {
+    const auto& x = dual_->points()[p];
+    Point<dim> y;
+    for (int d = 0; d < dim; ++d)
+      y[d] = geometry_.voxel_coordinate(d, x[d]) * volume_.spacing[d];
+    return y;
+  }
+
+  bool is_meshed(std::uint32_t p) const { return p != Dual::box_face && meshed_[p]; }
+  bool touches_meshed(const Unit& unit) const {
+    return is_meshed(unit.low) || is_meshed(unit.high);
+  }
+
+  // The facets of a unit's base for a diagonal choice, ordered so that (facet, high end) is a
+  // positively oriented simplex.
+  static std::vector<std::array<std::uint32_t, dim>> base_facets(const Unit& unit, int diagonal) {
+    const auto& m = unit.ring;
+    if constexpr (dim == 2)
+      return {{m[0], m[1]}};
+    else {
+      if (unit.n_ring == 3)
+        return {{m[0], m[1], m[2]}};
+      if (diagonal == 0)
+        return {{m[0], m[1], m[2]}, {m[0], m[2], m[3]}};
+      return {{m[0], m[1], m[3]}, {m[1], m[2], m[3]}};
+    }
+  }
+
+  template <typename Visit>
+  void for_each_simplex(const Unit& unit, int diagonal, const Visit& visit) const {
+    for (const auto& facet : base_facets(unit, diagonal)) {
+      if (is_meshed(unit.high))
+        visit(facet, unit.high);
+      if (is_meshed(unit.low)) {
+        auto reversed = facet;
+        std::swap(reversed[0], reversed[1]);
+        visit(reversed, unit.low);
+      }
+    }
+  }
+
+  double min_relative_volume() const {
+    return volume_.has_fractions() ? 0.1 * parameters_.min_relative_volume
+                                   : parameters_.min_relative_volume;
+  }
+
+  // Smallest measure of the unit's simplices relative to their measure with all minimizers
+  // centred, and the cells of those below the threshold.
+  double evaluate(const Unit& unit, int diagonal, std::vector<std::size_t>* bad) const {
+    double worst = std::numeric_limits<double>::infinity();
+    for_each_simplex(unit, diagonal,
+                     [&](const std::array<std::uint32_t, dim>& facet, std::uint32_t apex) {
+                       std::array<Point<dim>, dim + 1> x, reference;
+                       for (int k = 0; k < dim; ++k) {
+                         x[k] = minimizers_->position(facet[k]);
+                         reference[k] = minimizers_->centre(facet[k]);
+                       }
+                       x[dim] = reference[dim] = point_position(apex);
+                       const double centred = simplex_measure<dim>(reference);
+                       const double ratio = centred > 0 ? simplex_measure<dim>(x) / centred
+                                                        : -std::numeric_limits<double>::infinity();
+                       worst = std::min(worst, ratio);
+                       if (bad && ratio < min_relative_volume())
+                         for (int k = 0; k < dim; ++k)
+                           if (!minimizers_->is_centred(facet[k]))
+                             bad->push_back(facet[k]);
+                     });
+    return worst;
+  }
+
+  void settle(std::size_t u, std::vector<std::size_t>& bad) {
+    const Unit& unit = dual_->units()[u];
+    int best = 0;
+    if (dim == 3 && unit.n_ring == 4) {
+      const double q0 = evaluate(unit, 0, nullptr), q1 = evaluate(unit, 1, nullptr);
+      best = q1 > q0 ? 1 : 0;
+    }
+    diagonal_[u] = static_cast<std::uint8_t>(best);
+    evaluate(unit, best, &bad);
+  }
+
+  void choose_diagonals_and_repair() {
+    const auto& units = dual_->units();
+    diagonal_.assign(units.size(), 0);
+    const unsigned int threads = std::max(1u, parameters_.threads);
+    std::vector<std::vector<std::size_t>> bad_per_thread(threads);
+    parallel_for_chunks(units.size(), threads,
+                        [&](std::size_t begin, std::size_t end, unsigned int thread) {
+                          for (std::size_t u = begin; u < end; ++u)
+                            if (touches_meshed(units[u]))
+                              settle(u, bad_per_thread[thread]);
+                        });
+    std::vector<std::size_t> bad;
+    for (auto& b : bad_per_thread)
+      bad.insert(bad.end(), b.begin(), b.end());
+    while (!bad.empty()) {
+      ++statistics_.repair_rounds;
+      std::sort(bad.begin(), bad.end());
+      bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
+      std::vector<std::uint32_t> around;
+      for (const std::size_t c : bad) {
+        minimizers_->pull(c);
+        const auto [begin, end] = dual_->units_of_cell(c);
+        around.insert(around.end(), dual_->cell_units().begin() + begin,
+                      dual_->cell_units().begin() + end);
+      }
+      std::sort(around.begin(), around.end());
+      around.erase(std::unique(around.begin(), around.end()), around.end());
+      bad.clear();
+      for (const auto u : around)
+        if (touches_meshed(units[u]))
+          settle(u, bad);
+    }
+    for (std::size_t c = 0; c < minimizers_->n_cells(); ++c)
+      if (minimizers_->was_pulled(c)) {
+        ++statistics_.n_pulled_minimizers;
+        if (minimizers_->is_centred(c))
+          ++statistics_.n_centred_minimizers;
+      }
+  }
+
+  SimplexMesh<dim> emit() {
+    SimplexMesh<dim> mesh;
+    const std::size_t n_points = dual_->points().size();
+    const std::size_t n_provisional = n_points + dual_->cells().size();
+    if (n_provisional >= std::numeric_limits<std::uint32_t>::max())
+      throw Error("the octree is too large for 32-bit vertex numbers; use a larger --min-size");
+    std::vector<std::array<std::uint32_t, dim + 1>> cells;
+    std::vector<Label> materials;
+    std::vector<std::array<std::uint32_t, dim>> boundary, interfaces;
+    std::vector<BoundaryId> boundary_ids;
+    std::vector<std::array<Label, 2>> interface_materials;
+    const auto cell_vertex = [&](std::uint32_t c) {
+      return static_cast<std::uint32_t>(n_points + c);
+    };
+    const auto& units = dual_->units();
+    for (std::size_t u = 0; u < units.size(); ++u) {
+      const Unit& unit = units[u];
+      if (!touches_meshed(unit))
+        continue;
+      const int diagonal = diagonal_[u];
+      for_each_simplex(unit, diagonal,
+                       [&](const std::array<std::uint32_t, dim>& facet, std::uint32_t apex) {
+                         std::array<std::uint32_t, dim + 1> cell;
+                         for (int k = 0; k < dim; ++k)
+                           cell[k] = cell_vertex(facet[k]);
+                         cell[dim] = apex;
+                         cells.push_back(cell);
+                         materials.push_back(labels_[apex]);
+                       });
+      const bool low = is_meshed(unit.low), high = is_meshed(unit.high);
+      for (const auto& facet : base_facets(unit, diagonal)) {
+        std::array<std::uint32_t, dim> up;
+        for (int k = 0; k < dim; ++k)
+          up[k] = cell_vertex(facet[k]);
+        if (dim == 2)
+          std::swap(up[0], up[1]);
+        auto down = up;
+        std::swap(down[0], down[1]);
+        if (unit.is_half_edge()) {
+          boundary.push_back(unit.backward() ? down : up);
+          boundary_ids.push_back(
+              static_cast<BoundaryId>(2 * unit.axis + (unit.backward() ? 0 : 1)));
+        } else if (low != high) {
+          boundary.push_back(low ? up : down);
+          boundary_ids.push_back(label_surface_boundary_id);
+        } else if (low && high && labels_[unit.low] != labels_[unit.high]) {
+          const Label a = labels_[unit.low], b = labels_[unit.high];
+          interfaces.push_back(a < b ? up : down);
+          interface_materials.push_back({std::min(a, b), std::max(a, b)});
+        }
+      }
+    }
+
+    std::vector<std::uint32_t> number(n_provisional, std::numeric_limits<std::uint32_t>::max());
+    for (const auto& cell : cells)
+      for (const auto v : cell)
+        number[v] = 0;
+    std::uint32_t next = 0;
+    for (std::size_t v = 0; v < n_provisional; ++v)
+      if (number[v] == 0)
+        number[v] = next++;
+    mesh.vertices.resize(next);
+    const Matrix<dim>& direction = volume_.direction;
+    for (std::size_t v = 0; v < n_provisional; ++v)
+      if (number[v] != std::numeric_limits<std::uint32_t>::max()) {
+        const Point<dim> aligned = v < n_points ? point_position(static_cast<std::uint32_t>(v))
+                                                : minimizers_->position(v - n_points);
+        mesh.vertices[number[v]] = volume_.origin + direction * aligned;
+      }
+    const bool mirrored = direction.determinant() < 0;
+    const auto renumber = [&](auto& list) {
+      for (auto& item : list) {
+        for (auto& v : item)
+          v = number[v];
+        if (mirrored)
+          std::swap(item[0], item[1]);
+      }
+    };
+    renumber(cells);
+    renumber(boundary);
+    renumber(interfaces);
+    mesh.cells = std::move(cells);
+    mesh.materials = std::move(materials);
+    mesh.boundary_facets = std::move(boundary);
+    mesh.boundary_ids = std::move(boundary_ids);
+    mesh.interface_facets = std::move(interfaces);
+    mesh.interface_materials = std::move(interface_materials);
+    return mesh;
+  }
+
+  const LabelVolume<dim>& volume_;
+  const MeshingParameters& parameters_;
+  PhaseLog& log_;
+  SimplexBuildStatistics& statistics_;
+  LeafGeometry<dim> geometry_;
+  const AdaptiveOctree<dim>* tree_ = nullptr;
+  const Dual* dual_ = nullptr;
+  std::vector<Label> labels_;
+  std::vector<char> meshed_;
+  std::vector<std::int64_t> crossing_of_unit_;
+  std::vector<Crossing<dim>> crossings_;
+  DualMinimizers<dim>* minimizers_ = nullptr;
+  std::vector<std::uint8_t> diagonal_;
+};
+
+} // namespace
+
+template <int dim>
+SimplexMesh<dim> mesh_simplices_adaptive(const LabelVolume<dim>& volume,
+                                         const MeshingParameters& parameters, PhaseLog& log,
+                                         SimplexBuildStatistics& statistics) {
+  AdaptiveSimplexBuilder<dim> builder(volume, parameters, log, statistics);
+  return builder.run();
+}
+
+template SimplexMesh<2> mesh_simplices_adaptive<2>(const LabelVolume<2>&, const MeshingParameters&,
+                                                   PhaseLog&, SimplexBuildStatistics&);
+template SimplexMesh<3> mesh_simplices_adaptive<3>(const LabelVolume<3>&, const MeshingParameters&,
+                                                   PhaseLog&, SimplexBuildStatistics&);
+
+} // namespace labelmesh
