@@ -26,9 +26,15 @@ struct AdaptivityParameters {
   double min_size = 0;       // finest leaves; default the voxel size (smaller: below a voxel)
   double max_size = 0;       // coarsest leaves; default 16 voxels, capped by the image
   double interface_size = 0; // leaves holding two labels; default min_size
+  // Leaves holding two labels whose interface is this flat (voxels: the largest distance of
+  // the voxel faces between them from a plane) may be coarser than interface_size; 0: never.
+  double interface_flatness = 0.0;
 
   std::map<Label, double> size_per_label; // leaves holding the label
   std::vector<SizeBox> boxes;
+  // The same rule for many boxes: the cells of an earlier mesh, each with its target size (from
+  // --size-field, or from a solution-adaptive loop's error estimates).
+  std::vector<SizeBox> size_field;
   // A size h(x) at world points (z = 0 in 2D), evaluated at the corners and the centre of a
   // leaf; called concurrently. The CLI makes it from a deal.II FunctionParser expression.
   std::function<double(const std::array<double, 3>&)> size_function;
@@ -36,6 +42,11 @@ struct AdaptivityParameters {
   // Beyond 2:1 across faces, edges and corners: every leaf within `grading` of its own widths
   // of a finer leaf is at most one level coarser than it (1: plain 2:1 balance).
   unsigned int grading = 1;
+
+  // Every face-connected piece of every label with at least this many voxels keeps a grid point
+  // (so elements with its label): leaves around a piece no grid point samples are split until
+  // one does, down to min_size. 0: no such refinement.
+  std::size_t min_component_voxels = 1;
 };
 
 struct MeshingParameters {

@@ -2,7 +2,11 @@
 
 #include "mesher/core/text_lists.h"
 
+#include <deal.II/base/function_parser.h>
+#include <deal.II/base/point.h>
+
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <sstream>
 #include <thread>
@@ -28,6 +32,166 @@ const Double half(0, 0.5);
 const Integer smoothing_passes(0, 4);
 const Double fraction(0, 1);
 const Double degrees(0, 90);
+const Integer grading_reach(1, 8);
+const Integer non_negative_count(0);
+
+// A positive world size; setting one makes the mesh adaptive.
+std::function<std::string(const double&)> adaptive_size(MeshingParameters& p) {
+  return [&p](const double& x) -> std::string {
+    if (x < 0)
+      return "must not be negative";
+    if (x > 0)
+      p.adaptivity.enabled = true;
+    return "";
+  };
+}
+
+// "number" as a positive double, or what is wrong with it.
+std::string parse_size(const std::string& text, double& size) {
+  std::size_t used = 0;
+  try {
+    size = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(size) || !(size > 0))
+    return "'" + text + "' is not a positive size";
+  return "";
+}
+
+// The adaptive octree's entries (mesher/octree/build_octree.h).
+void declare_adaptivity(ParameterTable& table, MeshingParameters& p) {
+  AdaptivityParameters& a = p.adaptivity;
+  table.add("Adaptive", a.enabled,
+            "Adaptive octree: fine leaves at interfaces and where the sizes below ask, coarse "
+            "ones inside (any of them implies it)",
+            "adaptive");
+  table.add("Min size", a.min_size,
+            "Adaptive: finest leaves in world units (0: the voxel size; smaller: below a voxel)",
+            "min-size", &non_negative, adaptive_size(p));
+  table.add("Max size", a.max_size,
+            "Adaptive: coarsest leaves in world units (0: 16 voxels, capped by the image)",
+            "max-size", &non_negative, adaptive_size(p));
+  table.add("Interface size", a.interface_size,
+            "Adaptive: leaves holding two labels are at most this wide (0: the finest)",
+            "interface-size", &non_negative, adaptive_size(p));
+  table.add("Interface flatness", a.interface_flatness,
+            "Adaptive: leaves holding two labels whose interface lies within this many voxels of "
+            "a plane may be coarser than the interface size (0: never)",
+            "interface-flatness", &non_negative);
+  table.add_parsed("Size per label", "",
+                   "Adaptive: label:size pairs, e.g. 17:1,18:4; leaves holding the label are at "
+                   "most that wide",
+                   "size-per-label", [&p](const std::string& text) {
+                     std::map<Label, double> sizes;
+                     for (const auto& pair : split_list(text)) {
+                       const auto parts = split_list(pair, ':');
+                       if (parts.size() != 2)
+                         return "'" + pair + "' is not label:size";
+                       Label l = 0;
+                       double h = 0;
+                       if (std::string problem = parse_label(parts[0], l); !problem.empty())
+                         return problem;
+                       if (std::string problem = parse_size(parts[1], h); !problem.empty())
+                         return problem;
+                       sizes[l] = h;
+                     }
+                     p.adaptivity.size_per_label = sizes;
+                     if (!sizes.empty())
+                       p.adaptivity.enabled = true;
+                     return std::string();
+                   });
+  table.add_parsed(
+      "Size boxes", "",
+      "Adaptive: boxes x0,y0,z0,x1,y1,z1:size (world coordinates; x0,y0,x1,y1:size in 2D), "
+      "separated by ';'; leaves meeting a box are at most that wide",
+      "size-box", [&p](const std::string& text) {
+        std::vector<SizeBox> boxes;
+        for (const auto& item : split_list(text, ';')) {
+          const auto parts = split_list(item, ':');
+          SizeBox box;
+          std::vector<double> corners;
+          if (parts.size() == 2)
+            for (const auto& c : split_list(parts[0])) {
+              std::size_t used = 0;
+              double x = 0;
+              try {
+                x = std::stod(c, &used);
+              } catch (const std::exception&) {
+                used = 0;
+              }
+              if (used != c.size() || !std::isfinite(x))
+                return "'" + item + "': '" + c + "' is not a coordinate";
+              corners.push_back(x);
+            }
+          if (parts.size() != 2 || (corners.size() != 4 && corners.size() != 6))
+            return "'" + item + "' is not x0,y0,z0,x1,y1,z1:size";
+          if (std::string problem = parse_size(parts[1], box.size); !problem.empty())
+            return problem;
+          const std::size_t n = corners.size() / 2;
+          for (std::size_t d = 0; d < n; ++d) {
+            box.lower[d] = std::min(corners[d], corners[n + d]);
+            box.upper[d] = std::max(corners[d], corners[n + d]);
+          }
+          if (n == 2) {
+            box.lower[2] = -std::numeric_limits<double>::infinity();
+            box.upper[2] = std::numeric_limits<double>::infinity();
+          }
+          boxes.push_back(box);
+        }
+        p.adaptivity.boxes = boxes;
+        if (!boxes.empty())
+          p.adaptivity.enabled = true;
+        return std::string();
+      });
+  table.add_parsed(
+      "Size function", "",
+      "Adaptive: a size h(x,y,z) in world units, e.g. 1 + 0.05*abs(x) (deal.II FunctionParser "
+      "syntax, with pi); leaves are at most h at their corners and centre",
+      "size-function", [&p](const std::string& text) -> std::string {
+        if (text.empty()) {
+          p.adaptivity.size_function = nullptr;
+          return "";
+        }
+        auto f = std::make_shared<dealii::FunctionParser<3>>(1);
+        // deal.II prints muparser's diagnosis to std::cerr before it throws: keep it for the
+        // one line of the error instead.
+        std::ostringstream diagnosis;
+        std::streambuf* const cerr_buffer = std::cerr.rdbuf(diagnosis.rdbuf());
+        std::string problem;
+        try {
+          f->initialize("x,y,z", text, {{"pi", M_PI}});
+          f->value(dealii::Point<3>()); // muparser compiles lazily: a typo fails here
+        } catch (const std::exception&) {
+          problem = "cannot parse '" + text + "'";
+          const std::string d = diagnosis.str();
+          if (const auto at = d.find("Message:"); at != std::string::npos) {
+            std::string message = d.substr(at + 8, d.find('\n', at) - at - 8);
+            message.erase(0, message.find_first_not_of(" <"));
+            message.erase(message.find_last_not_of(" >") + 1);
+            problem += " (" + message + ")";
+          }
+        }
+        std::cerr.rdbuf(cerr_buffer);
+        if (!problem.empty())
+          return problem;
+        p.adaptivity.size_function = [f](const std::array<double, 3>& x) {
+          return f->value(dealii::Point<3>(x[0], x[1], x[2]));
+        };
+        p.adaptivity.enabled = true;
+        return "";
+      });
+  table.add("Min component voxels", a.min_component_voxels,
+            "Adaptive: every face-connected piece of a label with at least this many voxels keeps "
+            "elements with its label, the octree refined around it down to the min size (0: no "
+            "such refinement)",
+            "min-component-voxels", &non_negative_count);
+  table.add("Grading", a.grading,
+            "Adaptive: a leaf within this many of its widths of a finer one is at most one level "
+            "coarser (1: 2:1 balance only)",
+            "grading", &grading_reach,
+            [](const unsigned int& g) { return g >= 1 ? "" : "must be at least 1"; });
+}
 
 } // namespace
 
@@ -97,6 +261,7 @@ void declare_parameters(ParameterTable& table, MeshingParameters& p) {
             "Target edge length in world units, rounded to a power of two of voxels (0: the voxel "
             "size)",
             "size", &non_negative);
+  declare_adaptivity(table, p);
   table.add_parsed("Labels", "",
                    "Labels to mesh, e.g. 1,2,5 (empty: every label in the image but the "
                    "background); the others still bound the mesh",

@@ -78,6 +78,8 @@ public:
     geometry_ = octree.geometry;
     statistics_.leaves_per_level = octree.tree.leaves_per_level();
     statistics_.finest_level = geometry_.finest_level;
+    statistics_.n_components_refined = octree.components_refined;
+    statistics_.n_components_lost = octree.components_lost;
     statistics_.leaf_size = std::ldexp(mean_voxel_size(volume_), geometry_.finest_level);
     tree_ = &octree.tree;
 
@@ -169,8 +171,19 @@ private:
       std::array<std::ptrdiff_t, dim> from;
       for (int d = 0; d < dim; ++d)
         from[d] = std::llround(geometry_.voxel_coordinate(d, x0[d]));
-      locate_interface<dim>(field, from, axis, std::llround(length), a, b, midpoints, c.position,
-                            c.normal);
+      const std::ptrdiff_t steps = std::llround(length);
+      locate_interface<dim>(field, from, axis, steps, a, b, midpoints, c.position, c.normal);
+      if (midpoints && steps > 1) {
+        // A coarse edge (a flat interface): the face between the first two voxels that differ.
+        auto v = from;
+        for (std::ptrdiff_t k = 1; k <= steps; ++k) {
+          ++v[axis];
+          if (volume_(v) != a) {
+            c.position[axis] = (double(v[axis]) - 0.5) * volume_.spacing[axis];
+            break;
+          }
+        }
+      }
       return c;
     }
     // Below a voxel the labels change where the nearest voxel does: between the voxels of the

@@ -275,6 +275,9 @@ private:
 template <int dim>
 CubeMesh<dim> mesh_cubes(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
                          PhaseLog* log, SimplexBuildStatistics* statistics) {
+  if (parameters.adaptivity.enabled)
+    throw Error("adaptive meshes are tetrahedra and triangles for now: hexahedra and quads take "
+                "--size only");
   PhaseLog quiet;
   SimplexBuildStatistics ignored;
   CubeBuilder<dim> builder(volume, parameters, log ? *log : quiet,

@@ -477,9 +477,12 @@ SimplexMesh<dim> mesh_simplices(const LabelVolume<dim>& volume, const MeshingPar
                                 PhaseLog* log, SimplexBuildStatistics* statistics) {
   PhaseLog quiet;
   SimplexBuildStatistics ignored;
-  if (parameters.adaptivity.enabled)
+  if (parameters.adaptivity.enabled) {
+    if (parameters.size > 0)
+      throw Error("--size makes a uniform mesh; adaptive meshes take --min-size and --max-size");
     return mesh_simplices_adaptive(volume, parameters, log ? *log : quiet,
                                    statistics ? *statistics : ignored);
+  }
   SimplexBuilder<dim> builder(volume, parameters, log ? *log : quiet,
                               statistics ? *statistics : ignored);
   return builder.run();

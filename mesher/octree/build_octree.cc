@@ -1,5 +1,10 @@
 #include "mesher/octree/build_octree.h"
 
+#include "mesher/octree/size_box_index.h"
+#include "mesher/volume/label_components.h"
+
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -46,16 +51,20 @@ public:
   SizeCriteria(const LabelVolume<dim>& volume, const AdaptivityParameters& adaptivity,
                const LeafGeometry<dim>& geometry)
       : volume_(volume), adaptivity_(adaptivity), geometry_(geometry),
-        voxel_(mean_voxel_size(volume)),
+        voxel_(mean_voxel_size(volume)), boxes_(all_boxes(adaptivity)),
         interface_size_(adaptivity.interface_size > 0 ? adaptivity.interface_size
                                                       : std::ldexp(voxel_, geometry.finest_level)) {
   }
 
   bool split(const Leaf& leaf) const {
     const double width = std::ldexp(voxel_, geometry_.finest_level + int(leaf.level));
-    if (coarser_than(width, smallest_label_size(leaf)))
+    const LabelsInBox labels = labels_in_box(leaf);
+    if (coarser_than(width, labels.smallest_size))
       return true;
-    if (!adaptivity_.boxes.empty() || adaptivity_.size_function) {
+    if (labels.n_distinct > 1 && coarser_than(width, interface_size_) &&
+        !(labels.n_distinct == 2 && is_flat_interface(leaf, labels.first)))
+      return true;
+    if (!boxes_.empty() || adaptivity_.size_function) {
       std::array<std::array<double, 3>, (1 << dim) + 1> samples;
       std::array<double, 3> lower, upper;
       lower.fill(std::numeric_limits<double>::infinity());
@@ -75,13 +84,8 @@ public:
           upper[d] = std::max(upper[d], x[d]);
         }
       }
-      for (const SizeBox& box : adaptivity_.boxes) {
-        bool overlaps = true;
-        for (int d = 0; d < dim; ++d)
-          overlaps = overlaps && lower[d] <= box.upper[d] && upper[d] >= box.lower[d];
-        if (overlaps && coarser_than(width, box.size))
-          return true;
-      }
+      if (coarser_than(width, boxes_.smallest_size(lower, upper)))
+        return true;
       if (adaptivity_.size_function)
         for (const auto& x : samples)
           if (coarser_than(width, adaptivity_.size_function(x)))
@@ -91,10 +95,21 @@ public:
   }
 
 private:
-  // The smallest size the labels in the leaf's closed box ask for: the interface size if it
-  // holds two of them, and each label's own size.
-  double smallest_label_size(const Leaf& leaf) const {
-    std::array<std::ptrdiff_t, dim> lo, hi;
+  static std::vector<SizeBox> all_boxes(const AdaptivityParameters& adaptivity) {
+    std::vector<SizeBox> boxes = adaptivity.boxes;
+    boxes.insert(boxes.end(), adaptivity.size_field.begin(), adaptivity.size_field.end());
+    return boxes;
+  }
+
+  struct LabelsInBox {
+    unsigned int n_distinct = 1; // 1, 2, or 3 for three or more
+    Label first = 0;
+    double smallest_size = std::numeric_limits<double>::infinity(); // of Size per label
+  };
+
+  // The voxel index box of a leaf's closed box (the voxels its grid points sample).
+  void voxel_box(const Leaf& leaf, std::array<std::ptrdiff_t, dim>& lo,
+                 std::array<std::ptrdiff_t, dim>& hi) const {
     for (int d = 0; d < dim; ++d) {
       const auto clamp = [&](double x) {
         return std::clamp<std::ptrdiff_t>(std::llround(x), 0,
@@ -103,29 +118,16 @@ private:
       lo[d] = clamp(geometry_.voxel_coordinate(d, leaf.anchor[d]));
       hi[d] = clamp(geometry_.voxel_coordinate(d, leaf.anchor[d] + leaf.width()));
     }
-    const bool per_label = !adaptivity_.size_per_label.empty();
-    double smallest = std::numeric_limits<double>::infinity();
-    const Label first = volume_(lo);
-    Label last_seen = first;
-    const auto consider = [&](Label l) {
-      const auto it = adaptivity_.size_per_label.find(l);
-      if (it != adaptivity_.size_per_label.end())
-        smallest = std::min(smallest, it->second);
-    };
-    if (per_label)
-      consider(first);
-    bool mixed = false;
+  }
+
+  // Calls visit(voxel) for every voxel of [lo, hi], x fastest, until it returns false.
+  template <typename Visit>
+  static void for_each_voxel(const std::array<std::ptrdiff_t, dim>& lo,
+                             const std::array<std::ptrdiff_t, dim>& hi, const Visit& visit) {
     std::array<std::ptrdiff_t, dim> v = lo;
     for (;;) {
-      const Label l = volume_(v);
-      if (l != first)
-        mixed = true;
-      if (per_label && l != last_seen) {
-        consider(l);
-        last_seen = l;
-      }
-      if (mixed && !per_label)
-        break;
+      if (!visit(v))
+        return;
       int d = 0;
       for (; d < dim; ++d) {
         if (v[d] < hi[d]) {
@@ -135,18 +137,176 @@ private:
         v[d] = lo[d];
       }
       if (d == dim)
-        break;
+        return;
     }
-    if (mixed)
-      smallest = std::min(smallest, interface_size_);
-    return smallest;
+  }
+
+  LabelsInBox labels_in_box(const Leaf& leaf) const {
+    std::array<std::ptrdiff_t, dim> lo, hi;
+    voxel_box(leaf, lo, hi);
+    const bool per_label = !adaptivity_.size_per_label.empty();
+    LabelsInBox result;
+    result.first = volume_(lo);
+    Label second = result.first, last_seen = result.first;
+    const auto consider = [&](Label l) {
+      const auto it = adaptivity_.size_per_label.find(l);
+      if (it != adaptivity_.size_per_label.end())
+        result.smallest_size = std::min(result.smallest_size, it->second);
+    };
+    if (per_label)
+      consider(result.first);
+    for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+      const Label l = volume_(v);
+      if (l != result.first) {
+        if (result.n_distinct == 1) {
+          result.n_distinct = 2;
+          second = l;
+        } else if (l != second)
+          result.n_distinct = 3;
+      }
+      if (per_label && l != last_seen) {
+        consider(l);
+        last_seen = l;
+      }
+      return per_label || result.n_distinct < 3;
+    });
+    return result;
+  }
+
+  // The seed's feature-sensitive error (eq. 2) on a label map: the distance between the fine
+  // interface (the voxel faces between the two labels, at their midpoints) and the coarse
+  // leaf's linear one (their least-squares plane). The leaf may stay coarse if that is at most
+  // the threshold (voxels) and a plane parallel to it separates the two labels' voxels, so no
+  // piece of either material is lost inside it.
+  bool is_flat_interface(const Leaf& leaf, Label a) const {
+    const double threshold = adaptivity_.interface_flatness;
+    if (!(threshold > 0))
+      return false;
+    std::array<std::ptrdiff_t, dim> lo, hi;
+    voxel_box(leaf, lo, hi);
+    const auto aligned = [&](const std::array<std::ptrdiff_t, dim>& v) {
+      Point<dim> x;
+      for (int d = 0; d < dim; ++d)
+        x[d] = double(v[d]) * volume_.spacing[d];
+      return x;
+    };
+    std::vector<Point<dim>> faces;
+    for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+      for (int d = 0; d < dim; ++d)
+        if (v[d] < hi[d]) {
+          auto w = v;
+          ++w[d];
+          if (volume_(v) != volume_(w))
+            faces.push_back(aligned(v) + 0.5 * volume_.spacing[d] * Point<dim>::Unit(d));
+        }
+      return true;
+    });
+    if (faces.size() < std::size_t(dim))
+      return false;
+    Point<dim> centre = Point<dim>::Zero();
+    for (const auto& x : faces)
+      centre += x;
+    centre /= double(faces.size());
+    Matrix<dim> covariance = Matrix<dim>::Zero();
+    for (const auto& x : faces)
+      covariance += (x - centre) * (x - centre).transpose();
+    const Eigen::SelfAdjointEigenSolver<Matrix<dim>> eigen(covariance);
+    Point<dim> normal = eigen.eigenvectors().col(0); // smallest eigenvalue
+    const double tolerance = threshold * voxel_;
+    for (const auto& x : faces)
+      if (std::abs(normal.dot(x - centre)) > tolerance)
+        return false;
+    // A plane parallel to the fit separates the voxel centres of the two labels: then no line
+    // through the box meets a, b and a again, so neither label has a second piece in the leaf
+    // (seed, 4.2) and no coarse edge holds a sliver of the other label between its ends.
+    double min_a = std::numeric_limits<double>::infinity(), max_a = -min_a;
+    double min_b = min_a, max_b = max_a;
+    for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+      const double s = normal.dot(aligned(v) - centre);
+      if (volume_(v) == a) {
+        min_a = std::min(min_a, s);
+        max_a = std::max(max_a, s);
+      } else {
+        min_b = std::min(min_b, s);
+        max_b = std::max(max_b, s);
+      }
+      return true;
+    });
+    return max_b < min_a || max_a < min_b;
   }
 
   const LabelVolume<dim>& volume_;
   const AdaptivityParameters& adaptivity_;
   const LeafGeometry<dim>& geometry_;
-  double voxel_, interface_size_;
+  double voxel_;
+  SizeBoxIndex<dim> boxes_;
+  double interface_size_;
 };
+
+// Section 4.2 of the seed, for pieces of labels: a piece no grid point samples (the nearest voxel
+// of none of the leaf corners) gets no element and disappears. The leaf holding the first voxel
+// of every such piece of at least min_voxels voxels is split and the tree balanced again, until
+// every piece has a grid point or that leaf is at the finest level.
+template <int dim>
+void keep_components(const LabelVolume<dim>& volume, const AdaptivityParameters& adaptivity,
+                     unsigned int threads, LabelOctree<dim>& octree) {
+  if (adaptivity.min_component_voxels == 0)
+    return;
+  const VoxelComponents pieces = voxel_components(volume);
+  std::vector<std::uint32_t> candidates;
+  for (std::size_t c = 0; c < pieces.label.size(); ++c)
+    if (pieces.n_voxels[c] >= adaptivity.min_component_voxels)
+      candidates.push_back(static_cast<std::uint32_t>(c));
+  std::array<std::size_t, dim> stride;
+  stride[0] = 1;
+  for (int d = 1; d < dim; ++d)
+    stride[d] = stride[d - 1] * volume.size[d - 1];
+  const LeafGeometry<dim>& geometry = octree.geometry;
+  AdaptiveOctree<dim>& tree = octree.tree;
+  std::vector<char> sampled(pieces.label.size()), refined(pieces.label.size());
+  for (;;) {
+    std::fill(sampled.begin(), sampled.end(), 0);
+    for (const auto& leaf : tree.leaves())
+      for (unsigned int corner = 0; corner < (1u << dim); ++corner) {
+        std::size_t p = 0;
+        for (int d = 0; d < dim; ++d) {
+          const std::int64_t x = leaf.anchor[d] + ((corner >> d) & 1 ? leaf.width() : 0);
+          p += stride[d] *
+               std::size_t(std::clamp<std::ptrdiff_t>(std::llround(geometry.voxel_coordinate(d, x)),
+                                                      0, std::ptrdiff_t(volume.size[d]) - 1));
+        }
+        sampled[pieces.of_voxel[p]] = 1;
+      }
+    std::vector<char> marked(tree.n_leaves(), 0);
+    bool any = false;
+    for (const std::uint32_t c : candidates) {
+      if (sampled[c])
+        continue;
+      typename AdaptiveOctree<dim>::Coordinates unit;
+      std::size_t p = pieces.first_voxel[c];
+      for (int d = 0; d < dim; ++d) {
+        const auto v = double(p % volume.size[d]);
+        p /= volume.size[d];
+        unit[d] = std::clamp<std::int64_t>(
+            std::int64_t(std::floor((v - geometry.offset[d]) / geometry.unit_voxels())), 0,
+            tree.n_units()[d] - 1);
+      }
+      const std::size_t leaf = tree.locate(unit);
+      if (tree.leaves()[leaf].level > 0) {
+        marked[leaf] = 1;
+        refined[c] = 1;
+        any = true;
+      }
+    }
+    if (!any)
+      break;
+    tree.refine_marked(marked);
+    tree.balance(adaptivity.grading, threads);
+  }
+  octree.components_refined = std::size_t(std::count(refined.begin(), refined.end(), 1));
+  octree.components_lost = std::size_t(std::count_if(candidates.begin(), candidates.end(),
+                                                     [&](std::uint32_t c) { return !sampled[c]; }));
+}
 
 } // namespace
 
@@ -190,6 +350,7 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
       [&](const typename AdaptiveOctree<dim>::Leaf& leaf) { return criteria.split(leaf); },
       parameters.threads);
   result.tree.balance(adaptivity.grading, parameters.threads);
+  keep_components(volume, adaptivity, parameters.threads, result);
   return result;
 }
 

@@ -25,6 +25,10 @@ template <int dim>
 struct LabelOctree {
   AdaptiveOctree<dim> tree;
   LeafGeometry<dim> geometry;
+  // Pieces of labels (of at least min_component_voxels) the size criteria left without a grid
+  // point, and of those the ones still without one at the finest level (min_size too coarse).
+  std::size_t components_refined = 0;
+  std::size_t components_lost = 0;
 };
 
 // Throws Error for sizes that make no tree (negative, larger than the image, a lattice too fine

@@ -107,7 +107,18 @@ std::string to_json(const MeshReport<dim>& r) {
     << ", \"minimizers_pulled_to_centre\": " << b.n_centred_minimizers
     << ", \"repair_rounds\": " << b.repair_rounds
     << ", \"points_relabelled_to_unfold\": " << b.n_relabelled_points
-    << ", \"folded_blocks_left\": " << b.n_folded_blocks << "},\n";
+    << ", \"folded_blocks_left\": " << b.n_folded_blocks;
+  if (!b.leaves_per_level.empty()) {
+    // Adaptive octree: level 0 holds the finest leaves, of width leaf_size.
+    o << ", \"adaptive\": true, \"finest_level_in_voxels\": " << b.finest_level
+      << ", \"ghost_cells\": " << b.n_ghost_cells
+      << ", \"components_refined\": " << b.n_components_refined
+      << ", \"components_lost\": " << b.n_components_lost << ", \"leaves_per_level\": [";
+    for (std::size_t l = 0; l < b.leaves_per_level.size(); ++l)
+      o << (l ? ", " : "") << b.leaves_per_level[l];
+    o << "]";
+  }
+  o << "},\n";
 
   const MeshCounts m = counts_of(r);
   o << "  \"mesh\": {\"vertices\": " << m.vertices << ", \"cells\": " << m.cells
@@ -178,7 +189,18 @@ std::string to_text(const MeshReport<dim>& r) {
   o << std::setprecision(4);
   const MeshCounts m = counts_of(r);
   o << m.cells << " " << m.plural << ", " << m.vertices << " vertices, "
-    << r.statistics().materials.size() << " materials, leaf size " << r.build().leaf_size << "\n";
+    << r.statistics().materials.size() << " materials, leaf size " << r.build().leaf_size;
+  if (const auto& levels = r.build().leaves_per_level; !levels.empty()) {
+    o << " to " << r.build().leaf_size * double(std::size_t(1) << (levels.size() - 1))
+      << " (leaves per level from the finest:";
+    for (const auto n : levels)
+      o << " " << n;
+    o << ")";
+    if (r.build().n_components_lost > 0)
+      o << "\nwarning: " << r.build().n_components_lost
+        << " pieces of labels have no element at --min-size (a finer one keeps them)";
+  }
+  o << "\n";
   for (const auto& f : r.quality().figures)
     if (f.name == "min_dihedral" || f.name == "min_angle" || f.name == "liu_joe" ||
         f.name == "mean_ratio" || f.name == "edge_ratio" ||

@@ -2,20 +2,17 @@
 
 #include "mesher/core/union_find.h"
 
-#include <cstdint>
 #include <limits>
-#include <vector>
 
 namespace labelmesh {
 
 template <int dim>
-std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& volume) {
+VoxelComponents voxel_components(const LabelVolume<dim>& volume) {
   const std::size_t n = volume.n_points();
   if (n >= std::numeric_limits<std::uint32_t>::max())
     throw Error("counting connected components needs fewer than 2^32 voxels, the image has " +
                 std::to_string(n));
-  std::map<Label, LabelComponents<dim>> result;
-  UnionFind forest(n); // one uint32 per voxel
+  UnionFind forest(n);
   std::array<std::size_t, dim> stride;
   stride[0] = 1;
   for (int d = 1; d < dim; ++d)
@@ -23,23 +20,8 @@ std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& v
 
   // Scan order: each voxel joins its already visited face neighbours (one step back per axis).
   std::array<std::size_t, dim> i{};
-  Label last = 0;
-  LabelComponents<dim>* box = nullptr;
   for (std::size_t p = 0; p < n; ++p) {
     const Label l = volume.labels[p];
-    if (!box || l != last) {
-      const auto [it, inserted] = result.try_emplace(l);
-      box = &it->second;
-      last = l;
-      if (inserted) {
-        box->lower = i;
-        box->upper = i;
-      }
-    }
-    for (int d = 0; d < dim; ++d) {
-      box->lower[d] = std::min(box->lower[d], i[d]);
-      box->upper[d] = std::max(box->upper[d], i[d]);
-    }
     const auto x = static_cast<std::uint32_t>(p);
     for (int d = 0; d < dim; ++d)
       if (i[d] > 0 && volume.labels[p - stride[d]] == l)
@@ -48,17 +30,54 @@ std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& v
       if (d + 1 < dim)
         i[d] = 0;
   }
-  for (std::size_t p = 0; p < n; ++p)
-    if (forest.parent[p] == p) {
-      if (!box || volume.labels[p] != last) {
-        box = &result[volume.labels[p]];
-        last = volume.labels[p];
-      }
-      ++box->components;
-    }
+  // A root is its component's first voxel (union-find keeps the smaller index): numbering the
+  // roots in scan order numbers every voxel in one more pass, the parents being visited first.
+  VoxelComponents result;
+  result.of_voxel = std::move(forest.parent);
+  for (std::size_t p = 0; p < n; ++p) {
+    std::uint32_t& c = result.of_voxel[p];
+    if (c == p) {
+      c = static_cast<std::uint32_t>(result.label.size());
+      result.label.push_back(volume.labels[p]);
+      result.n_voxels.push_back(0);
+      result.first_voxel.push_back(p);
+    } else
+      c = result.of_voxel[c]; // the parent's number: its index is smaller, so it is done
+    ++result.n_voxels[c];
+  }
   return result;
 }
 
+template <int dim>
+std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& volume) {
+  const VoxelComponents pieces = voxel_components(volume);
+  std::map<Label, LabelComponents<dim>> result;
+  for (const Label l : pieces.label)
+    ++result[l].components;
+  for (auto& [l, box] : result)
+    box.lower.fill(std::numeric_limits<std::size_t>::max());
+  std::array<std::size_t, dim> i{};
+  Label last = 0;
+  LabelComponents<dim>* box = nullptr;
+  for (std::size_t p = 0; p < volume.n_points(); ++p) {
+    const Label l = volume.labels[p];
+    if (!box || l != last) {
+      box = &result[l];
+      last = l;
+    }
+    for (int d = 0; d < dim; ++d) {
+      box->lower[d] = std::min(box->lower[d], i[d]);
+      box->upper[d] = std::max(box->upper[d], i[d]);
+    }
+    for (int d = 0; d < dim && ++i[d] == volume.size[d]; ++d)
+      if (d + 1 < dim)
+        i[d] = 0;
+  }
+  return result;
+}
+
+template VoxelComponents voxel_components(const LabelVolume<2>&);
+template VoxelComponents voxel_components(const LabelVolume<3>&);
 template std::map<Label, LabelComponents<2>> label_components(const LabelVolume<2>&);
 template std::map<Label, LabelComponents<3>> label_components(const LabelVolume<3>&);
 

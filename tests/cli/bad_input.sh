@@ -219,6 +219,33 @@ new_case
 expect_error "--hex-one-piece-blocks 2" "true or false" -- \
   mesh "$BRODMANN" -o "$O/x.vtu" --elements hex --hex-one-piece-blocks 2
 new_case
+expect_error "--min-size -1" "min-size" -- mesh "$BRODMANN" -o "$O/x.vtu" --min-size -1
+new_case
+expect_error "--max-size below --min-size" "max-size" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --min-size 4 --max-size 2
+new_case
+expect_error "--size with --adaptive" "size" -- mesh "$BRODMANN" -o "$O/x.vtu" --size 2 --adaptive
+new_case
+expect_error "--size-per-label without a size" "17" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --size-per-label 17
+new_case
+expect_error "--size-per-label with a zero size" "positive" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --size-per-label 17:0
+new_case
+expect_error "--size-box with five coordinates" "size-box" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --size-box "0,0,0,1,1:2"
+new_case
+expect_error "--size-function that does not parse" "size-function" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --size-function "1 + ("
+new_case
+expect_error "--grading 0" "grading" -- mesh "$BRODMANN" -o "$O/x.vtu" --grading 0
+new_case
+expect_error "--min-component-voxels -2" "min-component-voxels" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --min-component-voxels -2
+new_case
+expect_error "--adaptive with hexahedra" "adaptive" -- \
+  mesh "$BRODMANN" -o "$O/x.vtu" --adaptive --elements hex
+new_case
 expect_error "option without its value" "output" -- mesh "$BRODMANN" -o
 new_case
 expect_error "no output given" "output" -- mesh "$BRODMANN"

@@ -6,10 +6,13 @@
 #include "mesher/octree/adaptive_octree.h"
 #include "mesher/octree/build_octree.h"
 #include "mesher/octree/octree_dual.h"
+#include "mesher/octree/size_box_index.h"
+#include "mesher/volume/label_components.h"
 #include "mesher/volume/phantoms.h"
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <map>
 #include <random>
 
@@ -107,6 +110,39 @@ TEST(AdaptiveOctree, GradingWidensTheTransitions) {
   EXPECT_GT(graded.n_leaves(), plain.n_leaves());
 }
 
+TEST(AdaptiveOctree, SizeBoxIndexFindsWhatAPassOverTheBoxesFinds) {
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> unit(0, 1);
+  std::vector<SizeBox> boxes;
+  for (int b = 0; b < 2000; ++b) {
+    SizeBox box;
+    for (int d = 0; d < 3; ++d) {
+      box.lower[d] = unit(random);
+      box.upper[d] = box.lower[d] + 0.05 * unit(random);
+    }
+    box.size = unit(random);
+    boxes.push_back(box);
+  }
+  boxes[7].upper[0] = std::numeric_limits<double>::infinity(); // unbounded along x
+  const SizeBoxIndex<3> index(boxes);
+  for (int q = 0; q < 500; ++q) {
+    std::array<double, 3> lower, upper;
+    for (int d = 0; d < 3; ++d) {
+      lower[d] = 1.4 * unit(random) - 0.2; // also beyond the boxes
+      upper[d] = lower[d] + 0.2 * unit(random);
+    }
+    double expected = std::numeric_limits<double>::infinity();
+    for (const auto& b : boxes) {
+      bool meets = true;
+      for (int d = 0; d < 3; ++d)
+        meets = meets && lower[d] <= b.upper[d] && upper[d] >= b.lower[d];
+      if (meets)
+        expected = std::min(expected, b.size);
+    }
+    ASSERT_EQ(index.smallest_size(lower, upper), expected) << "query " << q;
+  }
+}
+
 TEST(AdaptiveMesher, NestedSpheresConformAndKeepVolumes) {
   const auto volume = phantoms::nested_spheres<3>(64);
   SimplexBuildStatistics s;
@@ -181,6 +217,28 @@ TEST(AdaptiveMesher, SizeCriteriaRefineWhereAsked) {
   b.adaptivity.boxes.push_back({{0.1, 0.1, 0.1}, {0.5, 0.5, 0.5}, 2.0 / 48});
   expect_valid_adaptive_mesh(volume, b, 0.01, &box);
   EXPECT_GT(box.leaves_per_level.at(1), plain.leaves_per_level.at(1));
+  // A field of target sizes per cell of an earlier mesh: the cells of the plain mesh with x < 0.3
+  // ask for one voxel, the others for 16 (the background meshed too, so the field covers the
+  // box): refined as by the function asking the same.
+  auto with_background = adaptive();
+  with_background.mesh_background = true;
+  const auto earlier = mesh_simplices<3>(volume, with_background);
+  SimplexBuildStatistics field;
+  auto e = adaptive();
+  for (const auto& cell : earlier.cells) {
+    SizeBox box;
+    box.lower.fill(std::numeric_limits<double>::infinity());
+    box.upper.fill(-std::numeric_limits<double>::infinity());
+    for (const auto v : cell)
+      for (int d = 0; d < 3; ++d) {
+        box.lower[d] = std::min(box.lower[d], earlier.vertices[v][d]);
+        box.upper[d] = std::max(box.upper[d], earlier.vertices[v][d]);
+      }
+    box.size = box.upper[0] < 0.3 ? 1.0 / 48 : 1.0;
+    e.adaptivity.size_field.push_back(box);
+  }
+  expect_valid_adaptive_mesh(volume, e, 0.01, &field);
+  EXPECT_GT(field.leaves_per_level.at(0), 2 * plain.leaves_per_level.at(0));
 }
 
 TEST(AdaptiveMesher, LeavesBelowTheVoxelSize) {
@@ -191,6 +249,87 @@ TEST(AdaptiveMesher, LeavesBelowTheVoxelSize) {
   SimplexBuildStatistics s;
   expect_valid_adaptive_mesh(volume, p, 0.01, &s);
   EXPECT_EQ(s.finest_level, -1);
+}
+
+// The pieces of at least min_voxels voxels of the labels but the background 0 that no cell
+// represents: none of the cells with the piece's label has its centroid nearest to its voxels.
+std::size_t missing_pieces(const LabelVolume<3>& volume, const TetMesh& mesh,
+                           std::size_t min_voxels) {
+  const VoxelComponents pieces = voxel_components(volume);
+  std::vector<char> present(pieces.label.size(), 0);
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+    Point<3> centroid = Point<3>::Zero();
+    for (const auto v : mesh.cells[c])
+      centroid += mesh.vertices[v] / 4.0;
+    const Point<3> index =
+        volume.direction.transpose() * (centroid - volume.origin); // phantoms: no rotation
+    std::array<std::ptrdiff_t, 3> voxel;
+    for (int d = 0; d < 3; ++d)
+      voxel[d] = std::clamp<std::ptrdiff_t>(std::llround(index[d] / volume.spacing[d]), 0,
+                                            std::ptrdiff_t(volume.size[d]) - 1);
+    const std::uint32_t piece = pieces.of_voxel[volume.linear_index(voxel)];
+    if (pieces.label[piece] == mesh.materials[c])
+      present[piece] = 1;
+  }
+  std::size_t missing = 0;
+  for (std::size_t c = 0; c < pieces.label.size(); ++c)
+    missing += pieces.n_voxels[c] >= min_voxels && pieces.label[c] != 0 && !present[c];
+  return missing;
+}
+
+// Islands of 1, 2 (a pair) and 8 (a 2x2x2 cube) voxels of label 1 in a block of label 2, far
+// from each other and from the block's faces, in background 0.
+LabelVolume<3> islands_of_three_sizes(std::size_t n) {
+  auto volume = phantoms::nested_spheres<3>(n, 0.0, 0.0); // all background
+  std::fill(volume.labels.begin(), volume.labels.end(), 0);
+  const auto set = [&](std::ptrdiff_t i, std::ptrdiff_t j, std::ptrdiff_t k, Label l) {
+    volume.labels[volume.linear_index({i, j, k})] = l;
+  };
+  const auto b = std::ptrdiff_t(n / 8), e = std::ptrdiff_t(n - n / 8);
+  for (std::ptrdiff_t k = b; k < e; ++k)
+    for (std::ptrdiff_t j = b; j < e; ++j)
+      for (std::ptrdiff_t i = b; i < e; ++i)
+        set(i, j, k, 2);
+  std::mt19937 random(11);
+  std::uniform_int_distribution<std::ptrdiff_t> position(b + 3, e - 5);
+  for (int island = 0; island < 24; ++island) {
+    const std::ptrdiff_t i = position(random), j = position(random), k = position(random);
+    const int size = island % 3; // 1, 2 or 8 voxels
+    set(i, j, k, 1);
+    if (size >= 1)
+      set(i + 1, j, k, 1);
+    if (size == 2)
+      for (int c = 0; c < 8; ++c)
+        set(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1), 1);
+  }
+  return volume;
+}
+
+TEST(AdaptiveMesher, EveryPieceOfEveryLabelSurvivesCoarseInterfaces) {
+  const auto volume = islands_of_three_sizes(64);
+  const auto count_pieces = [&](Label l) { return label_components(volume).at(l).components; };
+  ASSERT_GE(count_pieces(1), 18u); // a few islands may touch or overlap
+  // At the voxel size every piece is kept anyway; with interfaces at 8 voxels the octree must
+  // refine around the islands it would otherwise not sample.
+  for (const double interface_voxels : {1.0, 8.0}) {
+    auto p = adaptive(2);
+    p.adaptivity.interface_size = interface_voxels / 64;
+    SimplexBuildStatistics s;
+    // Coarse interfaces trade volume for size: the block within 5% at 8 voxels.
+    const auto mesh = expect_valid_adaptive_mesh(volume, p, interface_voxels > 1 ? 0.05 : 0.01, &s);
+    EXPECT_EQ(missing_pieces(volume, mesh, 1), 0u) << "interfaces at " << interface_voxels;
+    EXPECT_EQ(s.n_components_lost, 0u);
+    if (interface_voxels > 1)
+      EXPECT_GT(s.n_components_refined, 0u);
+    // Without the guarantee, coarse interfaces lose islands: the criterion is what keeps them.
+    p.adaptivity.min_component_voxels = 0;
+    const auto unguarded = mesh_simplices<3>(volume, p);
+    if (interface_voxels > 1)
+      EXPECT_GT(missing_pieces(volume, unguarded, 1), 0u);
+    // Pieces of fewer voxels than asked for may go; the 8-voxel islands stay.
+    p.adaptivity.min_component_voxels = 8;
+    EXPECT_EQ(missing_pieces(volume, mesh_simplices<3>(volume, p), 8), 0u);
+  }
 }
 
 } // namespace
