@@ -18,6 +18,8 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+# Compressed VTK XML data (mesher/input/vtk_data_array.cc); the io tests compress with it too.
+find_package(ZLIB REQUIRED)
 # The ITK modules labelmesh_io links (labelmeshConfig.cmake finds the same ones).
 set(LABELMESH_ITK_COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOTIFF
   ITKIOVTK ITKIOMRC ITKIOGIPL ITKIOMINC ITKImageIntensity)

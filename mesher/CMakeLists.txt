@@ -19,6 +19,8 @@ target_link_libraries(labelmesh_core PUBLIC Eigen3::Eigen Threads::Threads)
 # core.
 find_package(Ceres REQUIRED)
 target_link_libraries(labelmesh_core PRIVATE Ceres::ceres)
+# zlib: compressed VTK XML data (input/vtk_data_array.cc: deal.II's .vtu files), private.
+target_link_libraries(labelmesh_core PRIVATE ZLIB::ZLIB)
 target_compile_options(labelmesh_core PRIVATE -Wall -Wextra)
 
 # Image input through ITK (NIfTI, NRRD, MetaImage, MRC, TIFF, VTK).

@@ -35,6 +35,9 @@ struct RawMesh {
   std::size_t n_vertices() const { return coordinates.size() / 3; }
 };
 
+// The whole file; throws Error naming it if it cannot be opened or read (or is a directory).
+std::string read_whole_file(const std::string& path);
+
 RawMesh read_vtu(const std::string& path, const std::string& bytes);
 RawMesh read_msh(const std::string& path, const std::string& bytes);
 RawMesh read_medit(const std::string& path, const std::string& bytes);

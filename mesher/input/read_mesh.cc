@@ -6,13 +6,18 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 
 namespace labelmesh {
 
-namespace {
+namespace input {
 
 std::string read_whole_file(const std::string& path) {
+  // A directory opens and reports a size near 2^63: refused before anything is allocated.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw Error(path + ": is a directory, not a file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in)
     throw Error(path + ": cannot open (" + std::strerror(errno) + ")");
@@ -25,6 +30,10 @@ std::string read_whole_file(const std::string& path) {
     throw Error(path + ": cannot read");
   return bytes;
 }
+
+} // namespace input
+
+namespace {
 
 // Checks what every format must satisfy, whoever read it.
 void validate(const std::string& path, const input::RawMesh& raw) {
@@ -140,7 +149,7 @@ MeshFile read_mesh_file(const std::string& path) {
   else
     throw Error(path + ": unknown mesh format '" + extension +
                 "' (labelmesh reads .vtu, .msh, .mesh and .inp)");
-  const std::string bytes = read_whole_file(path);
+  const std::string bytes = input::read_whole_file(path);
   input::RawMesh raw = reader(path, bytes);
   validate(path, raw);
 

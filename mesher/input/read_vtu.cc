@@ -1,79 +1,22 @@
 // VTK XML UnstructuredGrid as vtu_writer.cc writes it: one Piece, Points, connectivity, offsets,
 // types and the cell data MaterialID, all "appended" raw binary in the host's byte order with
-// UInt64 (or UInt32) block headers. Inline ASCII, base64 and compressed data are refused by name.
+// UInt64 (or UInt32) block headers. Inline ASCII, base64 and compressed data are refused by name
+// (read_vtu_field.cc reads those, for one field).
 #include "mesher/input/mesh_input.h"
+#include "mesher/input/vtk_xml.h"
 
 #include <cmath>
-#include <cstring>
 #include <map>
 
 namespace labelmesh::input {
 
 namespace {
 
-bool host_is_little_endian() {
-  const std::uint16_t one = 1;
-  unsigned char first;
-  std::memcpy(&first, &one, 1);
-  return first == 1;
-}
-
-// The value of attribute name="..." inside one XML tag, or "" if absent.
-std::string attribute(std::string_view tag, const std::string& name) {
-  const std::string key = " " + name + "=\"";
-  const auto at = tag.find(key);
-  if (at == std::string_view::npos)
-    return "";
-  const auto start = at + key.size();
-  const auto end = tag.find('"', start);
-  if (end == std::string_view::npos)
-    return "";
-  return std::string(tag.substr(start, end - start));
-}
-
 struct ArrayTag {
-  std::string type;
+  VtkScalar type = VtkScalar::UInt8;
   std::uint64_t offset = 0;
   std::uint64_t components = 1;
 };
-
-std::size_t type_size(const std::string& type) {
-  static const std::map<std::string, std::size_t> sizes = {
-      {"Int8", 1},   {"UInt8", 1}, {"Int16", 2},  {"UInt16", 2},  {"Int32", 4},
-      {"UInt32", 4}, {"Int64", 8}, {"UInt64", 8}, {"Float32", 4}, {"Float64", 8}};
-  const auto it = sizes.find(type);
-  return it == sizes.end() ? 0 : it->second;
-}
-
-template <typename T>
-T load(const char* p) {
-  T x;
-  std::memcpy(&x, p, sizeof(T));
-  return x;
-}
-
-// Element i of an array of the given VTK type, as double (exact for the integers that matter).
-double element(const std::string& type, const char* data, std::size_t i) {
-  if (type == "Float64")
-    return load<double>(data + 8 * i);
-  if (type == "Float32")
-    return load<float>(data + 4 * i);
-  if (type == "Int32")
-    return load<std::int32_t>(data + 4 * i);
-  if (type == "UInt32")
-    return load<std::uint32_t>(data + 4 * i);
-  if (type == "Int64")
-    return double(load<std::int64_t>(data + 8 * i));
-  if (type == "UInt64")
-    return double(load<std::uint64_t>(data + 8 * i));
-  if (type == "Int16")
-    return load<std::int16_t>(data + 2 * i);
-  if (type == "UInt16")
-    return load<std::uint16_t>(data + 2 * i);
-  if (type == "Int8")
-    return load<std::int8_t>(data + i);
-  return load<std::uint8_t>(data + i);
-}
 
 } // namespace
 
@@ -152,9 +95,10 @@ RawMesh read_vtu(const std::string& path, const std::string& bytes) {
       fail("array '" + name + "' is not appended data (format '" + attribute(tag, "format") +
            "'; labelmesh writes appended raw data)");
     ArrayTag a;
-    a.type = attribute(tag, "type");
-    if (type_size(a.type) == 0)
-      fail("array '" + name + "' has unknown type '" + a.type + "'");
+    const std::string type = attribute(tag, "type");
+    if (!vtk_scalar(type))
+      fail("array '" + name + "' has unknown type '" + type + "'");
+    a.type = *vtk_scalar(type);
     TextReader number(path, "");
     const std::string offset = attribute(tag, "offset");
     a.offset = std::uint64_t(number.to_integer(offset, "offset of array '" + name + "'"));
@@ -176,8 +120,8 @@ RawMesh read_vtu(const std::string& path, const std::string& bytes) {
     if (a.offset > bytes.size() || base + a.offset + header_bytes > bytes.size())
       fail("array '" + name + "' starts beyond the end of the file (truncated?)");
     const char* p = bytes.data() + base + a.offset;
-    const std::uint64_t size = header_bytes == 8 ? load<std::uint64_t>(p) : load<std::uint32_t>(p);
-    const std::uint64_t expected = count * components * type_size(a.type);
+    const std::uint64_t size = vtk_header_word(p, header_bytes == 8);
+    const std::uint64_t expected = count * components * size_of(a.type);
     if (size != expected)
       fail("array '" + name + "' holds " + std::to_string(size) + " bytes, " +
            std::to_string(count) + " values need " + std::to_string(expected));
@@ -188,10 +132,10 @@ RawMesh read_vtu(const std::string& path, const std::string& bytes) {
 
   // Cell types first: they decide the kind of mesh.
   const char* types = data_of("types", n_cells, 1);
-  const std::string& types_type = arrays["types"].type;
+  const VtkScalar types_type = arrays["types"].type;
   int vtk_type = 0;
   for (std::uint64_t c = 0; c < n_cells; ++c) {
-    const int t = int(element(types_type, types, c));
+    const int t = int(vtk_element(types_type, types, c));
     if (c == 0)
       vtk_type = t;
     else if (t != vtk_type)
@@ -228,17 +172,17 @@ RawMesh read_vtu(const std::string& path, const std::string& bytes) {
   const char* points = data_of("Points", n_points, 3);
   raw.coordinates.resize(3 * n_points);
   for (std::uint64_t i = 0; i < 3 * n_points; ++i)
-    raw.coordinates[i] = element(arrays["Points"].type, points, i);
+    raw.coordinates[i] = vtk_element(arrays["Points"].type, points, i);
 
   const char* offsets = data_of("offsets", n_cells, 1);
   for (std::uint64_t c = 0; c < n_cells; ++c)
-    if (element(arrays["offsets"].type, offsets, c) != double((c + 1) * nv))
+    if (vtk_element(arrays["offsets"].type, offsets, c) != double((c + 1) * nv))
       fail("offsets of cell " + std::to_string(c + 1) + " do not match " + std::to_string(nv) +
            " vertices per cell");
   const char* connectivity = data_of("connectivity", n_cells * nv, 1);
   raw.cells.resize(n_cells * nv);
   for (std::uint64_t i = 0; i < n_cells * nv; ++i) {
-    const double v = element(arrays["connectivity"].type, connectivity, i);
+    const double v = vtk_element(arrays["connectivity"].type, connectivity, i);
     if (!(v >= 0 && v < double(n_points)))
       fail("cell " + std::to_string(i / nv + 1) + " refers to point " +
            (std::isfinite(v) ? std::to_string(static_cast<long long>(v)) : std::string("nan")) +
@@ -248,7 +192,7 @@ RawMesh read_vtu(const std::string& path, const std::string& bytes) {
   const char* materials = data_of("MaterialID", n_cells, 1);
   raw.materials.resize(n_cells);
   for (std::uint64_t c = 0; c < n_cells; ++c) {
-    const double m = element(arrays["MaterialID"].type, materials, c);
+    const double m = vtk_element(arrays["MaterialID"].type, materials, c);
     if (m != std::floor(m) || m < -2147483648.0 || m > 2147483647.0)
       fail("MaterialID of cell " + std::to_string(c + 1) + " is no 32-bit label");
     raw.materials[c] = static_cast<Label>(m);
