@@ -159,6 +159,8 @@ void check_run_files(const RunOptions& o) {
     for (const std::string& f : image_file_set(image))
       files.inputs.push_back(f);
   files.inputs.insert(files.inputs.end(), o.parameter_files.begin(), o.parameter_files.end());
+  if (!o.mesh.adaptivity.size_field_file.empty())
+    files.inputs.push_back(o.mesh.adaptivity.size_field_file);
   files.outputs.push_back(o.output);
   if (!o.report.empty()) {
     files.outputs.push_back(o.report);

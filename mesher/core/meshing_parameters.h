@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <string>
 #include <vector>
 
 namespace labelmesh {
@@ -35,6 +36,7 @@ struct AdaptivityParameters {
   // The same rule for many boxes: the cells of an earlier mesh, each with its target size (from
   // --size-field, or from a solution-adaptive loop's error estimates).
   std::vector<SizeBox> size_field;
+  std::string size_field_file; // where the CLI read size_field from (an input: never written)
   // A size h(x) at world points (z = 0 in 2D), evaluated at the corners and the centre of a
   // leaf; called concurrently. The CLI makes it from a deal.II FunctionParser expression.
   std::function<double(const std::array<double, 3>&)> size_function;

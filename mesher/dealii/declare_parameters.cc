@@ -1,6 +1,7 @@
 #include "mesher/dealii/declare_parameters.h"
 
 #include "mesher/core/text_lists.h"
+#include "mesher/input/read_vtu_field.h"
 
 #include <deal.II/base/function_parser.h>
 #include <deal.II/base/point.h>
@@ -179,6 +180,39 @@ void declare_adaptivity(ParameterTable& table, MeshingParameters& p) {
           return f->value(dealii::Point<3>(x[0], x[1], x[2]));
         };
         p.adaptivity.enabled = true;
+        return "";
+      });
+  table.add_parsed(
+      "Size field", "",
+      "Adaptive: FILE:NAME, a target size (world units) per cell of an earlier run's .vtu or "
+      ".pvtu, its cell (or point) data NAME; leaves meeting a cell are at most that wide",
+      "size-field", [&p](const std::string& text) -> std::string {
+        AdaptivityParameters& a = p.adaptivity;
+        a.size_field.clear();
+        a.size_field_file.clear();
+        if (text.empty())
+          return "";
+        const auto colon = text.rfind(':');
+        if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
+          return "'" + text + "' is not FILE:NAME";
+        const std::string file = text.substr(0, colon), name = text.substr(colon + 1);
+        VtuCellField field;
+        try {
+          field = read_vtu_cell_field(file, name);
+        } catch (const Error& e) {
+          return e.what();
+        }
+        for (std::size_t c = 0; c < field.values.size(); ++c) {
+          if (!(field.values[c] > 0)) {
+            std::ostringstream problem;
+            problem << file << ": " << name << " is " << field.values[c] << " at cell " << c + 1
+                    << ", not a positive size";
+            return problem.str();
+          }
+          a.size_field.push_back({field.lower[c], field.upper[c], field.values[c]});
+        }
+        a.size_field_file = file;
+        a.enabled = true;
         return "";
       });
   table.add("Min component voxels", a.min_component_voxels,

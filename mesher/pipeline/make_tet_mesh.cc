@@ -4,6 +4,8 @@
 #include "mesher/pipeline/check_finished_mesh.h"
 #include "mesher/pipeline/vanished_labels.h"
 
+#include <algorithm>
+
 namespace labelmesh {
 
 template <int dim>
@@ -28,6 +30,10 @@ TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
               " vertices");
 
   check_finished_mesh(mesh, parameters.check_conformity, report, log);
+  const AdaptivityParameters& adaptivity = parameters.meshing.adaptivity;
+  report.pieces = count_label_pieces(
+      volume, mesh, report.build.meshed_labels,
+      adaptivity.enabled ? std::max<std::size_t>(1, adaptivity.min_component_voxels) : 1);
   return result;
 }
 

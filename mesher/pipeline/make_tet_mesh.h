@@ -12,6 +12,7 @@
 
 #include "mesher/core/meshing_parameters.h"
 #include "mesher/elements/conformity.h"
+#include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
 #include "mesher/improvement/tet/tet_improvement_parameters.h"
@@ -44,6 +45,9 @@ struct TetMeshReport {
   std::optional<ConformityReport> conformity; // with check_conformity
   // Meshed labels that have no cell at this size, with their voxel counts.
   std::vector<std::pair<Label, std::size_t>> vanished_labels;
+  // Face-connected pieces of each meshed label in the image and those the finished mesh keeps
+  // (pieces of at least Min component voxels; every piece for uniform meshes).
+  std::map<Label, LabelPieces> pieces;
 };
 
 template <int dim>

@@ -139,7 +139,12 @@ std::string to_json(const MeshReport<dim>& r) {
       << ", \"voxel_volume\": " << number(double(n) * voxel) << ", \"cells\": " << s.cells
       << ", \"volume\": " << number(s.volume) << ", \"relative_volume_difference\": "
       << number(n ? s.volume / (double(n) * voxel) - 1 : NAN)
-      << ", \"surface_area\": " << number(s.surface_area) << "}";
+      << ", \"surface_area\": " << number(s.surface_area);
+    if (r.tet)
+      if (const auto p = r.tet->pieces.find(label); p != r.tet->pieces.end())
+        o << ", \"pieces_in_image\": " << p->second.in_image
+          << ", \"pieces_in_mesh\": " << p->second.in_mesh;
+    o << "}";
     first = false;
   }
   o << "\n  ],\n  \"interfaces\": [";
@@ -196,11 +201,22 @@ std::string to_text(const MeshReport<dim>& r) {
     for (const auto n : levels)
       o << " " << n;
     o << ")";
-    if (r.build().n_components_lost > 0)
-      o << "\nwarning: " << r.build().n_components_lost
-        << " pieces of labels have no element at --min-size (a finer one keeps them)";
   }
   o << "\n";
+  if (r.tet && !r.tet->pieces.empty()) {
+    std::size_t in_image = 0, in_mesh = 0;
+    std::string short_labels;
+    for (const auto& [label, p] : r.tet->pieces) {
+      in_image += p.in_image;
+      in_mesh += p.in_mesh;
+      if (p.in_mesh < p.in_image && short_labels.size() < 60)
+        short_labels += (short_labels.empty() ? "" : ", ") + std::to_string(label);
+    }
+    o << "label pieces kept: " << in_mesh << " of " << in_image;
+    if (in_mesh < in_image)
+      o << " (lost in labels " << short_labels << ": a finer size keeps them)";
+    o << "\n";
+  }
   for (const auto& f : r.quality().figures)
     if (f.name == "min_dihedral" || f.name == "min_angle" || f.name == "liu_joe" ||
         f.name == "mean_ratio" || f.name == "edge_ratio" ||

@@ -1,6 +1,7 @@
 // The adaptive octree and the simplex meshes on it: 2:1 balance, conformity across level
 // changes, volumes against voxel counts and analytic values, determinism, and the size criteria.
 #include "mesher/elements/conformity.h"
+#include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
 #include "mesher/octree/adaptive_octree.h"
@@ -251,29 +252,12 @@ TEST(AdaptiveMesher, LeavesBelowTheVoxelSize) {
   EXPECT_EQ(s.finest_level, -1);
 }
 
-// The pieces of at least min_voxels voxels of the labels but the background 0 that no cell
-// represents: none of the cells with the piece's label has its centroid nearest to its voxels.
+// The pieces of at least min_voxels voxels of labels 1 and 2 the mesh does not keep.
 std::size_t missing_pieces(const LabelVolume<3>& volume, const TetMesh& mesh,
                            std::size_t min_voxels) {
-  const VoxelComponents pieces = voxel_components(volume);
-  std::vector<char> present(pieces.label.size(), 0);
-  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
-    Point<3> centroid = Point<3>::Zero();
-    for (const auto v : mesh.cells[c])
-      centroid += mesh.vertices[v] / 4.0;
-    const Point<3> index =
-        volume.direction.transpose() * (centroid - volume.origin); // phantoms: no rotation
-    std::array<std::ptrdiff_t, 3> voxel;
-    for (int d = 0; d < 3; ++d)
-      voxel[d] = std::clamp<std::ptrdiff_t>(std::llround(index[d] / volume.spacing[d]), 0,
-                                            std::ptrdiff_t(volume.size[d]) - 1);
-    const std::uint32_t piece = pieces.of_voxel[volume.linear_index(voxel)];
-    if (pieces.label[piece] == mesh.materials[c])
-      present[piece] = 1;
-  }
   std::size_t missing = 0;
-  for (std::size_t c = 0; c < pieces.label.size(); ++c)
-    missing += pieces.n_voxels[c] >= min_voxels && pieces.label[c] != 0 && !present[c];
+  for (const auto& [label, pieces] : count_label_pieces(volume, mesh, {1, 2}, min_voxels))
+    missing += pieces.in_image - pieces.in_mesh;
   return missing;
 }
 
