@@ -15,10 +15,15 @@
 namespace labelmesh {
 namespace {
 
-void check_in_dealii(const std::string& file, double size) {
+// size: the uniform leaf size, or with adaptive the finest one (coarse leaves inside).
+void check_in_dealii(const std::string& file, double size, bool adaptive = false) {
   const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + file);
   MeshingParameters parameters;
-  parameters.size = size;
+  if (adaptive) {
+    parameters.adaptivity.enabled = true;
+    parameters.adaptivity.min_size = size;
+  } else
+    parameters.size = size;
   parameters.threads = 2;
   const TetMesh mesh = mesh_tetrahedra(volume, parameters);
 
@@ -60,6 +65,16 @@ TEST(RealMapsInDealII, Mni152At3mm) {
 }
 TEST(RealMapsInDealII, FrogAt3mm) {
   check_in_dealii("frogtissue/frogtissue.mhd", 3);
+}
+// Adaptive meshes, across their level changes.
+TEST(RealMapsInDealII, AdaptiveBrodmannFrom2mm) {
+  check_in_dealii("brodmann/brodmann.nii.gz", 2, true);
+}
+TEST(RealMapsInDealII, AdaptiveMni152From3mm) {
+  check_in_dealii("mni152_pveseg/mni152_pveseg.nii.gz", 3, true);
+}
+TEST(RealMapsInDealII, AdaptiveFrogFrom3mm) {
+  check_in_dealii("frogtissue/frogtissue.mhd", 3, true);
 }
 
 } // namespace

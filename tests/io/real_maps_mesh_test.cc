@@ -3,6 +3,7 @@
 // the improvement stage at 2 voxels, the quality targets of issue 3 (the voxel size meets them
 // too, measured by the benchmark; it is too slow for the test run).
 #include "mesher/elements/conformity.h"
+#include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
 #include "mesher/improvement/tet/improve_tet_mesh.h"
@@ -90,6 +91,49 @@ TEST_P(RealMapMeshing, TwoVoxelLeavesAfterImprovementMeetTheQualityTargets) {
     if (material.volume > 1000 * volume.spacing[0] * volume.spacing[1] * volume.spacing[2])
       EXPECT_NEAR(after.materials.at(label).volume / material.volume, 1.0, 0.005)
           << "label " << label;
+}
+
+// The adaptive octree at the voxel size (interfaces at the voxel size, coarse leaves inside):
+// valid, conforming, volumes within 1%, every piece of every label kept.
+TetMesh expect_valid_adaptive_mesh(const LabelVolume<3>& volume, std::size_t n_labels,
+                                   SimplexBuildStatistics& build) {
+  MeshingParameters parameters;
+  parameters.threads = 2;
+  parameters.adaptivity.enabled = true;
+  auto mesh = mesh_tetrahedra(volume, parameters, nullptr, &build);
+  EXPECT_GE(build.leaves_per_level.size(), 3u);
+  EXPECT_EQ(build.n_components_lost, 0u);
+  expect_valid_and_volume_preserving(volume, mesh, 0.01, n_labels);
+  for (const auto& [label, pieces] : count_label_pieces(volume, mesh, build.meshed_labels))
+    EXPECT_EQ(pieces.in_mesh, pieces.in_image) << "label " << label;
+  return mesh;
+}
+
+TEST_P(RealMapMeshing, AdaptiveIsValidAndKeepsVolumesAndEveryPiece) {
+  const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + GetParam().file);
+  SimplexBuildStatistics build;
+  expect_valid_adaptive_mesh(volume, GetParam().n_labels, build);
+}
+
+// After the improvement, the quality targets across the level changes (the other maps meet
+// them too, measured by the benchmark: too slow for the test run).
+TEST(RealMapMeshingAdaptive, BrodmannAfterImprovementMeetsTheQualityTargets) {
+  const auto volume =
+      read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/brodmann/brodmann.nii.gz");
+  SimplexBuildStatistics build;
+  auto mesh = expect_valid_adaptive_mesh(volume, 41, build);
+  TetImprovementParameters improvement;
+  improvement.threads = 2;
+  improvement.length_scale = build.leaf_size;
+  improve_tet_mesh(mesh, improvement);
+  const auto conformity = check_conformity(mesh);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+  const QualitySummary quality = summarize_quality(mesh);
+  EXPECT_EQ(quality.n_inverted, 0u);
+  EXPECT_GE(quality.figure("min_dihedral").min, 10.0);
+  EXPECT_GE(quality.figure("min_dihedral").p01, 25.0);
+  EXPECT_GE(quality.figure("liu_joe").min, 0.1);
+  expect_valid_and_volume_preserving(volume, mesh, 0.01, 41);
 }
 
 INSTANTIATE_TEST_SUITE_P(BundledMaps, RealMapMeshing,
