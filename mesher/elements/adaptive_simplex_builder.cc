@@ -360,6 +360,22 @@ private:
       if (!touches_meshed(unit))
         continue;
       const int diagonal = diagonal_[u];
+      // The level of a minimal edge is that of its length (the finest leaf around it).
+      unsigned int level = 0;
+      if (!unit.is_half_edge()) {
+        const std::int64_t length =
+            dual_->points()[unit.high][unit.axis] - dual_->points()[unit.low][unit.axis];
+        while ((std::int64_t(2) << level) <= length)
+          ++level;
+      } else {
+        level = std::numeric_limits<unsigned int>::max();
+        for (int r = 0; r < unit.n_ring; ++r)
+          level = std::min<unsigned int>(level,
+                                         tree_->leaves()[dual_->cells()[unit.ring[r]].leaf].level);
+      }
+      if (statistics_.cells_per_level.size() <= level)
+        statistics_.cells_per_level.resize(level + 1, 0);
+      const std::size_t cells_before = cells.size();
       for_each_simplex(unit, diagonal,
                        [&](const std::array<std::uint32_t, dim>& facet, std::uint32_t apex) {
                          std::array<std::uint32_t, dim + 1> cell;
@@ -369,6 +385,7 @@ private:
                          cells.push_back(cell);
                          materials.push_back(labels_[apex]);
                        });
+      statistics_.cells_per_level[level] += cells.size() - cells_before;
       const bool low = is_meshed(unit.low), high = is_meshed(unit.high);
       for (const auto& facet : base_facets(unit, diagonal)) {
         std::array<std::uint32_t, dim> up;

@@ -37,6 +37,8 @@ struct SimplexBuildStatistics {
   std::vector<std::size_t> leaves_per_level;
   int finest_level = 0;
   std::size_t n_ghost_cells = 0;
+  // Elements built on the minimal edges of each level (the edge's length), before improvement.
+  std::vector<std::size_t> cells_per_level;
   // Label pieces the octree refined around to keep them, and pieces still lost (min_size).
   std::size_t n_components_refined = 0, n_components_lost = 0;
 };

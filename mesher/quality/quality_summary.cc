@@ -190,10 +190,16 @@ QualitySummary summarize_tets(const SimplexMesh<3>& mesh) {
       edge_ratio("edge_ratio", edge_ratio_spec(), n),
       min_dihedral("min_dihedral", angle_spec({5., 10., 15., 20.}, {}), n),
       max_dihedral("max_dihedral", angle_spec({}, {150., 160., 170.}), n),
-      scaled_jacobian("scaled_jacobian", ratio_spec(), n);
+      scaled_jacobian("scaled_jacobian", ratio_spec(), n),
+      edge_length("edge_length", size_spec(), n); // the element sizes of an adaptive mesh
   for (const auto& c : mesh.cells) {
     const TetQuality q = tet_quality(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]],
                                      mesh.vertices[c[3]]);
+    double edges = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j)
+        edges += (mesh.vertices[c[i]] - mesh.vertices[c[j]]).norm();
+    edge_length.add(edges / 6);
     s.n_inverted += !(q.volume > 0.);
     volume.add(q.volume);
     liu_joe.add(q.liu_joe);
@@ -202,8 +208,8 @@ QualitySummary summarize_tets(const SimplexMesh<3>& mesh) {
     max_dihedral.add(q.max_dihedral);
     scaled_jacobian.add(q.scaled_jacobian);
   }
-  for (FigureAccumulator* acc :
-       {&volume, &liu_joe, &edge_ratio, &min_dihedral, &max_dihedral, &scaled_jacobian})
+  for (FigureAccumulator* acc : {&volume, &liu_joe, &edge_ratio, &min_dihedral, &max_dihedral,
+                                 &scaled_jacobian, &edge_length})
     s.figures.push_back(acc->finish());
   return s;
 }
@@ -216,10 +222,15 @@ QualitySummary summarize_triangles(const SimplexMesh<2>& mesh) {
   FigureAccumulator area("area", size_spec(), n), mean_ratio("mean_ratio", ratio_spec(), n),
       edge_ratio("edge_ratio", edge_ratio_spec(), n),
       min_angle("min_angle", angle_spec({10., 20., 30.}, {}), n),
-      max_angle("max_angle", angle_spec({}, {120., 150., 170.}), n);
+      max_angle("max_angle", angle_spec({}, {120., 150., 170.}), n),
+      edge_length("edge_length", size_spec(), n);
   for (const auto& c : mesh.cells) {
     const TriangleQuality q =
         triangle_quality(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]]);
+    edge_length.add(((mesh.vertices[c[0]] - mesh.vertices[c[1]]).norm() +
+                     (mesh.vertices[c[1]] - mesh.vertices[c[2]]).norm() +
+                     (mesh.vertices[c[2]] - mesh.vertices[c[0]]).norm()) /
+                    3);
     s.n_inverted += !(q.area > 0.);
     area.add(q.area);
     mean_ratio.add(q.mean_ratio);
@@ -227,7 +238,8 @@ QualitySummary summarize_triangles(const SimplexMesh<2>& mesh) {
     min_angle.add(q.min_angle);
     max_angle.add(q.max_angle);
   }
-  for (FigureAccumulator* acc : {&area, &mean_ratio, &edge_ratio, &min_angle, &max_angle})
+  for (FigureAccumulator* acc :
+       {&area, &mean_ratio, &edge_ratio, &min_angle, &max_angle, &edge_length})
     s.figures.push_back(acc->finish());
   return s;
 }
@@ -341,9 +353,9 @@ void write_histogram_svg(const QualitySummary& summary, const std::string& filen
   std::ostringstream out;
   out.imbue(std::locale::classic());
   out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"920\" height=\"290\" "
-         "viewBox=\"0 0 920 290\" font-family=\"sans-serif\">\n"
-      << "<rect width=\"920\" height=\"290\" fill=\"white\"/>\n";
+      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1380\" height=\"290\" "
+         "viewBox=\"0 0 1380 290\" font-family=\"sans-serif\">\n"
+      << "<rect width=\"1380\" height=\"290\" fill=\"white\"/>\n";
   svg_panel(out, ratio,
             tets ? "Liu-Joe mean ratio (cells, log scale)" : "Mean ratio (cells, log scale)", 0.,
             10.);
@@ -351,6 +363,9 @@ void write_histogram_svg(const QualitySummary& summary, const std::string& filen
             tets ? "Minimum dihedral angle, degrees (cells, log scale)"
                  : "Minimum angle, degrees (cells, log scale)",
             460., 10.);
+  // The sizes: one peak for a uniform mesh, one per level for an adaptive one.
+  svg_panel(out, summary.figure("edge_length"), "Mean edge length, world units (cells, log scale)",
+            920., 10.);
   out << "</svg>\n";
 
   AtomicFile file(filename); // a full disk leaves no truncated picture behind

@@ -61,8 +61,9 @@ FigureSummary summarize_values(const std::string& name, const std::vector<double
 // Hand-written JSON (one object); non-finite numbers are written as null.
 std::string to_json(const QualitySummary& summary);
 
-// A self-contained SVG with the histograms of the mean ratio (liu_joe / mean_ratio) and of the
-// smallest angle (min_dihedral / min_angle), counts on a log scale. Throws Error if the file
+// A self-contained SVG with the histograms of the mean ratio (liu_joe / mean_ratio), of the
+// smallest angle (min_dihedral / min_angle) and of the element sizes (edge_length), counts on a
+// log scale. Throws Error if the file
 // cannot be written.
 void write_histogram_svg(const QualitySummary& summary, const std::string& filename);
 

@@ -116,6 +116,9 @@ std::string to_json(const MeshReport<dim>& r) {
       << ", \"components_lost\": " << b.n_components_lost << ", \"leaves_per_level\": [";
     for (std::size_t l = 0; l < b.leaves_per_level.size(); ++l)
       o << (l ? ", " : "") << b.leaves_per_level[l];
+    o << "], \"cells_built_per_level\": [";
+    for (std::size_t l = 0; l < b.cells_per_level.size(); ++l)
+      o << (l ? ", " : "") << b.cells_per_level[l];
     o << "]";
   }
   o << "},\n";
@@ -199,6 +202,9 @@ std::string to_text(const MeshReport<dim>& r) {
     o << " to " << r.build().leaf_size * double(std::size_t(1) << (levels.size() - 1))
       << " (leaves per level from the finest:";
     for (const auto n : levels)
+      o << " " << n;
+    o << "; elements built:";
+    for (const auto n : r.build().cells_per_level)
       o << " " << n;
     o << ")";
   }

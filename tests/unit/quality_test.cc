@@ -195,8 +195,10 @@ TEST(QualitySummary, KuhnCubeJsonAndSvg) {
   EXPECT_EQ(s.dim, 3);
   EXPECT_EQ(s.n_cells, 6u);
   EXPECT_EQ(s.n_inverted, 0u);
-  ASSERT_EQ(s.figures.size(), 6u);
+  ASSERT_EQ(s.figures.size(), 7u);
   // Kuhn tets are congruent: edges 1, 1, 1, sqrt2, sqrt2, sqrt3.
+  EXPECT_NEAR(s.figure("edge_length").max, (3. + 2. * std::sqrt(2.) + std::sqrt(3.)) / 6., 1e-14);
+  EXPECT_NEAR(s.figure("edge_length").min, s.figure("edge_length").max, 1e-14);
   const FigureSummary& lj = s.figure("liu_joe");
   EXPECT_NEAR(lj.min, 12. * std::pow(0.5, 2. / 3.) / 10., 1e-14);
   EXPECT_NEAR(lj.max, lj.min, 1e-14);
@@ -233,6 +235,7 @@ TEST(QualitySummary, KuhnCubeJsonAndSvg) {
   const std::string svg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
   EXPECT_NE(svg.find("Liu-Joe"), std::string::npos);
+  EXPECT_NE(svg.find("Mean edge length"), std::string::npos);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
   EXPECT_EQ(std::count(svg.begin(), svg.end(), '<') - std::count(svg.begin(), svg.end(), '>'), 0);
   std::remove(file.c_str());
@@ -247,8 +250,9 @@ TEST(QualitySummary, Triangles) {
   const QualitySummary s = summarize_quality(m);
   EXPECT_EQ(s.dim, 2);
   EXPECT_EQ(s.n_inverted, 0u);
-  ASSERT_EQ(s.figures.size(), 5u);
+  ASSERT_EQ(s.figures.size(), 6u);
   EXPECT_NEAR(s.figure("area").mean, 0.5, 1e-15);
+  EXPECT_NEAR(s.figure("edge_length").mean, (2. + std::sqrt(2.)) / 3., 1e-14);
   EXPECT_NEAR(s.figure("mean_ratio").min, std::sqrt(3.) / 2., 1e-14);
   EXPECT_NEAR(s.figure("min_angle").min, 45., 1e-12);
   EXPECT_NEAR(s.figure("max_angle").max, 90., 1e-12);
