@@ -10,6 +10,7 @@
 
 #include "mesher/core/parallel.h"
 #include "mesher/hermite/interface_crossing.h"
+#include "mesher/hermite/slice_interpolation.h"
 #include "mesher/minimizers/cell_minimizer.h"
 #include "mesher/minimizers/minimizer_positions.h"
 #include "mesher/octree/build_octree.h"
@@ -18,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace labelmesh {
 
@@ -80,7 +82,9 @@ public:
     statistics_.finest_level = geometry_.finest_level;
     statistics_.n_components_refined = octree.components_refined;
     statistics_.n_components_lost = octree.components_lost;
-    statistics_.leaf_size = std::ldexp(mean_voxel_size(volume_), geometry_.finest_level);
+    statistics_.leaf_size = std::ldexp(leaf_unit_size(volume_), geometry_.finest_level);
+    if (geometry_.anisotropic())
+      slices_.emplace(volume_, thick_axis(volume_), parameters_.threads);
     tree_ = &octree.tree;
 
     log_.begin("octree dual");
@@ -119,15 +123,74 @@ public:
   }
 
 private:
-  // Labels of the grid points: the nearest voxel's.
+  // Labels of the grid points: the nearest voxel's, or between thick slices the interpolated one.
   void point_labels() {
     const auto& points = dual_->points();
     labels_.resize(points.size());
-    parallel_for_chunks(points.size(), parameters_.threads,
-                        [&](std::size_t begin, std::size_t end, unsigned) {
-                          for (std::size_t p = begin; p < end; ++p)
-                            labels_[p] = volume_(nearest_voxel(points[p]));
-                        });
+    parallel_for_chunks(
+        points.size(), parameters_.threads, [&](std::size_t begin, std::size_t end, unsigned) {
+          for (std::size_t p = begin; p < end; ++p)
+            labels_[p] = slices_ ? slice_label(points[p]) : volume_(nearest_voxel(points[p]));
+        });
+  }
+
+  // A grid point between thick slices: its pixel in the slice, and its index along the slices.
+  std::pair<std::array<std::ptrdiff_t, dim>, double>
+  slice_position(const typename Dual::Coordinates& x) const {
+    const int thick = slices_->thick_axis();
+    auto pixel = nearest_voxel(x);
+    const double along = std::clamp(geometry_.voxel_coordinate(thick, x[thick]), 0.0,
+                                    double(volume_.size[thick] - 1));
+    return {pixel, along};
+  }
+
+  Label slice_label(const typename Dual::Coordinates& x) const {
+    const auto [pixel, along] = slice_position(x);
+    return slices_->label(pixel, along);
+  }
+
+  // Anisotropic voxels: where the interpolated distances of the two labels are equal, searched
+  // in steps of the finest unit along the edge; the normal is their difference's gradient.
+  Crossing<dim> slice_crossing(const Unit& unit) const {
+    const int axis = unit.axis;
+    const auto& x0 = dual_->points()[unit.low];
+    const auto& x1 = dual_->points()[unit.high];
+    const Label a = labels_[unit.low], b = labels_[unit.high];
+    const std::int64_t steps = x1[axis] - x0[axis];
+    auto x = x0;
+    const auto f_at = [&](const typename Dual::Coordinates& y) {
+      const auto [pixel, along] = slice_position(y);
+      return slices_->difference(pixel, along, a, b);
+    };
+    double f0 = f_at(x), t = 0.5;
+    auto at = x0;
+    for (std::int64_t k = 0; k < steps; ++k) {
+      auto y = x;
+      ++y[axis];
+      const double f1 = f_at(y);
+      if (f0 >= 0 && f1 <= 0 && f0 > f1) {
+        t = (double(k) + f0 / (f0 - f1)) / double(steps);
+        at = x;
+        break;
+      }
+      x = y;
+      f0 = f1;
+    }
+    Crossing<dim> c;
+    for (int d = 0; d < dim; ++d)
+      c.position[d] = geometry_.voxel_coordinate(d, x0[d]) * volume_.spacing[d];
+    c.position[axis] += t * double(steps) * geometry_.unit_voxels(axis) * volume_.spacing[axis];
+    const auto [pixel, along] = slice_position(at);
+    // At the crossing's position along the slices (the pixel is that of the step's start).
+    const int thick = slices_->thick_axis();
+    const double crossing_along = axis == thick
+                                      ? geometry_.voxel_coordinate(thick, x0[thick]) +
+                                            t * double(steps) * geometry_.unit_voxels(thick)
+                                      : along;
+    const Point<dim> g = slices_->gradient(pixel, crossing_along, a, b);
+    const double norm = g.norm();
+    c.normal = norm > 0 ? Point<dim>(-g / norm) : Point<dim>::Zero();
+    return c;
   }
 
   std::array<std::ptrdiff_t, dim> nearest_voxel(const typename Dual::Coordinates& x) const {
@@ -160,13 +223,15 @@ private:
   }
 
   Crossing<dim> crossing(const MaterialField<dim>& field, const Unit& unit, bool midpoints) const {
+    if (slices_)
+      return slice_crossing(unit);
     const int axis = unit.axis;
     const auto& x0 = dual_->points()[unit.low];
     const auto& x1 = dual_->points()[unit.high];
     const Label a = labels_[unit.low], b = labels_[unit.high];
-    const double length = double(x1[axis] - x0[axis]) * geometry_.unit_voxels();
+    const double length = double(x1[axis] - x0[axis]) * geometry_.unit_voxels(axis);
     Crossing<dim> c;
-    if (geometry_.finest_level >= 0 || length >= 1) {
+    if (geometry_.unit_voxels(axis) >= 1 || length >= 1) {
       // End points on voxel centres: the search along the voxels of the edge.
       std::array<std::ptrdiff_t, dim> from;
       for (int d = 0; d < dim; ++d)
@@ -460,6 +525,7 @@ private:
   std::vector<Crossing<dim>> crossings_;
   DualMinimizers<dim>* minimizers_ = nullptr;
   std::vector<std::uint8_t> diagonal_;
+  std::optional<SliceInterpolation<dim>> slices_; // anisotropic voxels only
 };
 
 } // namespace

@@ -1,5 +1,6 @@
 #include "mesher/octree/build_octree.h"
 
+#include "mesher/hermite/slice_interpolation.h"
 #include "mesher/octree/size_box_index.h"
 #include "mesher/volume/label_components.h"
 
@@ -19,6 +20,28 @@ double mean_voxel_size(const LabelVolume<dim>& volume) {
   return std::pow(product, 1.0 / dim);
 }
 
+template <int dim>
+std::array<int, dim> anisotropy_refinement(const LabelVolume<dim>& volume) {
+  std::array<int, dim> r{};
+  const int thick = thick_axis(volume);
+  if (thick < 0)
+    return r;
+  double thin = volume.spacing[thick];
+  for (int d = 0; d < dim; ++d)
+    thin = std::min(thin, volume.spacing[d]);
+  r[thick] = std::max(1, int(std::lround(std::log2(volume.spacing[thick] / thin))));
+  return r;
+}
+
+template <int dim>
+double leaf_unit_size(const LabelVolume<dim>& volume) {
+  const auto r = anisotropy_refinement(volume);
+  double product = 1;
+  for (int d = 0; d < dim; ++d)
+    product *= std::ldexp(volume.spacing[d], -r[d]);
+  return std::pow(product, 1.0 / dim);
+}
+
 namespace {
 
 // The level (power of two of voxels, possibly negative) closest to a size; 0 for size 0.
@@ -28,7 +51,7 @@ int level_for_size(const LabelVolume<dim>& volume, double size, const char* opti
     throw Error(std::string(option) + " must be a positive number of world units");
   if (size == 0)
     return 0;
-  const int level = static_cast<int>(std::lround(std::log2(size / mean_voxel_size(volume))));
+  const int level = static_cast<int>(std::lround(std::log2(size / leaf_unit_size(volume))));
   if (level < -8) {
     std::ostringstream message;
     message << option << " " << size << " is more than 256 times smaller than a voxel";
@@ -51,7 +74,7 @@ public:
   SizeCriteria(const LabelVolume<dim>& volume, const AdaptivityParameters& adaptivity,
                const LeafGeometry<dim>& geometry)
       : volume_(volume), adaptivity_(adaptivity), geometry_(geometry),
-        voxel_(mean_voxel_size(volume)), boxes_(all_boxes(adaptivity)),
+        voxel_(leaf_unit_size(volume)), boxes_(all_boxes(adaptivity)),
         interface_size_(adaptivity.interface_size > 0 ? adaptivity.interface_size
                                                       : std::ldexp(voxel_, geometry.finest_level)) {
   }
@@ -74,7 +97,7 @@ public:
         for (int d = 0; d < dim; ++d) {
           const double corner = c == (1 << dim) ? 0.5 : double((c >> d) & 1);
           index[d] = geometry_.voxel_coordinate(d, leaf.anchor[d]) +
-                     corner * double(leaf.width()) * geometry_.unit_voxels();
+                     corner * double(leaf.width()) * geometry_.unit_voxels(d);
         }
         const Point<dim> x = volume_.to_world(index);
         samples[c].fill(0);
@@ -115,8 +138,16 @@ private:
         return std::clamp<std::ptrdiff_t>(std::llround(x), 0,
                                           static_cast<std::ptrdiff_t>(volume_.size[d]) - 1);
       };
-      lo[d] = clamp(geometry_.voxel_coordinate(d, leaf.anchor[d]));
-      hi[d] = clamp(geometry_.voxel_coordinate(d, leaf.anchor[d] + leaf.width()));
+      const double x0 = geometry_.voxel_coordinate(d, leaf.anchor[d]);
+      const double x1 = geometry_.voxel_coordinate(d, leaf.anchor[d] + leaf.width());
+      if (geometry_.refinement[d] > 0) {
+        // Between thick slices the labels are interpolated from both: the slices around.
+        lo[d] = clamp(std::floor(x0));
+        hi[d] = clamp(std::ceil(x1));
+      } else {
+        lo[d] = clamp(x0);
+        hi[d] = clamp(x1);
+      }
     }
   }
 
@@ -288,7 +319,7 @@ void keep_components(const LabelVolume<dim>& volume, const AdaptivityParameters&
         const auto v = double(p % volume.size[d]);
         p /= volume.size[d];
         unit[d] = std::clamp<std::int64_t>(
-            std::int64_t(std::floor((v - geometry.offset[d]) / geometry.unit_voxels())), 0,
+            std::int64_t(std::floor((v - geometry.offset[d]) / geometry.unit_voxels(d))), 0,
             tree.n_units()[d] - 1);
       }
       const std::size_t leaf = tree.locate(unit);
@@ -325,15 +356,17 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
   for (int d = 0; d < dim; ++d) {
     const auto n = static_cast<std::int64_t>(volume.size[d]);
     std::int64_t points;
-    if (geometry.finest_level >= 0) {
+    geometry.refinement = anisotropy_refinement(volume);
+    const int level = geometry.finest_level - geometry.refinement[d]; // of the unit, in voxels
+    if (level >= 0) {
       // As the uniform lattice: the points closest to the image's extent, centred in it.
-      const std::int64_t stride = std::int64_t(1) << geometry.finest_level;
+      const std::int64_t stride = std::int64_t(1) << level;
       points = std::max<std::int64_t>(1, std::llround(double(n) / double(stride)));
       while (points > 1 && (points - 1) * stride > n - 1)
         --points;
       geometry.offset[d] = double((n - 1 - (points - 1) * stride) / 2);
     } else
-      points = (n - 1) * (std::int64_t(1) << -geometry.finest_level) + 1;
+      points = (n - 1) * (std::int64_t(1) << -level) + 1;
     if (points < 2)
       throw Error("the image is too small to hold one leaf at --min-size; use a smaller one");
     n_units[d] = points - 1;
@@ -354,6 +387,10 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
   return result;
 }
 
+template std::array<int, 2> anisotropy_refinement<2>(const LabelVolume<2>&);
+template std::array<int, 3> anisotropy_refinement<3>(const LabelVolume<3>&);
+template double leaf_unit_size(const LabelVolume<2>&);
+template double leaf_unit_size(const LabelVolume<3>&);
 template double mean_voxel_size<2>(const LabelVolume<2>&);
 template double mean_voxel_size<3>(const LabelVolume<3>&);
 template LabelOctree<2> build_label_octree<2>(const LabelVolume<2>&, const MeshingParameters&);

@@ -9,15 +9,24 @@
 namespace labelmesh {
 
 // Where the octree's integer units sit in the image: grid point x (finest units) is at voxel
-// index coordinate offset[d] + x[d] * 2^finest_level; finest_level < 0 puts leaves below a voxel.
+// index coordinate offset[d] + x[d] * 2^(finest_level - refinement[d]); finest_level < 0 puts
+// leaves below a voxel. refinement[d] > 0 along the thick axis of anisotropic voxels keeps the
+// leaves near-cubic in world space (a 0.78 x 0.78 x 5 mm voxel: refinement 3 along z).
 template <int dim>
 struct LeafGeometry {
   int finest_level = 0;
+  std::array<int, dim> refinement{};
   std::array<double, dim> offset{};
 
-  double unit_voxels() const { return std::ldexp(1.0, finest_level); }
+  double unit_voxels(int d) const { return std::ldexp(1.0, finest_level - refinement[d]); }
   double voxel_coordinate(int d, std::int64_t x) const {
-    return offset[d] + double(x) * unit_voxels();
+    return offset[d] + double(x) * unit_voxels(d);
+  }
+  bool anisotropic() const {
+    for (const int r : refinement)
+      if (r != 0)
+        return true;
+    return false;
   }
 };
 
@@ -40,5 +49,15 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
 // Geometric mean of the voxel spacings: the voxel size that --size and the leaf sizes refer to.
 template <int dim>
 double mean_voxel_size(const LabelVolume<dim>& volume);
+
+// Per axis, the levels by which leaves are finer than a voxel along the thick axis of
+// anisotropic voxels (spacing ratios of 1.75 and more, rounded to powers of two; 0 elsewhere).
+template <int dim>
+std::array<int, dim> anisotropy_refinement(const LabelVolume<dim>& volume);
+
+// The world width of a leaf of the finest level 0: the mean voxel size, or for anisotropic
+// voxels the geometric mean of the refined voxel's sides.
+template <int dim>
+double leaf_unit_size(const LabelVolume<dim>& volume);
 
 } // namespace labelmesh

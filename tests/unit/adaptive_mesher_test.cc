@@ -4,15 +4,18 @@
 #include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/octree/adaptive_octree.h"
 #include "mesher/octree/build_octree.h"
 #include "mesher/octree/octree_dual.h"
 #include "mesher/octree/size_box_index.h"
+#include "mesher/quality/quality_summary.h"
 #include "mesher/volume/label_components.h"
 #include "mesher/volume/phantoms.h"
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <limits>
 #include <map>
 #include <random>
@@ -313,6 +316,125 @@ TEST(AdaptiveMesher, EveryPieceOfEveryLabelSurvivesCoarseInterfaces) {
     // Pieces of fewer voxels than asked for may go; the 8-voxel islands stay.
     p.adaptivity.min_component_voxels = 8;
     EXPECT_EQ(missing_pieces(volume, mesh_simplices<3>(volume, p), 8), 0u);
+  }
+}
+
+} // namespace
+} // namespace labelmesh
+
+namespace labelmesh {
+namespace {
+
+// A label map of the unit box sampled on voxels `ratio` times longer along z than across: the
+// slices of a clinical CT or MRI.
+LabelVolume<3> anisotropic_phantom(std::size_t n, std::size_t ratio,
+                                   const std::function<Label(const Point<3>&)>& label) {
+  LabelVolume<3> v;
+  v.size = {n, n, n / ratio};
+  v.spacing = {1.0 / double(n), 1.0 / double(n), double(ratio) / double(n)};
+  for (int d = 0; d < 3; ++d)
+    v.origin[d] = -0.5 + 0.5 * v.spacing[d];
+  v.labels.resize(v.n_points());
+  for (std::size_t p = 0; p < v.n_points(); ++p) {
+    const std::array<std::size_t, 3> i{p % n, (p / n) % n, p / (n * n)};
+    Point<3> x;
+    for (int d = 0; d < 3; ++d)
+      x[d] = v.origin[d] + double(i[d]) * v.spacing[d];
+    v.labels[p] = label(x);
+  }
+  return v;
+}
+
+// Nested spheres, radii 0.25 and 0.4.
+LabelVolume<3> anisotropic_spheres(std::size_t n, std::size_t ratio) {
+  return anisotropic_phantom(n, ratio, [](const Point<3>& x) -> Label {
+    const double r = x.norm();
+    return r < 0.25 ? 1 : r < 0.4 ? 2 : 0;
+  });
+}
+
+TEST(AdaptiveMesher, AnisotropicVoxelsGiveNearCubicLeavesAndSmoothSurfaces) {
+  const auto volume = anisotropic_spheres(128, 8);
+  const auto refinement = anisotropy_refinement(volume);
+  EXPECT_EQ(refinement[2], 3);
+  EXPECT_EQ(refinement[0], 0);
+  auto p = adaptive(2);
+  SimplexBuildStatistics s;
+  const auto mesh = expect_valid_adaptive_mesh(volume, p, 0.02, &s);
+  // The surfaces follow the spheres, not the 8-pixel steps between slices (measured: the inner
+  // sphere's vertices 0.61 pixels from it (rms), at most 2.2; nearest-voxel labels 1.26 and 3.9).
+  double worst_core = 0, worst_shell = 0, rms = 0;
+  std::size_t n = 0;
+  for (const auto& f : mesh.interface_facets)
+    for (const auto v : f) {
+      const double e = std::abs(mesh.vertices[v].norm() - 0.25) * 128;
+      worst_core = std::max(worst_core, e);
+      rms += e * e;
+      ++n;
+    }
+  for (const auto& f : mesh.boundary_facets)
+    for (const auto v : f)
+      worst_shell = std::max(worst_shell, std::abs(mesh.vertices[v].norm() - 0.4) * 128);
+  // Facet normals against the sphere's: steps between slices tilt them by up to 90 degrees.
+  std::vector<double> angles;
+  for (const auto& f : mesh.interface_facets) {
+    const Point<3> a = mesh.vertices[f[0]], b = mesh.vertices[f[1]], c = mesh.vertices[f[2]];
+    const Point<3> normal = (b - a).cross(c - a).normalized();
+    const Point<3> radial = ((a + b + c) / 3).normalized();
+    angles.push_back(std::acos(std::min(1.0, std::abs(normal.dot(radial)))) * 180 / M_PI);
+  }
+  std::sort(angles.begin(), angles.end());
+  EXPECT_LT(angles[angles.size() / 2], 20.0); // nearest-voxel labels: 35 degrees
+  EXPECT_LT(std::sqrt(rms / double(n)), 0.8); // pixels; nearest-voxel labels: 1.26
+  EXPECT_LT(worst_core, 3.0);                 // half a slice is 4 pixels
+  EXPECT_LT(worst_shell, 4.0);
+  const auto stats = compute_statistics(mesh);
+  EXPECT_NEAR(stats.materials.at(1).volume / phantoms::ball_measure<3>(0.25), 1.0, 0.02);
+}
+
+TEST(AdaptiveMesher, AnisotropicVoxelsMeetTheQualityFloorsAfterImprovement) {
+  // Nested spheres, and an oblique sheet across the slices: three layers, the middle one 6
+  // pixels thick, tilted 60 degrees to the slices (so that its sections in two slices overlap:
+  // thinner sheets are not resolved by the image), and a block of a fourth label cut by them.
+  const auto sheets = anisotropic_phantom(64, 8, [](const Point<3>& x) -> Label {
+    const double s = x[2] * std::cos(M_PI / 3) + x[0] * std::sin(M_PI / 3);
+    if (x.cwiseAbs().maxCoeff() < 0.2 && x[1] > 0)
+      return 4;
+    return s < -0.05 ? 1 : s < -0.05 + 6.0 / 64 ? 2 : 3;
+  });
+  SimplexBuildStatistics sheet_statistics;
+  const auto sheet_mesh = expect_valid_adaptive_mesh(sheets, adaptive(2), 0.06, &sheet_statistics);
+  // The layers keep their voxel volumes to 2%; the block's faces parallel to the slices end
+  // half-way between two slices, but its edges there are rounded over half a slice (measured:
+  // -5%), as shape-based interpolation rounds every region that ends between slices.
+  const auto sheet_volumes = compute_statistics(sheet_mesh);
+  const auto sheet_voxels = voxel_counts(sheets);
+  const double voxel = sheets.spacing[0] * sheets.spacing[1] * sheets.spacing[2];
+  for (const Label l : {1, 2, 3})
+    EXPECT_NEAR(sheet_volumes.materials.at(l).volume / (double(sheet_voxels.at(l)) * voxel), 1.0,
+                0.02)
+        << "label " << l;
+  // The same mesh on any number of threads.
+  const auto one = mesh_simplices<3>(sheets, adaptive(1));
+  const auto three = mesh_simplices<3>(sheets, adaptive(3));
+  ASSERT_EQ(one.cells, three.cells);
+  for (std::size_t v = 0; v < one.vertices.size(); ++v)
+    ASSERT_EQ(one.vertices[v], three.vertices[v]);
+
+  for (const auto& volume : {anisotropic_spheres(64, 8), sheets}) {
+    SimplexBuildStatistics s;
+    auto mesh = mesh_simplices<3>(volume, adaptive(2), nullptr, &s);
+    TetImprovementParameters improvement;
+    improvement.threads = 2;
+    improvement.length_scale = s.leaf_size;
+    improve_tet_mesh(mesh, improvement);
+    const auto conformity = check_conformity(mesh);
+    EXPECT_TRUE(conformity.ok()) << conformity.summary();
+    const QualitySummary quality = summarize_quality(mesh);
+    EXPECT_EQ(quality.n_inverted, 0u);
+    EXPECT_GE(quality.figure("min_dihedral").min, 10.0);
+    EXPECT_GE(quality.figure("min_dihedral").p01, 25.0);
+    EXPECT_GE(quality.figure("liu_joe").min, 0.1);
   }
 }
 
