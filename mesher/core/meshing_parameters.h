@@ -29,7 +29,7 @@ struct AdaptivityParameters {
   double interface_size = 0; // leaves holding two labels; default min_size
   // Leaves holding two labels whose interface is this flat (voxels: the largest distance of
   // the voxel faces between them from a plane) may be coarser than interface_size; 0: never.
-  double interface_flatness = 0.0;
+  double interface_flatness = 0;
 
   std::map<Label, double> size_per_label; // leaves holding the label
   std::vector<SizeBox> boxes;

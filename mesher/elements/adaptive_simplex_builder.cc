@@ -332,7 +332,8 @@ private:
 
   // Smallest measure of the unit's simplices relative to their measure with all minimizers
   // centred, and the cells of those below the threshold.
-  double evaluate(const Unit& unit, int diagonal, std::vector<std::size_t>* bad) const {
+  double evaluate(const Unit& unit, int diagonal, std::vector<std::size_t>* bad,
+                  std::vector<std::size_t>* free = nullptr) const {
     double worst = std::numeric_limits<double>::infinity();
     for_each_simplex(unit, diagonal,
                      [&](const std::array<std::uint32_t, dim>& facet, std::uint32_t apex) {
@@ -347,55 +348,117 @@ private:
                                                         : -std::numeric_limits<double>::infinity();
                        worst = std::min(worst, ratio);
                        if (bad && ratio < min_relative_volume())
-                         for (int k = 0; k < dim; ++k)
+                         for (int k = 0; k < dim; ++k) {
                            if (!minimizers_->is_centred(facet[k]))
                              bad->push_back(facet[k]);
+                           if (free && !minimizers_->has_data(facet[k]) && !relocated_[facet[k]])
+                             free->push_back(facet[k]);
+                         }
                      });
     return worst;
   }
 
-  void settle(std::size_t u, std::vector<std::size_t>& bad) {
-    const Unit& unit = dual_->units()[u];
-    int best = 0;
+  // The unit's better diagonal and its worst relative measure with it.
+  std::pair<int, double> best_diagonal(const Unit& unit) const {
+    const double q0 = evaluate(unit, 0, nullptr);
     if (dim == 3 && unit.n_ring == 4) {
-      const double q0 = evaluate(unit, 0, nullptr), q1 = evaluate(unit, 1, nullptr);
-      best = q1 > q0 ? 1 : 0;
+      const double q1 = evaluate(unit, 1, nullptr);
+      if (q1 > q0)
+        return {1, q1};
     }
-    diagonal_[u] = static_cast<std::uint8_t>(best);
-    evaluate(unit, best, &bad);
+    return {0, q0};
   }
+
+  void settle(std::size_t u, std::vector<std::size_t>& bad, std::vector<std::size_t>& free) {
+    const Unit& unit = dual_->units()[u];
+    const int best = best_diagonal(unit).first;
+    diagonal_[u] = static_cast<std::uint8_t>(best);
+    evaluate(unit, best, &bad, &free);
+  }
+
+  // A minimizer without Hermite data moved to where the worst element around it is best, among
+  // a 3^dim lattice of its cell: this changes no material's shape, so a coarse leaf holding a flat
+  // interface next to finer leaves keeps its minimizer on the interface.
+  void relocate_free(std::size_t c) {
+    relocated_[c] = 1;
+    const CellBox<dim> box = cell_box(c);
+    const auto [begin, end] = dual_->units_of_cell(c);
+    const auto worst_around = [&]() {
+      double worst = std::numeric_limits<double>::infinity();
+      for (std::size_t k = begin; k < end; ++k) {
+        const Unit& unit = dual_->units()[dual_->cell_units()[k]];
+        if (touches_meshed(unit))
+          worst = std::min(worst, best_diagonal(unit).second);
+      }
+      return worst;
+    };
+    Point<dim> best = minimizers_->position(c);
+    double best_worst = worst_around();
+    for (int k = 0; k < ipow(3, dim); ++k) {
+      Point<dim> x;
+      for (int d = 0, code = k; d < dim; ++d, code /= 3) {
+        const double middle = 0.5 * (box.lower[d] + box.upper[d]);
+        x[d] = middle + 0.4 * double(code % 3 - 1) * (box.upper[d] - box.lower[d]);
+      }
+      minimizers_->relocate(c, x);
+      const double w = worst_around();
+      if (w > best_worst) {
+        best_worst = w;
+        best = x;
+      }
+    }
+    minimizers_->relocate(c, best);
+  }
+
+  static constexpr int ipow(int b, int e) { return e == 0 ? 1 : b * ipow(b, e - 1); }
 
   void choose_diagonals_and_repair() {
     const auto& units = dual_->units();
     diagonal_.assign(units.size(), 0);
     const unsigned int threads = std::max(1u, parameters_.threads);
-    std::vector<std::vector<std::size_t>> bad_per_thread(threads);
+    relocated_.assign(minimizers_->n_cells(), 0);
+    std::vector<std::vector<std::size_t>> bad_per_thread(threads), free_per_thread(threads);
     parallel_for_chunks(units.size(), threads,
                         [&](std::size_t begin, std::size_t end, unsigned int thread) {
                           for (std::size_t u = begin; u < end; ++u)
                             if (touches_meshed(units[u]))
-                              settle(u, bad_per_thread[thread]);
+                              settle(u, bad_per_thread[thread], free_per_thread[thread]);
                         });
-    std::vector<std::size_t> bad;
-    for (auto& b : bad_per_thread)
-      bad.insert(bad.end(), b.begin(), b.end());
-    while (!bad.empty()) {
+    std::vector<std::size_t> bad, free;
+    for (unsigned int t = 0; t < threads; ++t) {
+      bad.insert(bad.end(), bad_per_thread[t].begin(), bad_per_thread[t].end());
+      free.insert(free.end(), free_per_thread[t].begin(), free_per_thread[t].end());
+    }
+    // Each round moves the free minimizers next to bad elements (once each, in cell order), or
+    // when there are none pulls the others halfway to their centres.
+    while (!bad.empty() || !free.empty()) {
       ++statistics_.repair_rounds;
-      std::sort(bad.begin(), bad.end());
-      bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
+      std::vector<std::size_t>& cells = free.empty() ? bad : free;
+      std::sort(cells.begin(), cells.end());
+      cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
       std::vector<std::uint32_t> around;
-      for (const std::size_t c : bad) {
-        minimizers_->pull(c);
+      const auto add_units_of = [&](std::size_t c) {
         const auto [begin, end] = dual_->units_of_cell(c);
         around.insert(around.end(), dual_->cell_units().begin() + begin,
                       dual_->cell_units().begin() + end);
+      };
+      for (const std::size_t c : cells) {
+        if (&cells == &free)
+          relocate_free(c);
+        else
+          minimizers_->pull(c);
+        add_units_of(c);
       }
+      if (&cells == &free) // the elements still bad are found again below
+        for (const std::size_t c : bad)
+          add_units_of(c);
       std::sort(around.begin(), around.end());
       around.erase(std::unique(around.begin(), around.end()), around.end());
       bad.clear();
+      free.clear();
       for (const auto u : around)
         if (touches_meshed(units[u]))
-          settle(u, bad);
+          settle(u, bad, free);
     }
     for (std::size_t c = 0; c < minimizers_->n_cells(); ++c)
       if (minimizers_->was_pulled(c)) {
@@ -525,6 +588,7 @@ private:
   std::vector<Crossing<dim>> crossings_;
   DualMinimizers<dim>* minimizers_ = nullptr;
   std::vector<std::uint8_t> diagonal_;
+  std::vector<char> relocated_;                   // free minimizers moved by the repair (each once)
   std::optional<SliceInterpolation<dim>> slices_; // anisotropic voxels only
 };
 

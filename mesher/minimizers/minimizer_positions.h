@@ -34,6 +34,15 @@ public:
   const Point<dim>& target(std::size_t s) const { return target_[s]; }
   bool is_centred(std::size_t s) const { return level_[s] > max_pulls; }
   bool was_pulled(std::size_t s) const { return pulled_[s]; }
+  // Whether the cell has Hermite data; one without lies inside one material, so its minimizer
+  // may move anywhere in the cell without changing any material's shape.
+  bool has_data(std::size_t s) const { return has_data_[s]; }
+
+  // Puts a cell's minimizer at x (in its cell): for cells without Hermite data.
+  void relocate(std::size_t s, const Point<dim>& x) {
+    target_[s] = x;
+    level_[s] = 0;
+  }
 
   // Moves the minimizer halfway to its centre (to the centre after max_pulls halvings).
   void pull(std::size_t s) {
@@ -47,18 +56,20 @@ protected:
     centre_.assign(n, Point<dim>::Zero());
     level_.assign(n, 0);
     pulled_.assign(n, 0);
+    has_data_.assign(n, 0);
   }
   // Cell s's centre and QEF minimizer; a cell without Hermite data sits at its centre.
   void set(std::size_t s, const Point<dim>& centre, const Point<dim>& target, bool has_data) {
     centre_[s] = centre;
     target_[s] = target;
     level_[s] = has_data ? 0 : max_pulls + 1;
+    has_data_[s] = has_data;
   }
 
 private:
   std::vector<Point<dim>> target_, centre_;
   std::vector<std::uint8_t> level_;
-  std::vector<char> pulled_;
+  std::vector<char> pulled_, has_data_;
 };
 
 } // namespace labelmesh
