@@ -9,9 +9,10 @@
 // ratio) and each material's volume against its voxel volume.
 //
 // Criteria at target size S: facet_angle 30, facet_size S, facet_distance D (default S/4),
-// cell_radius_edge_ratio 3, cell_size S. Note that facet_size and cell_size bound circumradii
-// (of surface Delaunay balls and of tets), not edge lengths: a regular tet of circumradius S has
-// edges of 1.63 S, so CGAL's edges come out longer than labelmesh's at the same S.
+// cell_radius_edge_ratio 3, cell_size S (or --cell-size C). Note that facet_size and cell_size
+// bound circumradii (of surface Delaunay balls and of tets), not edge lengths: a regular tet of
+// circumradius S has edges of 1.63 S, so CGAL's edges come out longer than labelmesh's at the same
+// S.
 //
 // make_mesh_3 with its defaults runs refinement, then perturb_mesh_3 and exude_mesh_3, each
 // with a time limit equal to the refinement time. This program does the same in three calls so
@@ -20,8 +21,8 @@
 // Not part of the labelmesh build or test run; see CMakeLists.txt beside it.
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Image_3.h>
 #include <CGAL/ImageIO.h>
+#include <CGAL/Image_3.h>
 #include <CGAL/Labeled_mesh_domain_3.h>
 #include <CGAL/Mesh_complex_3_in_triangulation_3.h>
 #include <CGAL/Mesh_criteria_3.h>
@@ -109,9 +110,8 @@ Quality tet_quality(const Point& a, const Point& b, const Point& c, const Point&
   const double det = ab * CGAL::cross_product(ac, ad);
   Quality q;
   q.volume = det / 6.;
-  const std::array<double, 6> l2 = {ab.squared_length(), ac.squared_length(),
-                                    ad.squared_length(), bc.squared_length(),
-                                    bd.squared_length(), cd.squared_length()};
+  const std::array<double, 6> l2 = {ab.squared_length(), ac.squared_length(), ad.squared_length(),
+                                    bc.squared_length(), bd.squared_length(), cd.squared_length()};
   double sum_l2 = 0.;
   for (const double x : l2)
     sum_l2 += x;
@@ -145,8 +145,8 @@ Quality tet_quality(const Point& a, const Point& b, const Point& c, const Point&
 double percentile(std::vector<double> values, double fraction) {
   if (values.empty())
     return std::nan("");
-  const std::size_t k = std::min(values.size() - 1,
-                                 static_cast<std::size_t>(fraction * double(values.size())));
+  const std::size_t k =
+      std::min(values.size() - 1, static_cast<std::size_t>(fraction * double(values.size())));
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
   return values[k];
 }
@@ -173,10 +173,10 @@ std::string json_string(const std::string& s) {
 [[noreturn]] void usage(const char* message = nullptr) {
   if (message)
     std::cerr << "cgal_mesh3: " << message << "\n";
-  std::cerr << "usage: cgal_mesh3 IMAGE SIZE [--distance D] [--no-optimise]\n"
+  std::cerr << "usage: cgal_mesh3 IMAGE SIZE [--distance D] [--cell-size C] [--no-optimise]\n"
                "  meshes every nonzero label of IMAGE with CGAL Mesh_3 at target size SIZE\n"
-               "  (facet_size = cell_size = SIZE, facet_distance = D, default SIZE/4) and\n"
-               "  prints one line of JSON\n";
+               "  (facet_size = SIZE, cell_size = C, default SIZE: CGAL's own sizing with\n"
+               "  C > SIZE; facet_distance = D, default SIZE/4) and prints one line of JSON\n";
   std::exit(2);
 }
 
@@ -184,7 +184,7 @@ std::string json_string(const std::string& s) {
 
 int main(int argc, char* argv[]) {
   std::string input;
-  double size = 0., distance = 0.;
+  double size = 0., distance = 0., cell_size = 0.;
   bool optimise = true;
   std::vector<std::string> positional;
   for (int i = 1; i < argc; ++i) {
@@ -193,6 +193,8 @@ int main(int argc, char* argv[]) {
       usage();
     else if (arg == "--distance" && i + 1 < argc)
       distance = std::atof(argv[++i]);
+    else if (arg == "--cell-size" && i + 1 < argc)
+      cell_size = std::atof(argv[++i]);
     else if (arg == "--no-optimise")
       optimise = false;
     else if (!arg.empty() && arg[0] == '-' && arg.size() > 1 && !std::isdigit(arg[1]))
@@ -208,6 +210,8 @@ int main(int argc, char* argv[]) {
     usage("SIZE must be positive");
   if (distance <= 0.)
     distance = size / 4.;
+  if (cell_size <= 0.)
+    cell_size = size;
 
   Clock clock;
   std::vector<std::pair<std::string, double>> seconds;
@@ -266,11 +270,10 @@ int main(int argc, char* argv[]) {
   namespace params = CGAL::parameters;
   Mesh_criteria criteria(params::facet_angle = 30, params::facet_size = size,
                          params::facet_distance = distance, params::cell_radius_edge_ratio = 3,
-                         params::cell_size = size);
+                         params::cell_size = cell_size);
   phase("domain");
 
-  C3t3 c3t3 =
-      CGAL::make_mesh_3<C3t3>(domain, criteria, params::no_perturb(), params::no_exude());
+  C3t3 c3t3 = CGAL::make_mesh_3<C3t3>(domain, criteria, params::no_perturb(), params::no_exude());
   phase("refine");
   const double refine_seconds = seconds.back().second;
   if (optimise) {
@@ -306,8 +309,8 @@ int main(int argc, char* argv[]) {
     m.second += std::abs(q.volume);
   }
   const std::size_t n_tets = min_dihedral.size();
-  const double min_dih = n_tets ? *std::min_element(min_dihedral.begin(), min_dihedral.end())
-                                : std::nan("");
+  const double min_dih =
+      n_tets ? *std::min_element(min_dihedral.begin(), min_dihedral.end()) : std::nan("");
   const double min_lj = n_tets ? *std::min_element(liu_joe.begin(), liu_joe.end()) : std::nan("");
   const double p01_dih = percentile(min_dihedral, 0.01);
   const double p01_lj = percentile(liu_joe, 0.01);
@@ -350,7 +353,7 @@ int main(int argc, char* argv[]) {
       << ",\"input\":" << json_string(input) << ",\"size\":" << number(size)
       << ",\"criteria\":{\"facet_angle\":30,\"facet_size\":" << number(size)
       << ",\"facet_distance\":" << number(distance)
-      << ",\"cell_radius_edge_ratio\":3,\"cell_size\":" << number(size)
+      << ",\"cell_radius_edge_ratio\":3,\"cell_size\":" << number(cell_size)
       << ",\"perturb_exude\":" << (optimise ? "true" : "false") << "}"
       << ",\"image\":{\"size\":[" << dims[0] << "," << dims[1] << "," << dims[2]
       << "],\"spacing\":[" << number(spacing[0]) << "," << number(spacing[1]) << ","
@@ -365,10 +368,11 @@ int main(int argc, char* argv[]) {
   out << "],\"mesh_seconds\":" << number(mesh_seconds)
       << ",\"total_seconds\":" << number(clock.since_start())
       << ",\"cpu_seconds\":" << number(cpu_seconds())
-      << ",\"peak_memory_mib\":" << number(peak_rss_mib()) << ",\"quality\":{\"min_dihedral\":"
-      << number(min_dih) << ",\"p01_dihedral\":" << number(p01_dih)
-      << ",\"min_liu_joe\":" << number(min_lj) << ",\"p01_liu_joe\":" << number(p01_lj)
-      << ",\"max_edge_ratio\":" << number(max_edge_ratio) << ",\"n_inverted\":" << n_inverted
+      << ",\"peak_memory_mib\":" << number(peak_rss_mib())
+      << ",\"quality\":{\"min_dihedral\":" << number(min_dih)
+      << ",\"p01_dihedral\":" << number(p01_dih) << ",\"min_liu_joe\":" << number(min_lj)
+      << ",\"p01_liu_joe\":" << number(p01_lj) << ",\"max_edge_ratio\":" << number(max_edge_ratio)
+      << ",\"n_inverted\":" << n_inverted
       << "},\"max_relative_volume_difference\":" << number(max_rel)
       << ",\"max_relative_volume_difference_label\":" << max_rel_label
       << ",\"materials_without_cells\":" << missing << ",\"materials\":[" << materials.str()
