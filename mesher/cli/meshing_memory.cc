@@ -1,6 +1,7 @@
 #include "mesher/cli/meshing_memory.h"
 
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/octree/build_octree.h"
 #include "mesher/report/memory_budget.h"
 
 #include <algorithm>
@@ -59,6 +60,42 @@ void require_meshing_memory(const LabelVolume<dim>& volume, double share,
   require_memory(need, what.str(), advice);
 }
 
+// The adaptive octree gathers its elements at the interfaces. Measured at the voxel size
+// (Brodmann, MNI152, frog, 2026-12-23): about 9.6 tets per finest leaf, two finest leaves per
+// voxel with a face neighbour of another label (the leaves the interfaces cross and their
+// siblings), and 160 to 250 bytes per tet at the peak (300 here, to err on the safe side). Finer
+// leaves (a min size below the voxel, thick slices refined) multiply the leaves along the
+// interfaces.
+template <int dim>
+void require_adaptive_meshing_memory(const LabelVolume<dim>& volume,
+                                     const MeshingParameters& parameters) {
+  std::array<std::size_t, dim> stride;
+  stride[0] = 1;
+  for (int d = 1; d < dim; ++d)
+    stride[d] = stride[d - 1] * volume.size[d - 1];
+  std::size_t n_interface = 0;
+  std::array<std::size_t, dim> i{};
+  for (std::size_t p = 0; p < volume.n_points(); ++p) {
+    bool differs = false;
+    for (int d = 0; d < dim && !differs; ++d)
+      differs = i[d] + 1 < volume.size[d] && volume.labels[p + stride[d]] != volume.labels[p];
+    n_interface += differs;
+    for (int d = 0; d < dim && ++i[d] == volume.size[d]; ++d)
+      if (d + 1 < dim)
+        i[d] = 0;
+  }
+  double finer = 1; // finest leaves per voxel face along an interface
+  const double unit = leaf_unit_size(volume);
+  if (parameters.adaptivity.min_size > 0)
+    finer = std::pow(unit / parameters.adaptivity.min_size, dim - 1);
+  for (const int r : anisotropy_refinement(volume))
+    finer *= std::ldexp(1.0, r);
+  const double tets_per_leaf = dim == 3 ? 9.6 : 4;
+  const double bytes = 2 * tets_per_leaf * double(n_interface) * finer * 300 + 64.0 * (1 << 20);
+  require_memory(static_cast<std::uint64_t>(bytes), "adaptive meshing (tetrahedra)",
+                 "; a larger --min-size or --interface-size needs less");
+}
+
 // Interfaces need elements on both sides: the share never counts less than a tenth of the box.
 constexpr double min_meshed_share = 0.1;
 
@@ -67,6 +104,10 @@ constexpr double min_meshed_share = 0.1;
 template <int dim>
 void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
                           bool cubes) {
+  if (parameters.adaptivity.enabled && !cubes) {
+    require_adaptive_meshing_memory(volume, parameters);
+    return;
+  }
   const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
   std::size_t n_meshed = 0;
   Label last = volume.labels.front();
@@ -86,6 +127,9 @@ template <int dim>
 ReadOptions with_early_memory_check(const ReadOptions& options, const MeshingParameters& parameters,
                                     bool cubes) {
   ReadOptions read = options;
+  // An adaptive mesh depends on the interfaces: nothing to say before the labels are read.
+  if (parameters.adaptivity.enabled && !cubes)
+    return read;
   read.before_reading_voxels = [parameters, cubes](const std::vector<std::size_t>& size,
                                                    const std::vector<double>& spacing) {
     LabelVolume<dim> geometry;

@@ -49,6 +49,14 @@ if len(r['materials']) != 41:
 PYEOF
 fi
 
+# --- Memory: the adaptive estimate counts the interfaces --------------------------------------
+# Brodmann's adaptive mesh peaks at 1.8 GB: refused on a 500 MB machine before any meshing.
+export LABELMESH_MEMORY_LIMIT=500M
+run_lm "$W" mesh "$BRODMANN" -o m.vtu --adaptive --quiet
+expect_error "adaptive run that cannot fit" "adaptive meshing"
+if [[ -e $W/m.vtu ]]; then fail "refused run left m.vtu"; else pass "refused run left no file"; fi
+unset LABELMESH_MEMORY_LIMIT
+
 # --- A size field from a .vtu ----------------------------------------------------------------
 # One tetrahedron whose box holds the whole brain, asking for the finest leaves (2 mm) there.
 cat >"$W/field.vtu" <<'VTUEOF'
