@@ -72,11 +72,14 @@ public:
       : volume_(volume), parameters_(parameters), log_(log), statistics_(statistics) {}
 
   SimplexMesh<dim> run() {
+    log_.begin("octree");
+    const LabelOctree<dim> octree = build_label_octree(volume_, parameters_);
+    return run(octree);
+  }
+
+  SimplexMesh<dim> run(const LabelOctree<dim>& octree) {
     const auto meshed_labels = select_meshed_labels(volume_, parameters_);
     statistics_.meshed_labels = meshed_labels;
-
-    log_.begin("octree");
-    LabelOctree<dim> octree = build_label_octree(volume_, parameters_);
     geometry_ = octree.geometry;
     statistics_.leaves_per_level = octree.tree.leaves_per_level();
     statistics_.finest_level = geometry_.finest_level;
@@ -602,6 +605,23 @@ SimplexMesh<dim> mesh_simplices_adaptive(const LabelVolume<dim>& volume,
   return builder.run();
 }
 
+template <int dim>
+SimplexMesh<dim> mesh_simplices_on_octree(const LabelVolume<dim>& volume,
+                                          const MeshingParameters& parameters,
+                                          const LabelOctree<dim>& octree, PhaseLog& log,
+                                          SimplexBuildStatistics& statistics) {
+  if (!octree.tree.is_balanced())
+    throw Error("the octree handed to the mesher is not 2:1 balanced (call balance())");
+  AdaptiveSimplexBuilder<dim> builder(volume, parameters, log, statistics);
+  return builder.run(octree);
+}
+
+template SimplexMesh<2> mesh_simplices_on_octree<2>(const LabelVolume<2>&, const MeshingParameters&,
+                                                    const LabelOctree<2>&, PhaseLog&,
+                                                    SimplexBuildStatistics&);
+template SimplexMesh<3> mesh_simplices_on_octree<3>(const LabelVolume<3>&, const MeshingParameters&,
+                                                    const LabelOctree<3>&, PhaseLog&,
+                                                    SimplexBuildStatistics&);
 template SimplexMesh<2> mesh_simplices_adaptive<2>(const LabelVolume<2>&, const MeshingParameters&,
                                                    PhaseLog&, SimplexBuildStatistics&);
 template SimplexMesh<3> mesh_simplices_adaptive<3>(const LabelVolume<3>&, const MeshingParameters&,

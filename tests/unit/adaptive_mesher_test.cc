@@ -1,5 +1,6 @@
 // The adaptive octree and the simplex meshes on it: 2:1 balance, conformity across level
 // changes, volumes against voxel counts and analytic values, determinism, and the size criteria.
+#include "mesher/elements/adaptive_simplex_builder.h"
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
@@ -243,6 +244,50 @@ TEST(AdaptiveMesher, SizeCriteriaRefineWhereAsked) {
   }
   expect_valid_adaptive_mesh(volume, e, 0.01, &field);
   EXPECT_GT(field.leaves_per_level.at(0), 2 * plain.leaves_per_level.at(0));
+}
+
+TEST(AdaptiveMesher, MarkedLeavesOfAGivenTreeAreRefinedAndMeshed) {
+  // A solution-adaptive loop's step: the tree of the geometry, the leaves meeting a small box at
+  // the centre of the core marked twice, balanced, and the same image meshed on it.
+  const auto volume = phantoms::nested_spheres<3>(32);
+  auto p = adaptive(2);
+  p.adaptivity.min_size = 0.25 / 32; // leaves down to a quarter voxel may exist
+  p.adaptivity.max_size = 8.0 / 32;
+  auto octree = build_label_octree(volume, p);
+  PhaseLog log;
+  SimplexBuildStatistics before, after;
+  const auto first = mesh_simplices_on_octree(volume, p, octree, log, before);
+  for (int round = 0; round < 2; ++round) {
+    std::vector<char> marked(octree.tree.n_leaves(), 0);
+    for (std::size_t l = 0; l < octree.tree.n_leaves(); ++l) {
+      const auto& leaf = octree.tree.leaves()[l];
+      bool meets = leaf.level > 0;
+      for (int d = 0; d < 3; ++d) // units of a quarter voxel: the box [56, 72]^3 at the centre
+        meets = meets && leaf.anchor[d] <= 72 && leaf.anchor[d] + leaf.width() >= 56;
+      marked[l] = meets;
+    }
+    octree.tree.refine_marked(marked);
+  }
+  octree.tree.balance(1, 2);
+  const auto second = mesh_simplices_on_octree(volume, p, octree, log, after);
+  EXPECT_GT(second.n_cells(), first.n_cells());
+  EXPECT_GT(after.leaves_per_level.at(0), before.leaves_per_level.at(0));
+  const auto conformity = check_conformity(second);
+  EXPECT_TRUE(conformity.ok()) << conformity.summary();
+  // The geometry stays the image's: the same materials and volumes (to the finer interface).
+  const auto a = compute_statistics(first), b = compute_statistics(second);
+  for (const auto& [label, material] : a.materials)
+    EXPECT_NEAR(b.materials.at(label).volume / material.volume, 1.0, 0.01) << "label " << label;
+
+  // A tree left unbalanced (one leaf three levels finer than its neighbours) is refused.
+  auto unbalanced = build_label_octree(volume, p);
+  for (int round = 0; round < 3; ++round) {
+    std::vector<char> marked(unbalanced.tree.n_leaves(), 0);
+    marked[unbalanced.tree.locate({64, 64, 64})] = 1;
+    unbalanced.tree.refine_marked(marked);
+  }
+  ASSERT_FALSE(unbalanced.tree.is_balanced());
+  EXPECT_THROW(mesh_simplices_on_octree(volume, p, unbalanced, log, after), Error);
 }
 
 TEST(AdaptiveMesher, LeavesBelowTheVoxelSize) {
