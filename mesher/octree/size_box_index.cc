@@ -7,6 +7,31 @@
 namespace labelmesh {
 
 template <int dim>
+template <typename Visit>
+void SizeBoxIndex<dim>::for_each_bucket(const std::array<double, 3>& lower,
+                                        const std::array<double, 3>& upper,
+                                        const Visit& visit) const {
+  const auto from = bucket_range(lower), to = bucket_range(upper);
+  std::array<std::int64_t, dim> i = from;
+  for (;;) {
+    std::size_t linear = 0;
+    for (int d = dim - 1; d >= 0; --d)
+      linear = linear * std::size_t(n_buckets_[d]) + std::size_t(i[d]);
+    visit(linear);
+    int d = 0;
+    for (; d < dim; ++d) {
+      if (i[d] < to[d]) {
+        ++i[d];
+        break;
+      }
+      i[d] = from[d];
+    }
+    if (d == dim)
+      return;
+  }
+}
+
+template <int dim>
 SizeBoxIndex<dim>::SizeBoxIndex(std::vector<SizeBox> boxes) : boxes_(std::move(boxes)) {
   if (boxes_.empty())
     return;
@@ -46,34 +71,14 @@ SizeBoxIndex<dim>::SizeBoxIndex(std::vector<SizeBox> boxes) : boxes_(std::move(b
   }
   // Two passes over the boxes' bucket ranges: count, then fill.
   first_.assign(n_total + 1, 0);
-  const auto for_each_bucket = [&](const SizeBox& b, const auto& visit) {
-    const auto from = bucket_range(b.lower), to = bucket_range(b.upper);
-    std::array<std::int64_t, dim> i = from;
-    for (;;) {
-      std::size_t linear = 0;
-      for (int d = dim - 1; d >= 0; --d)
-        linear = linear * std::size_t(n_buckets_[d]) + std::size_t(i[d]);
-      visit(linear);
-      int d = 0;
-      for (; d < dim; ++d) {
-        if (i[d] < to[d]) {
-          ++i[d];
-          break;
-        }
-        i[d] = from[d];
-      }
-      if (d == dim)
-        return;
-    }
-  };
   for (const auto& b : boxes_)
-    for_each_bucket(b, [&](std::size_t bucket) { ++first_[bucket + 1]; });
+    for_each_bucket(b.lower, b.upper, [&](std::size_t bucket) { ++first_[bucket + 1]; });
   for (std::size_t b = 0; b < n_total; ++b)
     first_[b + 1] += first_[b];
   entries_.resize(first_.back());
   std::vector<std::uint32_t> next(first_.begin(), first_.end() - 1);
   for (std::size_t k = 0; k < boxes_.size(); ++k)
-    for_each_bucket(boxes_[k],
+    for_each_bucket(boxes_[k].lower, boxes_[k].upper,
                     [&](std::size_t bucket) { entries_[next[bucket]++] = std::uint32_t(k); });
 }
 
@@ -97,12 +102,7 @@ double SizeBoxIndex<dim>::smallest_size(const std::array<double, 3>& lower,
   double smallest = std::numeric_limits<double>::infinity();
   if (boxes_.empty())
     return smallest;
-  const auto from = bucket_range(lower), to = bucket_range(upper);
-  std::array<std::int64_t, dim> i = from;
-  for (;;) {
-    std::size_t linear = 0;
-    for (int d = dim - 1; d >= 0; --d)
-      linear = linear * std::size_t(n_buckets_[d]) + std::size_t(i[d]);
+  for_each_bucket(lower, upper, [&](std::size_t linear) {
     for (std::uint32_t e = first_[linear]; e < first_[linear + 1]; ++e) {
       const SizeBox& b = boxes_[entries_[e]];
       if (b.size >= smallest)
@@ -113,17 +113,8 @@ double SizeBoxIndex<dim>::smallest_size(const std::array<double, 3>& lower,
       if (meets)
         smallest = b.size;
     }
-    int d = 0;
-    for (; d < dim; ++d) {
-      if (i[d] < to[d]) {
-        ++i[d];
-        break;
-      }
-      i[d] = from[d];
-    }
-    if (d == dim)
-      return smallest;
-  }
+  });
+  return smallest;
 }
 
 template class SizeBoxIndex<2>;

@@ -26,6 +26,10 @@ public:
 
 private:
   std::array<std::int64_t, dim> bucket_range(const std::array<double, 3>& x) const;
+  // Calls visit(linear bucket index) for every bucket the box [lower, upper] meets.
+  template <typename Visit>
+  void for_each_bucket(const std::array<double, 3>& lower, const std::array<double, 3>& upper,
+                       const Visit& visit) const;
 
   std::vector<SizeBox> boxes_;
   std::array<double, dim> origin_{}, bucket_width_{};
