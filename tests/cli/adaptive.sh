@@ -9,21 +9,6 @@ source "$(dirname "$0")/lib.bash"
 W=$TMP/work
 mkdir -p "$W"
 
-# expect_error NAME PATTERN: the last run failed with exit 1 and one error line matching PATTERN.
-expect_error() {
-  local name=$1 pattern=$2 lines
-  lines=$(wc -l <"$ERR")
-  if [[ $RC -ne 1 ]]; then
-    fail "$name" "exit $RC (expected 1): $(last_stderr)"
-  elif [[ $lines -ne 1 ]] || ! grep -q '^labelmesh: error: ' "$ERR"; then
-    fail "$name" "expected one 'labelmesh: error:' line, got $lines: $(last_stderr)"
-  elif ! grep -q -- "$pattern" "$ERR"; then
-    fail "$name" "error does not mention '$pattern': $(last_stderr)"
-  else
-    pass "$name ($(cut -c1-120 "$ERR"))"
-  fi
-}
-
 # --- Brodmann at the voxel size, adaptive ------------------------------------------------------
 run_lm "$W" mesh "$BRODMANN" -o a.vtu --adaptive --no-improve --quiet --report a.json
 if [[ $RC -ne 0 ]]; then
@@ -53,7 +38,7 @@ fi
 # Brodmann's adaptive mesh peaks at 1.8 GB: refused on a 500 MB machine before any meshing.
 export LABELMESH_MEMORY_LIMIT=500M
 run_lm "$W" mesh "$BRODMANN" -o m.vtu --adaptive --quiet
-expect_error "adaptive run that cannot fit" "adaptive meshing"
+expect_last_error "adaptive run that cannot fit" "adaptive meshing"
 if [[ -e $W/m.vtu ]]; then fail "refused run left m.vtu"; else pass "refused run left no file"; fi
 unset LABELMESH_MEMORY_LIMIT
 
@@ -102,15 +87,15 @@ PYEOF
 fi
 
 run_lm "$W" mesh "$BRODMANN" -o x.vtu --size-field field.vtu:missing --quiet
-expect_error "size field: a missing array is named with those the file has" "target_size"
+expect_last_error "size field: a missing array is named with those the file has" "target_size"
 run_lm "$W" mesh "$BRODMANN" -o x.vtu --size-field field.vtu:zero --quiet
-expect_error "size field: a zero size" "positive"
+expect_last_error "size field: a zero size" "positive"
 run_lm "$W" mesh "$BRODMANN" -o x.vtu --size-field nofile.vtu:target_size --quiet
-expect_error "size field: a missing file" "nofile\.vtu"
+expect_last_error "size field: a missing file" "nofile\.vtu"
 run_lm "$W" mesh "$BRODMANN" -o x.vtu --size-field field.vtu --quiet
-expect_error "size field: no array name" "FILE:NAME"
+expect_last_error "size field: no array name" "FILE:NAME"
 run_lm "$W" mesh "$BRODMANN" -o field.vtu --size-field field.vtu:target_size --quiet
-expect_error "size field: the output would overwrite it" "field\.vtu"
+expect_last_error "size field: the output would overwrite it" "field\.vtu"
 check "size field: the file is unchanged" cmp "$W/field.vtu" "$W/field.copy"
 
 finish

@@ -10,21 +10,6 @@ source "$(dirname "$0")/lib.bash"
 W=$TMP/work
 mkdir -p "$W"
 
-# expect_error NAME PATTERN: the last run failed with exit 1 and one error line matching PATTERN.
-expect_error() {
-  local name=$1 pattern=$2 lines
-  lines=$(wc -l <"$ERR")
-  if [[ $RC -ne 1 ]]; then
-    fail "$name" "exit $RC (expected 1): $(last_stderr)"
-  elif [[ $lines -ne 1 ]] || ! grep -q '^labelmesh: error: ' "$ERR"; then
-    fail "$name" "expected one 'labelmesh: error:' line, got $lines: $(last_stderr)"
-  elif ! grep -q -- "$pattern" "$ERR"; then
-    fail "$name" "error does not mention '$pattern': $(last_stderr)"
-  else
-    pass "$name ($(cut -c1-120 "$ERR"))"
-  fi
-}
-
 # --- info ------------------------------------------------------------------------------------
 run_lm "$W" info "$BRODMANN"
 if [[ $RC -ne 0 ]]; then
@@ -88,9 +73,9 @@ else
   fail "info on a 2D image" "exit $RC: $(head -c 600 "$OUT") $(last_stderr)"
 fi
 run_lm "$W" info "$W/missing.nii"
-expect_error "info on a missing file" "missing.nii"
+expect_last_error "info on a missing file" "missing.nii"
 run_lm "$W" info "$BRODMANN" --bogus 1
-expect_error "info with an unknown option" "unknown option"
+expect_last_error "info with an unknown option" "unknown option"
 
 # --- check every format and element type -----------------------------------------------------
 made=()
@@ -155,7 +140,7 @@ for ext in vtu msh mesh inp; do
     [[ -f $src ]] || continue
     head -c $(($(stat -c %s "$src") / 2)) "$src" >"$B/cut_$elements.$ext"
     run_lm "$B" check "$B/cut_$elements.$ext"
-    expect_error "check truncated $elements.$ext" "cut_$elements.$ext"
+    expect_last_error "check truncated $elements.$ext" "cut_$elements.$ext"
   done
 done
 # A cell's vertex index beyond the vertex count, written into each format.
@@ -198,21 +183,21 @@ open(b + '/garbage.inp', 'wb').write(bytes(range(256)) * 4)
 EOF
 for f in index.msh index.mesh index.inp index.vtu; do
   run_lm "$B" check "$B/$f"
-  expect_error "check $f (a cell index out of range)" "987654"
+  expect_last_error "check $f (a cell index out of range)" "987654"
 done
 run_lm "$B" check "$B/nan.mesh"
-expect_error "check nan.mesh (NaN coordinate)" "not a finite number"
+expect_last_error "check nan.mesh (NaN coordinate)" "not a finite number"
 run_lm "$B" check "$B/count.msh"
-expect_error "check count.msh (node count larger than the file)" "nodes"
+expect_last_error "check count.msh (node count larger than the file)" "nodes"
 run_lm "$B" check "$B/inverted.mesh"
-expect_error "check inverted.mesh" "inverted.mesh: 3 inverted cells"
+expect_last_error "check inverted.mesh" "inverted.mesh: 3 inverted cells"
 run_lm "$B" check "$B/mesh.stl"
-expect_error "check mesh.stl (unknown format)" "unknown mesh format"
+expect_last_error "check mesh.stl (unknown format)" "unknown mesh format"
 run_lm "$B" check "$B/garbage.inp"
-expect_error "check garbage.inp" "garbage.inp"
+expect_last_error "check garbage.inp" "garbage.inp"
 run_lm "$B" check "$B/missing.vtu"
-expect_error "check a missing file" "missing.vtu"
+expect_last_error "check a missing file" "missing.vtu"
 run_lm "$B" check
-expect_error "check without a file" "no mesh file"
+expect_last_error "check without a file" "no mesh file"
 
 finish

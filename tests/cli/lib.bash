@@ -2,8 +2,8 @@
 # registers only *.sh). Every script is called as `bash SCRIPT LABELMESH DATA_DIR`.
 #
 # Provides: $LABELMESH, $DATA, $BRODMANN, $TMP (removed on exit), pass/fail/check/finish, run_lm
-# (runs the tool, keeps rc, stdout and stderr), lmpy (python3 with the lmtest module below: NIfTI
-# writer and reader, parsers of the mesh formats).
+# (runs the tool, keeps rc, stdout and stderr), expect_last_error (that run failed with one line),
+# lmpy (python3 with the lmtest module below: NIfTI writer and reader, parsers of the mesh formats).
 
 if [[ $# -lt 2 ]]; then
   echo "usage: bash $0 PATH/TO/labelmesh PATH/TO/examples/data" >&2
@@ -72,6 +72,22 @@ last_stderr() {
     head -n 2 "$ERR" | cut -c1-300
     echo "... ($((n - 3)) more lines) ..."
     tail -n 1 "$ERR" | cut -c1-300
+  fi
+}
+
+# expect_last_error NAME PATTERN: the last run_lm failed with exit 1 and one error line matching
+# PATTERN.
+expect_last_error() {
+  local name=$1 pattern=$2 lines
+  lines=$(wc -l <"$ERR")
+  if [[ $RC -ne 1 ]]; then
+    fail "$name" "exit $RC (expected 1): $(last_stderr)"
+  elif [[ $lines -ne 1 ]] || ! grep -q '^labelmesh: error: ' "$ERR"; then
+    fail "$name" "expected one 'labelmesh: error:' line, got $lines: $(last_stderr)"
+  elif ! grep -q -- "$pattern" "$ERR"; then
+    fail "$name" "error does not mention '$pattern': $(last_stderr)"
+  else
+    pass "$name ($(cut -c1-120 "$ERR"))"
   fi
 }
 

@@ -6,10 +6,9 @@
 #include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/tet/improve_tet_mesh.h"
-#include "mesher/quality/quality_summary.h"
 #include "mesher/report/mesh_report.h"
 #include "mesher/volume/read_label_volume.h"
+#include "tests/quality_floors.h"
 
 #include <gtest/gtest.h>
 
@@ -72,18 +71,8 @@ TEST_P(RealMapMeshing, TwoVoxelLeavesAfterImprovementMeetTheQualityTargets) {
   SimplexBuildStatistics build;
   auto mesh = mesh_tetrahedra(volume, parameters, nullptr, &build);
   const auto before = compute_statistics(mesh);
-  TetImprovementParameters improvement; // the CLI's defaults
-  improvement.threads = 2;
-  improvement.length_scale = build.leaf_size;
-  improve_tet_mesh(mesh, improvement);
-
-  const auto conformity = check_conformity(mesh);
-  EXPECT_TRUE(conformity.ok()) << conformity.summary();
-  const QualitySummary quality = summarize_quality(mesh);
-  EXPECT_EQ(quality.n_inverted, 0u);
-  EXPECT_GE(quality.figure("min_dihedral").min, 10.0);
-  EXPECT_GE(quality.figure("min_dihedral").p01, 25.0);
-  EXPECT_GE(quality.figure("liu_joe").min, 0.1);
+  improve_as_the_cli_does(mesh, build.leaf_size);
+  expect_quality_floors(mesh);
   // Surface diffusion keeps the volumes: each material's volume moves by under 0.5% (measured:
   // at most 0.1%).
   const auto after = compute_statistics(mesh);
@@ -122,17 +111,8 @@ TEST(RealMapMeshingAdaptive, BrodmannAfterImprovementMeetsTheQualityTargets) {
       read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/brodmann/brodmann.nii.gz");
   SimplexBuildStatistics build;
   auto mesh = expect_valid_adaptive_mesh(volume, 41, build);
-  TetImprovementParameters improvement;
-  improvement.threads = 2;
-  improvement.length_scale = build.leaf_size;
-  improve_tet_mesh(mesh, improvement);
-  const auto conformity = check_conformity(mesh);
-  EXPECT_TRUE(conformity.ok()) << conformity.summary();
-  const QualitySummary quality = summarize_quality(mesh);
-  EXPECT_EQ(quality.n_inverted, 0u);
-  EXPECT_GE(quality.figure("min_dihedral").min, 10.0);
-  EXPECT_GE(quality.figure("min_dihedral").p01, 25.0);
-  EXPECT_GE(quality.figure("liu_joe").min, 0.1);
+  improve_as_the_cli_does(mesh, build.leaf_size);
+  expect_quality_floors(mesh);
   expect_valid_and_volume_preserving(volume, mesh, 0.01, 41);
 }
 

@@ -5,14 +5,13 @@
 #include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
-#include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/octree/adaptive_octree.h"
 #include "mesher/octree/build_octree.h"
 #include "mesher/octree/octree_dual.h"
 #include "mesher/octree/size_box_index.h"
-#include "mesher/quality/quality_summary.h"
 #include "mesher/volume/label_components.h"
 #include "mesher/volume/phantoms.h"
+#include "tests/quality_floors.h"
 
 #include <gtest/gtest.h>
 
@@ -469,17 +468,8 @@ TEST(AdaptiveMesher, AnisotropicVoxelsMeetTheQualityFloorsAfterImprovement) {
   for (const auto& volume : {anisotropic_spheres(64, 8), sheets}) {
     SimplexBuildStatistics s;
     auto mesh = mesh_simplices<3>(volume, adaptive(2), nullptr, &s);
-    TetImprovementParameters improvement;
-    improvement.threads = 2;
-    improvement.length_scale = s.leaf_size;
-    improve_tet_mesh(mesh, improvement);
-    const auto conformity = check_conformity(mesh);
-    EXPECT_TRUE(conformity.ok()) << conformity.summary();
-    const QualitySummary quality = summarize_quality(mesh);
-    EXPECT_EQ(quality.n_inverted, 0u);
-    EXPECT_GE(quality.figure("min_dihedral").min, 10.0);
-    EXPECT_GE(quality.figure("min_dihedral").p01, 25.0);
-    EXPECT_GE(quality.figure("liu_joe").min, 0.1);
+    improve_as_the_cli_does(mesh, s.leaf_size);
+    expect_quality_floors(mesh);
   }
 }
 
