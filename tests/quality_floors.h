@@ -4,6 +4,7 @@
 #pragma once
 
 #include "mesher/elements/conformity.h"
+#include "mesher/elements/simplex_builder.h"
 #include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/quality/quality_summary.h"
 
@@ -11,11 +12,13 @@
 
 namespace labelmesh {
 
-// The CLI's improvement defaults, on 2 threads, with the displacement bound of the leaf size.
-inline void improve_as_the_cli_does(TetMesh& mesh, double leaf_size) {
+// The CLI's improvement defaults, on 2 threads, with the displacement bound of the leaf size
+// (of each vertex's own elements on adaptive meshes).
+inline void improve_as_the_cli_does(TetMesh& mesh, const SimplexBuildStatistics& build) {
   TetImprovementParameters improvement;
   improvement.threads = 2;
-  improvement.length_scale = leaf_size;
+  improvement.length_scale = build.leaf_size;
+  improvement.local_feature_scale = !build.leaves_per_level.empty(); // adaptive
   improve_tet_mesh(mesh, improvement);
 }
 

@@ -29,7 +29,13 @@ struct AdaptivityParameters {
   double interface_size = 0; // leaves holding two labels; default min_size
   // Leaves holding two labels whose interface is this flat (voxels: the largest distance of
   // the voxel faces between them from a plane) may be coarser than interface_size; 0: never.
-  double interface_flatness = 0;
+  // Half a voxel is the staircase's own distance from the surface it samples.
+  double interface_flatness = 0.5;
+  // Interfaces moved along their normals, by offsets that scale with the square of the local
+  // element size, until every material's volume is its voxel volume
+  // (elements/match_label_volumes.h): coarse leaves on curved interfaces would otherwise bias
+  // volumes. Label maps only.
+  bool match_volumes = true;
 
   std::map<Label, double> size_per_label; // leaves holding the label
   std::vector<SizeBox> boxes;

@@ -78,8 +78,13 @@ void declare_adaptivity(ParameterTable& table, MeshingParameters& p) {
             "interface-size", &non_negative, adaptive_size(p));
   table.add("Interface flatness", a.interface_flatness,
             "Adaptive: leaves holding two labels whose interface lies within this many voxels of "
-            "a plane may be coarser than the interface size (0: never)",
+            "a plane, crossing every line of voxels once, may be coarser than the interface size "
+            "(0: never; not on anisotropic voxels)",
             "interface-flatness", &non_negative);
+  table.add("Match volumes", a.match_volumes,
+            "Adaptive: move interfaces by less than a quarter of an element, more where elements "
+            "are coarse, until every material's volume is its voxel volume",
+            "match-volumes");
   table.add_parsed("Size per label", "",
                    "Adaptive: label:size pairs, e.g. 17:1,18:4; leaves holding the label are at "
                    "most that wide",

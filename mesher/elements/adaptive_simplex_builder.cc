@@ -9,6 +9,7 @@
 #include "mesher/elements/adaptive_simplex_builder.h"
 
 #include "mesher/core/parallel.h"
+#include "mesher/elements/simplex_measure.h"
 #include "mesher/hermite/interface_crossing.h"
 #include "mesher/hermite/slice_interpolation.h"
 #include "mesher/minimizers/cell_minimizer.h"
@@ -24,14 +25,6 @@
 namespace labelmesh {
 
 namespace {
-
-template <int dim>
-double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
-  Matrix<dim> m;
-  for (int d = 0; d < dim; ++d)
-    m.col(d) = x[d + 1] - x[0];
-  return m.determinant() / (dim == 3 ? 6.0 : 2.0);
-}
 
 template <int dim>
 struct Crossing {
@@ -121,6 +114,18 @@ public:
     log_.begin("elements");
     choose_diagonals_and_repair();
     SimplexMesh<dim> mesh = emit();
+    if (parameters_.adaptivity.match_volumes && !volume_.has_fractions()) {
+      log_.begin("volume matching");
+      double voxel = 1;
+      for (int d = 0; d < dim; ++d)
+        voxel *= volume_.spacing[d];
+      const auto counts = count_voxels(volume_);
+      std::map<Label, double> targets;
+      for (const Label l : meshed_labels)
+        if (const auto it = counts.find(l); it != counts.end())
+          targets[l] = double(it->second) * voxel;
+      statistics_.volume_matching = match_label_volumes(mesh, targets, parameters_.threads);
+    }
     log_.end();
     return mesh;
   }

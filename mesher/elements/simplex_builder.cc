@@ -2,6 +2,7 @@
 
 #include "mesher/core/parallel.h"
 #include "mesher/elements/adaptive_simplex_builder.h"
+#include "mesher/elements/simplex_measure.h"
 #include "mesher/hermite/hermite_data.h"
 #include "mesher/minimizers/leaf_minimizers.h"
 #include "mesher/octree/leaf_lattice.h"
@@ -17,14 +18,6 @@ namespace labelmesh {
 namespace {
 
 using Index = std::ptrdiff_t;
-
-template <int dim>
-double simplex_measure(const std::array<Point<dim>, dim + 1>& x) {
-  Matrix<dim> m;
-  for (int d = 0; d < dim; ++d)
-    m.col(d) = x[d + 1] - x[0];
-  return m.determinant() / (dim == 3 ? 6.0 : 2.0);
-}
 
 // An edge unit: the edge from grid point p along +axis (slot axis) or, at the lower box face, the
 // half edge from p to that face (slot dim + axis). A forward slot at the upper box face is the half

@@ -13,9 +13,12 @@
 #pragma once
 
 #include "mesher/core/meshing_parameters.h"
+#include "mesher/elements/match_label_volumes.h"
 #include "mesher/elements/simplex_mesh.h"
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"
+
+#include <optional>
 
 namespace labelmesh {
 
@@ -41,6 +44,8 @@ struct SimplexBuildStatistics {
   std::vector<std::size_t> cells_per_level;
   // Label pieces the octree refined around to keep them, and pieces still lost (min_size).
   std::size_t n_components_refined = 0, n_components_lost = 0;
+  // Adaptive label maps with match_volumes: how far interfaces moved to keep volumes.
+  std::optional<LabelVolumeMatching> volume_matching;
 };
 
 template <int dim>

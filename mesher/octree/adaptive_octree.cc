@@ -204,15 +204,26 @@ template <int dim>
 void AdaptiveOctree<dim>::balance(unsigned int grading, unsigned int threads) {
   const int reach = static_cast<int>(std::max(1u, grading));
   const unsigned int chunks = std::max(1u, threads);
+  // A round checks the leaves that may be too fine for a neighbour: all at first, then the
+  // children just made and the leaves that found a neighbour too coarse (it may still be).
+  std::vector<std::size_t> check(leaves_.size());
+  std::iota(check.begin(), check.end(), std::size_t(0));
   for (;;) {
-    std::vector<std::vector<std::size_t>> found(chunks);
-    parallel_for_chunks(leaves_.size(), chunks,
+    std::vector<std::vector<std::size_t>> found(chunks), finer(chunks);
+    parallel_for_chunks(check.size(), chunks,
                         [&](std::size_t begin, std::size_t end, unsigned int thread) {
-                          for (std::size_t i = begin; i < end; ++i)
+                          for (std::size_t k = begin; k < end; ++k) {
+                            const std::size_t i = check[k];
+                            bool coarse_neighbour = false;
                             for_each_neighbour_block(*this, leaves_[i], reach, [&](std::size_t j) {
-                              if (leaves_[j].level > leaves_[i].level + 1)
+                              if (leaves_[j].level > leaves_[i].level + 1) {
                                 found[thread].push_back(j);
+                                coarse_neighbour = true;
+                              }
                             });
+                            if (coarse_neighbour)
+                              finer[thread].push_back(i);
+                          }
                         });
     std::vector<char> marked(leaves_.size(), 0);
     bool any = false;
@@ -221,7 +232,20 @@ void AdaptiveOctree<dim>::balance(unsigned int grading, unsigned int threads) {
         any = (marked[j] = 1);
     if (!any)
       return;
+    std::vector<Leaf> recheck;
+    for (const auto& list : finer)
+      for (const std::size_t i : list)
+        recheck.push_back(leaves_[i]);
+    for (std::size_t j = 0; j < leaves_.size(); ++j)
+      if (marked[j])
+        for (const Leaf& child : children(leaves_[j]))
+          recheck.push_back(child);
     refine_marked(marked);
+    check.clear();
+    for (const Leaf& leaf : recheck)
+      check.push_back(locate(leaf.anchor));
+    std::sort(check.begin(), check.end());
+    check.erase(std::unique(check.begin(), check.end()), check.end());
   }
 }
 

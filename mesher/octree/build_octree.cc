@@ -7,8 +7,11 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
+#include <vector>
 
 namespace labelmesh {
 
@@ -85,7 +88,7 @@ public:
     if (coarser_than(width, labels.smallest_size))
       return true;
     if (labels.n_distinct > 1 && coarser_than(width, interface_size_) &&
-        !(labels.n_distinct == 2 && is_flat_interface(leaf, labels.first)))
+        !(labels.n_distinct == 2 && is_flat_interface(leaf)))
       return true;
     if (!boxes_.empty() || adaptivity_.size_function) {
       std::array<std::array<double, 3>, (1 << dim) + 1> samples;
@@ -207,11 +210,13 @@ private:
   // The seed's feature-sensitive error (eq. 2) on a label map: the distance between the fine
   // interface (the voxel faces between the two labels, at their midpoints) and the coarse
   // leaf's linear one (their least-squares plane). The leaf may stay coarse if that is at most
-  // the threshold (voxels) and a plane parallel to it separates the two labels' voxels, so no
-  // piece of either material is lost inside it.
-  bool is_flat_interface(const Leaf& leaf, Label a) const {
+  // the threshold (voxels) and the labels change at most once along every axis line of voxels.
+  // Pieces the coarse leaf misses are kept by keep_components; the volume the coarse facets
+  // cut off curved interfaces is given back by elements/match_label_volumes.
+  bool is_flat_interface(const Leaf& leaf) const {
     const double threshold = adaptivity_.interface_flatness;
-    if (!(threshold > 0))
+    // Between thick slices the interface is interpolated, not the voxel faces: no test here.
+    if (!(threshold > 0) || geometry_.anisotropic())
       return false;
     std::array<std::ptrdiff_t, dim> lo, hi;
     voxel_box(leaf, lo, hi);
@@ -247,23 +252,73 @@ private:
     for (const auto& x : faces)
       if (std::abs(normal.dot(x - centre)) > tolerance)
         return false;
-    // A plane parallel to the fit separates the voxel centres of the two labels: then no line
-    // through the box meets a, b and a again, so neither label has a second piece in the leaf
-    // (seed, 4.2) and no coarse edge holds a sliver of the other label between its ends.
-    double min_a = std::numeric_limits<double>::infinity(), max_a = -min_a;
-    double min_b = min_a, max_b = max_a;
+    // Every line of voxels along an axis changes label at most once: each coarse edge then
+    // crosses the interface once at most, and no sliver of either label hides between its ends.
+    bool monotone = true;
+    for (int d = 0; d < dim && monotone; ++d)
+      for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+        if (v[d] != lo[d])
+          return true;
+        int changes = 0;
+        for (auto w = v; w[d] < hi[d]; ++w[d]) {
+          auto next = w;
+          ++next[d];
+          changes += volume_(next) != volume_(w);
+        }
+        monotone = changes <= 1;
+        return monotone;
+      });
+    return monotone && each_label_in_one_piece(lo, hi);
+  }
+
+  // Section 4.2 of the seed: the box holds one piece of each label (face-connected inside it),
+  // so one coarse interface stands for one fine one (two diagonal corners of a label would
+  // otherwise pass the tests above and merge in the mesh).
+  bool each_label_in_one_piece(const std::array<std::ptrdiff_t, dim>& lo,
+                               const std::array<std::ptrdiff_t, dim>& hi) const {
+    std::array<std::size_t, dim> n, stride;
+    std::size_t total = 1;
+    for (int d = 0; d < dim; ++d) {
+      n[d] = std::size_t(hi[d] - lo[d] + 1);
+      stride[d] = total;
+      total *= n[d];
+    }
+    std::vector<Label> label(total);
     for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
-      const double s = normal.dot(aligned(v) - centre);
-      if (volume_(v) == a) {
-        min_a = std::min(min_a, s);
-        max_a = std::max(max_a, s);
-      } else {
-        min_b = std::min(min_b, s);
-        max_b = std::max(max_b, s);
-      }
+      std::size_t i = 0;
+      for (int d = 0; d < dim; ++d)
+        i += stride[d] * std::size_t(v[d] - lo[d]);
+      label[i] = volume_(v);
       return true;
     });
-    return max_b < min_a || max_a < min_b;
+    std::vector<char> seen(total, 0);
+    std::vector<std::size_t> stack;
+    int pieces = 0;
+    for (std::size_t start = 0; start < total; ++start) {
+      if (seen[start])
+        continue;
+      if (++pieces > 2)
+        return false;
+      seen[start] = 1;
+      stack.assign(1, start);
+      while (!stack.empty()) {
+        const std::size_t i = stack.back();
+        stack.pop_back();
+        for (int d = 0; d < dim; ++d) {
+          const std::size_t x = i / stride[d] % n[d];
+          for (const int step : {-1, 1}) {
+            if ((step < 0 && x == 0) || (step > 0 && x + 1 == n[d]))
+              continue;
+            const std::size_t j = step < 0 ? i - stride[d] : i + stride[d];
+            if (!seen[j] && label[j] == label[i]) {
+              seen[j] = 1;
+              stack.push_back(j);
+            }
+          }
+        }
+      }
+    }
+    return true;
   }
 
   const LabelVolume<dim>& volume_;
@@ -308,30 +363,52 @@ void keep_components(const LabelVolume<dim>& volume, const AdaptivityParameters&
         }
         sampled[pieces.of_voxel[p]] = 1;
       }
-    std::vector<char> marked(tree.n_leaves(), 0);
+    std::vector<char> marked;
     bool any = false;
-    for (const std::uint32_t c : candidates) {
-      if (sampled[c])
-        continue;
-      typename AdaptiveOctree<dim>::Coordinates unit;
+    const auto mark_around = [&](std::uint32_t c, double reach) {
+      std::array<double, dim> v;
       std::size_t p = pieces.first_voxel[c];
       for (int d = 0; d < dim; ++d) {
-        const auto v = double(p % volume.size[d]);
+        v[d] = double(p % volume.size[d]);
         p /= volume.size[d];
-        unit[d] = std::clamp<std::int64_t>(
-            std::int64_t(std::floor((v - geometry.offset[d]) / geometry.unit_voxels(d))), 0,
-            tree.n_units()[d] - 1);
       }
-      const std::size_t leaf = tree.locate(unit);
-      if (tree.leaves()[leaf].level > 0) {
-        marked[leaf] = 1;
-        refined[c] = 1;
-        any = true;
+      bool marked_any = false;
+      for (unsigned int corner = 0; corner < (1u << dim); ++corner) {
+        typename AdaptiveOctree<dim>::Coordinates unit;
+        for (int d = 0; d < dim; ++d) {
+          const double x = v[d] + ((corner >> d) & 1 ? reach : -reach);
+          unit[d] = std::clamp<std::int64_t>(
+              std::int64_t(std::floor((x - geometry.offset[d]) / geometry.unit_voxels(d))), 0,
+              tree.n_units()[d] - 1);
+        }
+        const std::size_t leaf = tree.locate(unit);
+        if (tree.leaves()[leaf].level > 0) {
+          marked[leaf] = 1;
+          refined[c] = 1;
+          marked_any = true;
+        }
       }
+      return marked_any;
+    };
+    // The leaf holding the first voxel of an unsampled piece is split down to the finest
+    // level; pieces smaller than a block of 2^dim voxels get the finest leaves all around that
+    // voxel (with coarse leaves around, their elements reach into the neighbours' voxels). One
+    // balance for all of it: it is the expensive part.
+    for (;;) {
+      marked.assign(tree.n_leaves(), 0);
+      bool marked_now = false;
+      for (const std::uint32_t c : candidates)
+        if (!sampled[c])
+          marked_now |= mark_around(c, 0);
+        else if (pieces.n_voxels[c] < (1u << dim))
+          marked_now |= mark_around(c, 0.25);
+      if (!marked_now)
+        break;
+      tree.refine_marked(marked);
+      any = true;
     }
     if (!any)
       break;
-    tree.refine_marked(marked);
     tree.balance(adaptivity.grading, threads);
   }
   octree.components_refined = std::size_t(std::count(refined.begin(), refined.end(), 1));

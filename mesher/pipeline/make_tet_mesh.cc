@@ -1,12 +1,47 @@
 #include "mesher/pipeline/make_tet_mesh.h"
 
+#include "mesher/elements/adaptive_simplex_builder.h"
 #include "mesher/improvement/tet/improve_tet_mesh.h"
+#include "mesher/octree/build_octree.h"
 #include "mesher/pipeline/check_finished_mesh.h"
 #include "mesher/pipeline/vanished_labels.h"
+#include "mesher/quality/tet_quality.h"
 
 #include <algorithm>
+#include <optional>
 
 namespace labelmesh {
+
+namespace {
+
+// Adaptive meshes: a configuration of coarse leaves where no improvement reaches the floors (a
+// junction curve next to a coarse flat interface, say) gets the finest leaves instead, in boxes
+// of two finest leaves around each element below them.
+std::vector<SizeBox> finest_leaves_around_bad_cells(const TetMesh& mesh,
+                                                    const TetImprovementParameters& targets,
+                                                    double leaf_size) {
+  std::vector<SizeBox> boxes;
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+    const auto& t = mesh.cells[c];
+    const auto& x = mesh.vertices;
+    const TetQuality q = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+    if (q.min_dihedral >= targets.target_min_dihedral && q.liu_joe >= targets.target_min_liu_joe)
+      continue;
+    const Point<3> centre = 0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]);
+    SizeBox box;
+    for (int d = 0; d < 3; ++d) {
+      box.lower[d] = centre[d] - 2 * leaf_size;
+      box.upper[d] = centre[d] + 2 * leaf_size;
+    }
+    box.size = leaf_size;
+    boxes.push_back(box);
+  }
+  return boxes;
+}
+
+constexpr unsigned int max_quality_passes = 2;
+
+} // namespace
 
 template <int dim>
 TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
@@ -14,17 +49,64 @@ TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
   TetMeshResult<dim> result;
   SimplexMesh<dim>& mesh = result.mesh;
   TetMeshReport& report = result.report;
-  mesh = mesh_simplices<dim>(volume, parameters.meshing, log, &report.build);
-  report.vanished_labels = check_labels_kept(volume, report.build, mesh.materials, log);
-
-  if constexpr (dim == 3)
-    if (parameters.improve) {
+  MeshingParameters meshing = parameters.meshing;
+  PhaseLog quiet;
+  PhaseLog& phases = log ? *log : quiet;
+  // Adaptive tetrahedra: the pass with the fewest elements below the floors so far, kept while
+  // another pass is tried.
+  std::optional<TetMeshResult<dim>> best;
+  std::size_t best_misses = 0, n_leaves = 0, remeshed_around = 0;
+  for (unsigned int pass = 0;; ++pass) {
+    report = {};
+    if (pass == 0)
+      mesh = mesh_simplices<dim>(volume, meshing, log, &report.build);
+    else {
+      phases.begin("octree");
+      const LabelOctree<dim> octree = build_label_octree(volume, meshing);
+      if (octree.tree.n_leaves() == n_leaves) { // the finest leaves are there already
+        phases.note("the leaves around them are the finest already: keeping the last mesh");
+        break;
+      }
+      mesh = mesh_simplices_on_octree<dim>(volume, meshing, octree, phases, report.build);
+    }
+    n_leaves = 0;
+    for (const auto n : report.build.leaves_per_level)
+      n_leaves += n;
+    report.vanished_labels = check_labels_kept(volume, report.build, mesh.materials, log);
+    if constexpr (dim == 3) {
+      if (!parameters.improve)
+        break;
       TetImprovementParameters improvement = parameters.improvement;
-      improvement.threads = parameters.meshing.threads;
+      improvement.threads = meshing.threads;
       if (improvement.length_scale == 0)
         improvement.length_scale = report.build.leaf_size;
+      improvement.local_feature_scale = meshing.adaptivity.enabled;
       report.improvement = improve_tet_mesh(mesh, improvement, log);
-    }
+      if (!meshing.adaptivity.enabled)
+        break;
+      const std::vector<SizeBox> boxes =
+          finest_leaves_around_bad_cells(mesh, improvement, report.build.leaf_size);
+      const bool improved = !best || boxes.size() < best_misses;
+      if (boxes.empty() || boxes.size() > 1000 || pass == max_quality_passes) {
+        if (improved)
+          best.reset();
+        break;
+      }
+      if (improved) {
+        best = std::move(result);
+        best_misses = boxes.size();
+      }
+      phases.note(std::to_string(boxes.size()) +
+                  " elements below the quality floors: meshing again with the finest leaves "
+                  "around them");
+      remeshed_around += boxes.size();
+      meshing.adaptivity.boxes.insert(meshing.adaptivity.boxes.end(), boxes.begin(), boxes.end());
+    } else
+      break;
+  }
+  if (best)
+    result = std::move(*best);
+  report.cells_remeshed_around = remeshed_around;
   if (log)
     log->note(std::to_string(mesh.n_cells()) + " cells, " + std::to_string(mesh.n_vertices()) +
               " vertices");

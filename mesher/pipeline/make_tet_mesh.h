@@ -29,8 +29,9 @@ namespace labelmesh {
 
 struct TetMeshParameters {
   MeshingParameters meshing;
-  // Tetrahedra only: triangles are kept as built. improvement.threads and (when 0)
-  // improvement.length_scale are taken from the meshing.
+  // Tetrahedra only: triangles are kept as built. improvement.threads, (when 0)
+  // improvement.length_scale and, for adaptive meshes, improvement.local_feature_scale are
+  // taken from the meshing.
   bool improve = true;
   TetImprovementParameters improvement;
   bool check_conformity = true;
@@ -48,6 +49,11 @@ struct TetMeshReport {
   // Face-connected pieces of each meshed label in the image and those the finished mesh keeps
   // (pieces of at least Min component voxels; every piece for uniform meshes).
   std::map<Label, LabelPieces> pieces;
+  // Adaptive tetrahedra: elements still below the quality floors after the improvement around
+  // which the mesh was made again with the finest leaves (up to two more passes, while they
+  // refine the tree; the pass with the fewest elements below the floors is kept, and build and
+  // improvement describe it).
+  std::size_t cells_remeshed_around = 0;
 };
 
 template <int dim>

@@ -55,21 +55,6 @@ MeshCounts counts_of(const MeshReport<dim>& r) {
 } // namespace
 
 template <int dim>
-std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume) {
-  std::map<Label, std::size_t> counts;
-  Label last = 0;
-  std::size_t* slot = nullptr;
-  for (const Label l : volume.labels) {
-    if (!slot || l != last) {
-      slot = &counts[l];
-      last = l;
-    }
-    ++*slot;
-  }
-  return counts;
-}
-
-template <int dim>
 std::string to_json(const MeshReport<dim>& r) {
   std::ostringstream o;
   o.imbue(std::locale::classic());
@@ -120,6 +105,14 @@ std::string to_json(const MeshReport<dim>& r) {
     for (std::size_t l = 0; l < b.cells_per_level.size(); ++l)
       o << (l ? ", " : "") << b.cells_per_level[l];
     o << "]";
+    if (const auto& m = b.volume_matching)
+      o << ", \"volume_matching\": {\"rounds\": " << m->rounds
+        << ", \"moved_vertices\": " << m->moved_vertices
+        << ", \"largest_relative_volume_error_before\": " << number(m->largest_error_before)
+        << ", \"largest_relative_volume_error_after\": " << number(m->largest_error_after)
+        << ", \"largest_move_per_edge_length\": " << number(m->largest_relative_move) << "}";
+    if (r.tet)
+      o << ", \"cells_remeshed_around\": " << r.tet->cells_remeshed_around;
   }
   o << "},\n";
 
@@ -209,6 +202,13 @@ std::string to_text(const MeshReport<dim>& r) {
     o << ")";
   }
   o << "\n";
+  if (const auto& m = r.build().volume_matching)
+    o << "volume matching: largest volume difference " << 100 * m->largest_error_before
+      << "% before, " << 100 * m->largest_error_after << "% after (interfaces moved by at most "
+      << 100 * m->largest_relative_move << "% of their edge lengths)\n";
+  if (r.tet && r.tet->cells_remeshed_around > 0)
+    o << "meshed again with the finest leaves around " << r.tet->cells_remeshed_around
+      << " elements the improvement left below the quality floors\n";
   if (r.tet && !r.tet->pieces.empty()) {
     std::size_t in_image = 0, in_mesh = 0;
     std::string short_labels;
@@ -257,7 +257,5 @@ template std::string to_json<2>(const MeshReport<2>&);
 template std::string to_json<3>(const MeshReport<3>&);
 template std::string to_text<2>(const MeshReport<2>&);
 template std::string to_text<3>(const MeshReport<3>&);
-template std::map<Label, std::size_t> count_voxels<2>(const LabelVolume<2>&);
-template std::map<Label, std::size_t> count_voxels<3>(const LabelVolume<3>&);
 
 } // namespace labelmesh

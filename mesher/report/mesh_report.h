@@ -48,8 +48,4 @@ std::string to_json(const MeshReport<dim>& report);
 template <int dim>
 std::string to_text(const MeshReport<dim>& report);
 
-// Voxel count of every label in the volume.
-template <int dim>
-std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume);
-
 } // namespace labelmesh

@@ -9,6 +9,7 @@
 #include "mesher/core/types.h"
 
 #include <cstddef>
+#include <map>
 #include <vector>
 
 namespace labelmesh {
@@ -55,5 +56,21 @@ struct LabelVolume {
     return origin + direction * scaled;
   }
 };
+
+// Voxel count of every label in the volume.
+template <int dim>
+std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume) {
+  std::map<Label, std::size_t> counts;
+  Label last = 0;
+  std::size_t* slot = nullptr;
+  for (const Label l : volume.labels) {
+    if (!slot || l != last) {
+      slot = &counts[l];
+      last = l;
+    }
+    ++*slot;
+  }
+  return counts;
+}
 
 } // namespace labelmesh

@@ -6,6 +6,7 @@
 #include "mesher/elements/label_pieces.h"
 #include "mesher/elements/mesh_statistics.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/report/mesh_report.h"
 #include "mesher/volume/read_label_volume.h"
 #include "tests/quality_floors.h"
@@ -71,7 +72,7 @@ TEST_P(RealMapMeshing, TwoVoxelLeavesAfterImprovementMeetTheQualityTargets) {
   SimplexBuildStatistics build;
   auto mesh = mesh_tetrahedra(volume, parameters, nullptr, &build);
   const auto before = compute_statistics(mesh);
-  improve_as_the_cli_does(mesh, build.leaf_size);
+  improve_as_the_cli_does(mesh, build);
   expect_quality_floors(mesh);
   // Surface diffusion keeps the volumes: each material's volume moves by under 0.5% (measured:
   // at most 0.1%).
@@ -104,16 +105,24 @@ TEST_P(RealMapMeshing, AdaptiveIsValidAndKeepsVolumesAndEveryPiece) {
   expect_valid_adaptive_mesh(volume, GetParam().n_labels, build);
 }
 
-// After the improvement, the quality targets across the level changes (the other maps meet
-// them too, measured by the benchmark: too slow for the test run).
+// The whole pipeline as the CLI runs it (improvement, and meshing again with the finest leaves
+// around elements it left below the floors): the quality targets across the level changes, the
+// volumes and every piece (the other maps meet them too, measured by the benchmark: too slow for
+// the test run).
 TEST(RealMapMeshingAdaptive, BrodmannAfterImprovementMeetsTheQualityTargets) {
   const auto volume =
       read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/brodmann/brodmann.nii.gz");
-  SimplexBuildStatistics build;
-  auto mesh = expect_valid_adaptive_mesh(volume, 41, build);
-  improve_as_the_cli_does(mesh, build.leaf_size);
+  TetMeshParameters parameters;
+  parameters.meshing.threads = 2;
+  parameters.meshing.adaptivity.enabled = true;
+  const auto [mesh, report] = make_tet_mesh(volume, parameters);
+  EXPECT_GE(report.build.leaves_per_level.size(), 3u);
   expect_quality_floors(mesh);
   expect_valid_and_volume_preserving(volume, mesh, 0.01, 41);
+  for (const auto& [label, pieces] : report.pieces)
+    EXPECT_EQ(pieces.in_mesh, pieces.in_image) << "label " << label;
+  ASSERT_TRUE(report.build.volume_matching);
+  EXPECT_LT(report.build.volume_matching->largest_error_after, 1e-6);
 }
 
 INSTANTIATE_TEST_SUITE_P(BundledMaps, RealMapMeshing,

@@ -9,6 +9,7 @@
 #include "mesher/octree/build_octree.h"
 #include "mesher/octree/octree_dual.h"
 #include "mesher/octree/size_box_index.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/volume/label_components.h"
 #include "mesher/volume/phantoms.h"
 #include "tests/quality_floors.h"
@@ -19,6 +20,7 @@
 #include <limits>
 #include <map>
 #include <random>
+#include <set>
 
 namespace labelmesh {
 namespace {
@@ -162,12 +164,64 @@ TEST(AdaptiveMesher, NestedSpheresConformAndKeepVolumes) {
   EXPECT_LT(mesh.n_cells(), uniform.n_cells() / 2);
 }
 
+// Coarse leaves on curved interfaces cut chords through them; the volume matching gives the
+// volume back by moving only vertices between two sides, by less than a quarter of an edge.
+template <int dim>
+void expect_volumes_matched(const LabelVolume<dim>& volume, MeshingParameters p) {
+  p.adaptivity.interface_flatness = 1;
+  p.adaptivity.match_volumes = false;
+  const auto unmatched = mesh_simplices<dim>(volume, p);
+  p.adaptivity.match_volumes = true;
+  SimplexBuildStatistics s;
+  const auto matched = expect_valid_adaptive_mesh(volume, p, 1e-6, &s);
+  ASSERT_TRUE(s.volume_matching);
+  ASSERT_EQ(matched.cells, unmatched.cells);
+  // The unmatched mesh was off by what the matching reports, and by more than 1e-4.
+  double voxel = 1;
+  for (int d = 0; d < dim; ++d)
+    voxel *= volume.spacing[d];
+  const auto before = compute_statistics(unmatched);
+  double largest = 0;
+  for (const auto& [label, count] : voxel_counts(volume))
+    if (before.materials.count(label))
+      largest = std::max(largest,
+                         std::abs(before.materials.at(label).volume / (double(count) * voxel) - 1));
+  EXPECT_NEAR(s.volume_matching->largest_error_before, largest, 1e-12);
+  EXPECT_GT(largest, 1e-4);
+  EXPECT_LT(s.volume_matching->largest_error_after, 1e-6);
+  EXPECT_LE(s.volume_matching->largest_relative_move, 0.25);
+  // Only vertices between exactly two sides (two materials, or one and the outside) moved.
+  std::vector<std::set<Label>> sides(matched.n_vertices());
+  for (std::size_t c = 0; c < matched.n_cells(); ++c)
+    for (const auto v : matched.cells[c])
+      sides[v].insert(matched.materials[c]);
+  std::vector<char> on_surface(matched.n_vertices(), 0), on_box(matched.n_vertices(), 0);
+  for (std::size_t f = 0; f < matched.boundary_facets.size(); ++f)
+    for (const auto v : matched.boundary_facets[f])
+      (matched.boundary_ids[f] == label_surface_boundary_id ? on_surface : on_box)[v] = 1;
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < matched.n_vertices(); ++v)
+    if (matched.vertices[v] != unmatched.vertices[v]) {
+      ++moved;
+      EXPECT_FALSE(on_box[v]);
+      EXPECT_EQ(sides[v].size() + on_surface[v], 2u) << "vertex " << v;
+    }
+  EXPECT_GT(moved, 0u);
+}
+
+TEST(AdaptiveMesher, VolumeMatchingRestoresVoxelVolumesOnCoarseInterfaces) {
+  expect_volumes_matched(phantoms::nested_spheres<3>(48), adaptive(2));
+  expect_volumes_matched(phantoms::voronoi_polycrystal(40, 10, 5), adaptive(2));
+  expect_volumes_matched(phantoms::nested_spheres<2>(96), adaptive(2));
+}
+
 TEST(AdaptiveMesher, UniformTreeGivesTheUniformMesh) {
   // With the coarsest size at the finest, the adaptive tree is the uniform lattice: the same
   // number of tets and the same volumes as the uniform builder.
   const auto volume = phantoms::nested_spheres<3>(32);
   auto p = adaptive();
   p.adaptivity.max_size = 1.0 / 32;
+  p.adaptivity.match_volumes = false; // the uniform builder keeps its minimizers where they are
   const auto adaptive_mesh = mesh_simplices<3>(volume, p);
   const auto uniform_mesh = mesh_simplices<3>(volume, MeshingParameters{});
   EXPECT_EQ(adaptive_mesh.n_cells(), uniform_mesh.n_cells());
@@ -186,6 +240,44 @@ TEST(AdaptiveMesher, PhantomsConformAcrossLevels) {
   auto background = adaptive();
   background.mesh_background = true;
   expect_valid_adaptive_mesh(phantoms::random_noise<3>(24, 4, 9), background, 0.05);
+}
+
+// The pipeline as the CLI runs it (volume matching, improvement, meshing again around elements
+// left below the floors) on every phantom: the floors across level changes, volumes within 1%
+// of the voxels, every piece kept, and the same mesh on 1 and 3 threads.
+TEST(AdaptiveMesher, PhantomsAfterTheImprovementMeetTheFloorsOnAnyThreadCount) {
+  auto background = adaptive();
+  background.mesh_background = true;
+  const std::vector<std::pair<LabelVolume<3>, MeshingParameters>> cases = {
+      {phantoms::nested_spheres<3>(48), adaptive()},
+      {phantoms::four_materials_along_line(40), adaptive()},
+      {phantoms::voronoi_polycrystal(40, 12, 3), adaptive()},
+      {phantoms::thin_sheets(40), adaptive()},
+      {phantoms::islands(40, 5), adaptive()},
+      {phantoms::touching_box(40), adaptive()},
+      {phantoms::random_noise<3>(24, 4, 9), background}};
+  for (const auto& [volume, meshing] : cases) {
+    TetMeshParameters p;
+    p.meshing = meshing;
+    p.meshing.threads = 1;
+    const auto one = make_tet_mesh(volume, p);
+    p.meshing.threads = 3;
+    const auto three = make_tet_mesh(volume, p);
+    ASSERT_EQ(one.mesh.cells, three.mesh.cells);
+    for (std::size_t v = 0; v < one.mesh.vertices.size(); ++v)
+      ASSERT_EQ(one.mesh.vertices[v], three.mesh.vertices[v]);
+    expect_quality_floors(one.mesh);
+    const auto stats = compute_statistics(one.mesh);
+    double voxel = 1;
+    for (int d = 0; d < 3; ++d)
+      voxel *= volume.spacing[d];
+    for (const auto& [label, count] : voxel_counts(volume))
+      if (count > 1000 && stats.materials.count(label))
+        EXPECT_NEAR(stats.materials.at(label).volume / (double(count) * voxel), 1.0, 0.01)
+            << "label " << label;
+    for (const auto& [label, pieces] : one.report.pieces)
+      EXPECT_EQ(pieces.in_mesh, pieces.in_image) << "label " << label;
+  }
 }
 
 TEST(AdaptiveMesher, DeterministicForAnyThreadCount) {
@@ -256,6 +348,11 @@ TEST(AdaptiveMesher, MarkedLeavesOfAGivenTreeAreRefinedAndMeshed) {
   PhaseLog log;
   SimplexBuildStatistics before, after;
   const auto first = mesh_simplices_on_octree(volume, p, octree, log, before);
+  const auto level_at_centre = [&] {
+    return octree.tree.leaves()[octree.tree.locate({64, 64, 64})].level;
+  };
+  const unsigned int centre_before = level_at_centre();
+  ASSERT_GE(centre_before, 2u);
   for (int round = 0; round < 2; ++round) {
     std::vector<char> marked(octree.tree.n_leaves(), 0);
     for (std::size_t l = 0; l < octree.tree.n_leaves(); ++l) {
@@ -270,7 +367,7 @@ TEST(AdaptiveMesher, MarkedLeavesOfAGivenTreeAreRefinedAndMeshed) {
   octree.tree.balance(1, 2);
   const auto second = mesh_simplices_on_octree(volume, p, octree, log, after);
   EXPECT_GT(second.n_cells(), first.n_cells());
-  EXPECT_GT(after.leaves_per_level.at(0), before.leaves_per_level.at(0));
+  EXPECT_EQ(level_at_centre(), centre_before - 2);
   const auto conformity = check_conformity(second);
   EXPECT_TRUE(conformity.ok()) << conformity.summary();
   // The geometry stays the image's: the same materials and volumes (to the finer interface).
@@ -447,11 +544,13 @@ TEST(AdaptiveMesher, AnisotropicVoxelsMeetTheQualityFloorsAfterImprovement) {
     return s < -0.05 ? 1 : s < -0.05 + 6.0 / 64 ? 2 : 3;
   });
   SimplexBuildStatistics sheet_statistics;
-  const auto sheet_mesh = expect_valid_adaptive_mesh(sheets, adaptive(2), 0.06, &sheet_statistics);
-  // The layers keep their voxel volumes to 2%; the block's faces parallel to the slices end
-  // half-way between two slices, but its edges there are rounded over half a slice (measured:
-  // -5%), as shape-based interpolation rounds every region that ends between slices.
-  const auto sheet_volumes = compute_statistics(sheet_mesh);
+  const auto sheet_mesh = expect_valid_adaptive_mesh(sheets, adaptive(2), 0.01, &sheet_statistics);
+  // Every region within 1% of its voxels (above). Shape-based interpolation rounds the block's
+  // edges where its faces end between two slices (-5% measured without it); the volume matching
+  // gives that back over the block's faces. Without the matching the layers stay within 2%.
+  auto unmatched = adaptive(2);
+  unmatched.adaptivity.match_volumes = false;
+  const auto sheet_volumes = compute_statistics(mesh_simplices<3>(sheets, unmatched));
   const auto sheet_voxels = voxel_counts(sheets);
   const double voxel = sheets.spacing[0] * sheets.spacing[1] * sheets.spacing[2];
   for (const Label l : {1, 2, 3})
@@ -468,7 +567,7 @@ TEST(AdaptiveMesher, AnisotropicVoxelsMeetTheQualityFloorsAfterImprovement) {
   for (const auto& volume : {anisotropic_spheres(64, 8), sheets}) {
     SimplexBuildStatistics s;
     auto mesh = mesh_simplices<3>(volume, adaptive(2), nullptr, &s);
-    improve_as_the_cli_does(mesh, s.leaf_size);
+    improve_as_the_cli_does(mesh, s);
     expect_quality_floors(mesh);
   }
 }

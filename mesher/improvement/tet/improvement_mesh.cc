@@ -10,7 +10,8 @@
 
 namespace labelmesh::tet {
 
-ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale) : mesh(m) {
+ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool local_feature_scale)
+    : mesh(m) {
   const std::size_t n_vertices = mesh.n_vertices();
   cell_alive.assign(mesh.n_cells(), 1);
   cells_of.build(n_vertices, mesh.cells, cell_alive);
@@ -62,6 +63,23 @@ ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale) : mesh(m) {
                               mesh.vertices[t[3]]);
     }
     length_scale = mesh.n_cells() ? std::cbrt(12.0 * volume / double(mesh.n_cells())) : 1.0;
+  }
+  if (local_feature_scale) {
+    std::vector<double> sum(n_vertices, 0);
+    std::vector<std::uint32_t> count(n_vertices, 0);
+    for (const auto& t : mesh.cells)
+      for (int i = 0; i < 4; ++i)
+        for (int j = i + 1; j < 4; ++j) {
+          const double l = (mesh.vertices[t[i]] - mesh.vertices[t[j]]).norm();
+          sum[t[i]] += l;
+          sum[t[j]] += l;
+          ++count[t[i]];
+          ++count[t[j]];
+        }
+    feature_scale.assign(n_vertices, length_scale);
+    for (std::size_t v = 0; v < n_vertices; ++v)
+      if (count[v])
+        feature_scale[v] = std::max(length_scale, sum[v] / double(count[v]));
   }
 
   // Box planes from the facets on them; normals that are axis aligned up to round-off are made
@@ -325,7 +343,8 @@ bool ImprovementMesh::within_feature_cap(const std::uint32_t v, const Point<3>& 
                                          const double cap) const {
   if (dimension[v] == interior)
     return true;
-  return (x - original_position[v]).norm() <= cap * length_scale;
+  return (x - original_position[v]).norm() <=
+         cap * (feature_scale.empty() ? length_scale : feature_scale[v]);
 }
 
 double ImprovementMesh::cell_quality(const std::uint32_t c) const {

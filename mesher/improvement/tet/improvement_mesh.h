@@ -40,7 +40,8 @@ using FeatureKey = std::pair<Label, std::int64_t>;
 class ImprovementMesh {
 public:
   // length_scale 0: estimated as the leaf width of a dual contouring mesh, (12 mean |V|)^(1/3).
-  ImprovementMesh(TetMesh& mesh, double length_scale);
+  // local_feature_scale: the feature cap of each vertex scales with its own mean edge length.
+  ImprovementMesh(TetMesh& mesh, double length_scale, bool local_feature_scale = false);
 
   // Stars (vertex -> alive cells, vertex -> alive feature facets) and classification.
   void rebuild();
@@ -73,6 +74,7 @@ public:
   std::vector<char> vertex_alive;
   std::vector<Point<3>> original_position;
   double length_scale = 1;
+  std::vector<double> feature_scale; // per vertex, with local_feature_scale; else length_scale
 
   VertexStar cells_of, facets_of;
   std::vector<std::uint8_t> dimension;    // FeatureDimension

@@ -42,6 +42,9 @@ struct TetImprovementParameters {
   double max_feature_displacement = 0.5;
   // Leaf width (world units) the mesh was made with; 0: estimated from the mean cell volume.
   double length_scale = 0;
+  // Graded meshes: each vertex's cap is in units of its own elements (its mean edge length at
+  // the start, never below length_scale), so coarse interfaces get the freedom fine ones have.
+  bool local_feature_scale = false;
 
   // Alternate the steps until the targets hold or a round improves nothing.
   unsigned int max_rounds = 4;
