@@ -35,7 +35,7 @@ PYEOF
 fi
 
 # --- Memory: the adaptive estimate counts the interfaces --------------------------------------
-# Brodmann's adaptive mesh peaks at 1.8 GB: refused on a 500 MB machine before any meshing.
+# Brodmann's adaptive mesh peaks at about 1 GB: refused on a 500 MB machine before any meshing.
 export LABELMESH_MEMORY_LIMIT=500M
 run_lm "$W" mesh "$BRODMANN" -o m.vtu --adaptive --quiet
 expect_last_error "adaptive run that cannot fit" "adaptive meshing"
