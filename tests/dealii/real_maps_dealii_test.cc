@@ -1,8 +1,10 @@
-// deal.II accepts the meshes of the bundled real maps (every cell of positive measure, boundary
-// ids on every boundary face, material ids = labels), and a Poisson solve on them runs and
-// reproduces a linear solution.
+// deal.II accepts the meshes of the bundled real maps and of the adaptive phantoms (every cell of
+// positive measure, boundary ids on every boundary face, material ids = labels), and a Poisson
+// solve on them runs and reproduces a linear solution.
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/pipeline/make_tet_mesh.h"
+#include "mesher/volume/phantoms.h"
 #include "mesher/volume/read_label_volume.h"
 #include "poisson_check.h"
 
@@ -11,22 +13,15 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <utility>
+#include <vector>
 
 namespace labelmesh {
 namespace {
 
-// size: the uniform leaf size, or with adaptive the finest one (coarse leaves inside).
-void check_in_dealii(const std::string& file, double size, bool adaptive = false) {
-  const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + file);
-  MeshingParameters parameters;
-  if (adaptive) {
-    parameters.adaptivity.enabled = true;
-    parameters.adaptivity.min_size = size;
-  } else
-    parameters.size = size;
-  parameters.threads = 2;
-  const TetMesh mesh = mesh_tetrahedra(volume, parameters);
-
+// Every cell of positive measure (deal.II's own orientation check finds nothing to fix), material
+// ids = labels, and P1 reproduces a linear solution.
+void check_mesh_in_dealii(const TetMesh& mesh, const std::string& name) {
   dealii::Triangulation<3> tria;
   to_dealii(mesh, tria);
   ASSERT_EQ(tria.n_active_cells(), mesh.n_cells());
@@ -54,7 +49,20 @@ void check_in_dealii(const std::string& file, double size, bool adaptive = false
   double extent = 0;
   for (const auto& v : mesh.vertices)
     extent = std::max(extent, v.cwiseAbs().maxCoeff());
-  EXPECT_LT(poisson_linear_exactness_error<3>(tria), 1e-7 * 6 * extent) << file;
+  EXPECT_LT(poisson_linear_exactness_error<3>(tria), 1e-7 * 6 * extent) << name;
+}
+
+// size: the uniform leaf size, or with adaptive the finest one (coarse leaves inside).
+void check_in_dealii(const std::string& file, double size, bool adaptive = false) {
+  const auto volume = read_label_volume<3>(std::string(LABELMESH_DATA_DIR) + "/" + file);
+  MeshingParameters parameters;
+  if (adaptive) {
+    parameters.adaptivity.enabled = true;
+    parameters.adaptivity.min_size = size;
+  } else
+    parameters.size = size;
+  parameters.threads = 2;
+  check_mesh_in_dealii(mesh_tetrahedra(volume, parameters), file);
 }
 
 TEST(RealMapsInDealII, Brodmann2mm) {
@@ -75,6 +83,24 @@ TEST(RealMapsInDealII, AdaptiveMni152From3mm) {
 }
 TEST(RealMapsInDealII, AdaptiveFrogFrom3mm) {
   check_in_dealii("frogtissue/frogtissue.mhd", 3, true);
+}
+
+// Every phantom of the adaptive octree through the whole pipeline (improved, across its level
+// changes), handed to deal.II.
+TEST(PhantomsInDealII, AdaptiveAfterTheImprovement) {
+  const std::vector<std::pair<const char*, LabelVolume<3>>> phantoms = {
+      {"nested spheres", phantoms::nested_spheres<3>(48)},
+      {"four materials along a line", phantoms::four_materials_along_line(40)},
+      {"Voronoi polycrystal", phantoms::voronoi_polycrystal(40, 12, 3)},
+      {"thin sheets", phantoms::thin_sheets(40)},
+      {"islands", phantoms::islands(40, 5)},
+      {"touching the box", phantoms::touching_box(40)}};
+  for (const auto& [name, volume] : phantoms) {
+    TetMeshParameters parameters;
+    parameters.meshing.adaptivity.enabled = true;
+    parameters.meshing.threads = 2;
+    check_mesh_in_dealii(make_tet_mesh(volume, parameters).mesh, name);
+  }
 }
 
 } // namespace
