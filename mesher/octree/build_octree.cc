@@ -1,5 +1,6 @@
 #include "mesher/octree/build_octree.h"
 
+#include "mesher/core/index_box.h"
 #include "mesher/hermite/slice_interpolation.h"
 #include "mesher/octree/size_box_index.h"
 #include "mesher/volume/label_components.h"
@@ -154,27 +155,6 @@ private:
     }
   }
 
-  // Calls visit(voxel) for every voxel of [lo, hi], x fastest, until it returns false.
-  template <typename Visit>
-  static void for_each_voxel(const std::array<std::ptrdiff_t, dim>& lo,
-                             const std::array<std::ptrdiff_t, dim>& hi, const Visit& visit) {
-    std::array<std::ptrdiff_t, dim> v = lo;
-    for (;;) {
-      if (!visit(v))
-        return;
-      int d = 0;
-      for (; d < dim; ++d) {
-        if (v[d] < hi[d]) {
-          ++v[d];
-          break;
-        }
-        v[d] = lo[d];
-      }
-      if (d == dim)
-        return;
-    }
-  }
-
   LabelsInBox labels_in_box(const Leaf& leaf) const {
     std::array<std::ptrdiff_t, dim> lo, hi;
     voxel_box(leaf, lo, hi);
@@ -189,7 +169,7 @@ private:
     };
     if (per_label)
       consider(result.first);
-    for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+    for_each_index_in_box(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
       const Label l = volume_(v);
       if (l != result.first) {
         if (result.n_distinct == 1) {
@@ -227,7 +207,7 @@ private:
       return x;
     };
     std::vector<Point<dim>> faces;
-    for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+    for_each_index_in_box(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
       for (int d = 0; d < dim; ++d)
         if (v[d] < hi[d]) {
           auto w = v;
@@ -256,7 +236,7 @@ private:
     // crosses the interface once at most, and no sliver of either label hides between its ends.
     bool monotone = true;
     for (int d = 0; d < dim && monotone; ++d)
-      for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+      for_each_index_in_box(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
         if (v[d] != lo[d])
           return true;
         int changes = 0;
@@ -284,7 +264,7 @@ private:
       total *= n[d];
     }
     std::vector<Label> label(total);
-    for_each_voxel(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
+    for_each_index_in_box(lo, hi, [&](const std::array<std::ptrdiff_t, dim>& v) {
       std::size_t i = 0;
       for (int d = 0; d < dim; ++d)
         i += stride[d] * std::size_t(v[d] - lo[d]);

@@ -1,5 +1,7 @@
 #include "mesher/octree/size_box_index.h"
 
+#include "mesher/core/index_box.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -12,23 +14,13 @@ void SizeBoxIndex<dim>::for_each_bucket(const std::array<double, 3>& lower,
                                         const std::array<double, 3>& upper,
                                         const Visit& visit) const {
   const auto from = bucket_range(lower), to = bucket_range(upper);
-  std::array<std::int64_t, dim> i = from;
-  for (;;) {
+  for_each_index_in_box(from, to, [&](const std::array<std::int64_t, dim>& i) {
     std::size_t linear = 0;
     for (int d = dim - 1; d >= 0; --d)
       linear = linear * std::size_t(n_buckets_[d]) + std::size_t(i[d]);
     visit(linear);
-    int d = 0;
-    for (; d < dim; ++d) {
-      if (i[d] < to[d]) {
-        ++i[d];
-        break;
-      }
-      i[d] = from[d];
-    }
-    if (d == dim)
-      return;
-  }
+    return true;
+  });
 }
 
 template <int dim>
