@@ -50,22 +50,20 @@ public:
 
   LabelVolumeMatching run() {
     LabelVolumeMatching result;
-    for (unsigned int round = 0; round < 4; ++round) {
-      const std::vector<double> error = relative_errors();
+    const auto largest_of = [](const std::vector<double>& errors) {
       double largest = 0;
-      for (const double e : error)
+      for (const double e : errors)
         largest = std::max(largest, std::abs(e));
-      if (round == 0)
-        result.largest_error_before = largest;
-      result.largest_error_after = largest;
-      if (largest < 1e-5 || pair_of_.empty())
-        break;
+      return largest;
+    };
+    std::vector<double> error = relative_errors();
+    result.largest_error_before = result.largest_error_after = largest_of(error);
+    while (result.rounds < 4 && result.largest_error_after >= 1e-5 && !pair_of_.empty()) {
       ++result.rounds;
       result.moved_vertices = move(error, result.largest_relative_move);
+      error = relative_errors();
+      result.largest_error_after = largest_of(error);
     }
-    result.largest_error_after = 0;
-    for (const double e : relative_errors())
-      result.largest_error_after = std::max(result.largest_error_after, std::abs(e));
     return result;
   }
 
