@@ -3,9 +3,11 @@
 #   poisson      the Brodmann atlas, -div(k grad u) = f with k per Brodmann area
 #   elasticity   the frog tissue map, a heterogeneous block under load, von Mises stress
 #   convergence  nested spheres from soft and binary images: labelmesh vs. voxel staircase
+#   adaptive_poisson  Kellogg's problem: FE error estimates refine the octree, the image is
+#                meshed again (the solution-adaptive remeshing loop)
 # and one that takes its options from the command line and does without fem/:
 #   heterogeneous_poisson  labelmesh in a plain deal.II program (its own assembly and solve)
-foreach(example poisson elasticity convergence)
+foreach(example poisson elasticity convergence adaptive_poisson)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cc)
     add_executable(${example} ${example}.cc)
     target_link_libraries(${example}

@@ -11,6 +11,8 @@
 #include <deal.II/numerics/error_estimator.h>
 #include <deal.II/numerics/vector_tools.h>
 
+#include <limits>
+
 namespace labelmesh::fem {
 
 using namespace dealii;
@@ -142,6 +144,86 @@ Vector<float> Poisson<dim>::kelly_indicators() const {
   Vector<float> indicators(this->tria_.n_active_cells());
   KellyErrorEstimator<dim>::estimate(*this->mapping_, this->dof_handler_, this->face_quadrature_,
                                      {}, this->solution_, indicators);
+  return indicators;
+}
+
+template <int dim>
+Vector<float> Poisson<dim>::flux_jump_indicators() const {
+  const auto& fe = *this->fe_;
+  const auto& mapping = *this->mapping_;
+  Vector<float> indicators(this->tria_.n_active_cells());
+  FEValues<dim> fe_values(mapping, fe, this->quadrature_,
+                          update_values | update_hessians | update_quadrature_points |
+                              update_JxW_values);
+  const UpdateFlags face_flags =
+      update_gradients | update_quadrature_points | update_normal_vectors | update_JxW_values;
+  FEFaceValues<dim> here(mapping, fe, this->face_quadrature_, face_flags);
+  FEFaceValues<dim> there(mapping, fe, this->face_quadrature_, face_flags);
+  const unsigned int n_face_q = this->face_quadrature_.size();
+  std::vector<Tensor<1, dim>> grad_here(n_face_q), grad_there(n_face_q);
+  std::vector<Tensor<2, dim>> hessians(this->quadrature_.size());
+  std::vector<double> f(this->quadrature_.size()), h(n_face_q);
+  for (const auto& cell : this->dof_handler_.active_cell_iterators()) {
+    if (!cell->is_locally_owned())
+      continue;
+    const double k = settings_.conductivity(cell->material_id());
+    double eta2 = 0;
+    // Element residual f + k laplace u_h (zero Laplacian for P1).
+    fe_values.reinit(cell);
+    settings_.source->value_list(fe_values.get_quadrature_points(), f);
+    fe_values.get_function_hessians(this->solution_, hessians);
+    double residual = 0;
+    for (const unsigned int q : fe_values.quadrature_point_indices()) {
+      const double r = f[q] + k * trace(hessians[q]);
+      residual += r * r * fe_values.JxW(q);
+    }
+    eta2 += cell->diameter() * cell->diameter() / k * residual;
+    for (const unsigned int face : cell->face_indices()) {
+      const auto face_iterator = cell->face(face);
+      here.reinit(cell, face);
+      here.get_function_gradients(this->solution_, grad_here);
+      std::vector<double> jump(n_face_q, 0.0);
+      double k_face = k;
+      if (face_iterator->at_boundary()) {
+        const types::boundary_id id = face_iterator->boundary_id();
+        if (settings_.dirichlet.count(id))
+          continue;
+        const auto neumann = settings_.neumann.find(id);
+        if (neumann != settings_.neumann.end())
+          neumann->second->value_list(here.get_quadrature_points(), h);
+        else
+          std::fill(h.begin(), h.end(), 0.0);
+        for (unsigned int q = 0; q < n_face_q; ++q)
+          jump[q] = k * (grad_here[q] * here.normal_vector(q)) - h[q];
+      } else {
+        const auto neighbor = cell->neighbor(face);
+        const unsigned int neighbor_face = cell->neighbor_of_neighbor(face);
+        there.reinit(neighbor, neighbor_face);
+        there.get_function_gradients(this->solution_, grad_there);
+        const double k_there = settings_.conductivity(neighbor->material_id());
+        // The two sides may number the face's quadrature points differently (face orientation
+        // on simplices): pair each point with the nearest one of the other side.
+        for (unsigned int q = 0; q < n_face_q; ++q) {
+          unsigned int p = 0;
+          double best = std::numeric_limits<double>::max();
+          for (unsigned int r = 0; r < n_face_q; ++r) {
+            const double d = here.quadrature_point(q).distance_square(there.quadrature_point(r));
+            if (d < best) {
+              best = d;
+              p = r;
+            }
+          }
+          jump[q] = (k * grad_here[q] - k_there * grad_there[p]) * here.normal_vector(q);
+        }
+        k_face = std::max(k, k_there);
+      }
+      double face_integral = 0;
+      for (unsigned int q = 0; q < n_face_q; ++q)
+        face_integral += jump[q] * jump[q] * here.JxW(q);
+      eta2 += face_iterator->diameter() / (24 * k_face) * face_integral;
+    }
+    indicators[cell->active_cell_index()] = float(std::sqrt(eta2));
+  }
   return indicators;
 }
 

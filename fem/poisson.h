@@ -60,6 +60,17 @@ public:
   // conductivities are flagged even where u_h is accurate.
   dealii::Vector<float> kelly_indicators() const;
 
+  // The residual estimator of the energy error ||k^(1/2) grad(u - u_h)|| for a piecewise
+  // constant coefficient, per active cell (zero on cells not owned here):
+  //   eta_K^2 = h_K^2 / k_K ||f + div(k grad u_h)||_K^2 + sum_F h_F / (24 k_F) ||J||_F^2,
+  // where J is the jump of the flux k du_h/dn across an interior face (k of each side) and
+  // k_F the larger k of its two sides (Bernardi and Verfuerth's weights, robust in the
+  // contrast), k du_h/dn - h on a Neumann face (h = 0 where no data is given), nothing on
+  // Dirichlet faces.
+  // Unlike Kelly's gradient jumps it is zero where the flux is continuous, so interfaces between
+  // materials of very different k (Kellogg's 161 : 1) are refined only where the solution asks.
+  dealii::Vector<float> flux_jump_indicators() const;
+
   // Writes u, the flux -k grad u, the conductivity, material ids, MPI ranks, and the given cell
   // data (indexed by active_cell_index) to basename.vtu / .pvtu; returns the file to open.
   std::string

@@ -270,6 +270,13 @@ private:
     for (int d = 0; d < dim; ++d)
       if (d != axis)
         c.position[d] = geometry_.voxel_coordinate(d, x0[d]) * volume_.spacing[d];
+    // A label map below the voxel size is the voxels' staircase: the interface here is the voxel
+    // face, normal to the edge. (Smoothed normals tilt where three or more labels meet, which
+    // would move junction lines and planar interfaces off the faces the image puts them on.)
+    if (!volume_.has_fractions() && midpoints) {
+      c.normal = Point<dim>::Zero();
+      c.normal[axis] = 1;
+    }
     return c;
   }
 

@@ -167,6 +167,43 @@ void AdaptiveOctree<dim>::refine_marked(const std::vector<char>& marked) {
   sort();
 }
 
+template <int dim>
+std::size_t AdaptiveOctree<dim>::coarsen_marked(const std::vector<char>& marked,
+                                                const std::function<bool(const Leaf&)>& may_merge) {
+  // In Morton order the 2^dim children of a parent are consecutive, the first at its anchor.
+  constexpr std::size_t family = std::size_t(1) << dim;
+  std::vector<Leaf> next;
+  next.reserve(leaves_.size());
+  std::size_t merges = 0;
+  for (std::size_t i = 0; i < leaves_.size();) {
+    const Leaf& first = leaves_[i];
+    Leaf parent;
+    parent.level = first.level + 1;
+    bool merge = parent.level <= max_level_ && i + family <= leaves_.size();
+    for (int d = 0; d < dim && merge; ++d) {
+      parent.anchor[d] = first.anchor[d];
+      merge = first.anchor[d] % parent.width() == 0;
+    }
+    merge = merge && fits(parent);
+    for (std::size_t k = 0; k < family && merge; ++k) {
+      const Leaf& sibling = leaves_[i + k];
+      merge = k < marked.size() && marked[i + k] && sibling.level == first.level;
+      for (int d = 0; d < dim && merge; ++d)
+        merge = sibling.anchor[d] >= parent.anchor[d] &&
+                sibling.anchor[d] < parent.anchor[d] + parent.width();
+    }
+    if (merge && may_merge(parent)) {
+      next.push_back(parent);
+      ++merges;
+      i += family;
+    } else
+      next.push_back(leaves_[i++]);
+  }
+  leaves_ = std::move(next);
+  sort();
+  return merges;
+}
+
 namespace {
 
 // Calls visit(neighbour index) for the leaves holding the blocks of the leaf's own width at

@@ -47,6 +47,12 @@ public:
   // Splits each leaf i (of level > 0) with marked[i] != 0 once; marked is indexed as leaves().
   void refine_marked(const std::vector<char>& marked);
 
+  // Merges every complete family of 2^dim sibling leaves that are all marked (marked indexed as
+  // leaves()) and whose parent may_merge(parent) accepts, once; families cut by the domain's far
+  // faces stay. Returns the number of merges. Call balance() afterwards: a merge can break 2:1.
+  std::size_t coarsen_marked(const std::vector<char>& marked,
+                             const std::function<bool(const Leaf&)>& may_merge);
+
   // Splits leaves until every two leaves that touch (across a face, an edge or a corner) differ
   // by at most one level, and every leaf within `grading` of its own widths of a leaf l levels
   // finer has at least that level minus one (grading 1 is the plain 2:1 balance).

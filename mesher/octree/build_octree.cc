@@ -422,8 +422,14 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
       while (points > 1 && (points - 1) * stride > n - 1)
         --points;
       geometry.offset[d] = double((n - 1 - (points - 1) * stride) / 2);
-    } else
+    } else {
       points = (n - 1) * (std::int64_t(1) << -level) + 1;
+      // Leaves below the voxel size: half a unit off the voxel centres, so that no grid point
+      // (and no leaf face) lies on a voxel face, where the labels change. There a grid point's
+      // label would be a tie, and an interface on a leaf face could not hold its minimizers.
+      if (geometry.finest_level < 0)
+        geometry.offset[d] = std::ldexp(0.5, level);
+    }
     if (points < 2)
       throw Error("the image is too small to hold one leaf at --min-size; use a smaller one");
     n_units[d] = points - 1;
@@ -444,6 +450,33 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
   return result;
 }
 
+template <int dim>
+std::array<double, dim> world_to_units(const LabelVolume<dim>& volume,
+                                       const LeafGeometry<dim>& geometry, const Point<dim>& world) {
+  const Point<dim> scaled = volume.direction.inverse() * (world - volume.origin);
+  std::array<double, dim> units;
+  for (int d = 0; d < dim; ++d)
+    units[d] = (scaled[d] / volume.spacing[d] - geometry.offset[d]) / geometry.unit_voxels(d);
+  return units;
+}
+
+template <int dim>
+std::size_t leaf_at(const LabelOctree<dim>& octree, const LabelVolume<dim>& volume,
+                    const Point<dim>& world) {
+  const auto units = world_to_units(volume, octree.geometry, world);
+  typename AdaptiveOctree<dim>::Coordinates unit;
+  for (int d = 0; d < dim; ++d)
+    unit[d] = std::clamp<std::int64_t>(std::int64_t(std::floor(units[d])), 0,
+                                       octree.tree.n_units()[d] - 1);
+  return octree.tree.locate(unit);
+}
+
+template std::array<double, 2> world_to_units<2>(const LabelVolume<2>&, const LeafGeometry<2>&,
+                                                 const Point<2>&);
+template std::array<double, 3> world_to_units<3>(const LabelVolume<3>&, const LeafGeometry<3>&,
+                                                 const Point<3>&);
+template std::size_t leaf_at<2>(const LabelOctree<2>&, const LabelVolume<2>&, const Point<2>&);
+template std::size_t leaf_at<3>(const LabelOctree<3>&, const LabelVolume<3>&, const Point<3>&);
 template std::array<int, 2> anisotropy_refinement<2>(const LabelVolume<2>&);
 template std::array<int, 3> anisotropy_refinement<3>(const LabelVolume<3>&);
 template double leaf_unit_size(const LabelVolume<2>&);

@@ -40,6 +40,18 @@ struct LabelOctree {
   std::size_t components_lost = 0;
 };
 
+// The octree units (fractional, finest leaf widths) of a world point: the inverse of where the
+// builders put grid points, for finding the leaf that holds a mesh cell.
+template <int dim>
+std::array<double, dim> world_to_units(const LabelVolume<dim>& volume,
+                                       const LeafGeometry<dim>& geometry, const Point<dim>& world);
+
+// Index of the leaf of octree.tree holding a world point; points beyond the leaf lattice (the
+// half voxel of ghost cells up to the image box) belong to the nearest leaf.
+template <int dim>
+std::size_t leaf_at(const LabelOctree<dim>& octree, const LabelVolume<dim>& volume,
+                    const Point<dim>& world);
+
 // Throws Error for sizes that make no tree (negative, larger than the image, a lattice too fine
 // for the octree's coordinates).
 template <int dim>

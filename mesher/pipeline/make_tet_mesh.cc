@@ -39,13 +39,66 @@ std::vector<SizeBox> finest_leaves_around_bad_cells(const TetMesh& mesh,
   return boxes;
 }
 
+// A given tree (a solution-adaptive loop's): the leaves that elements below the floors touch
+// are split once per pass, on a copy, so that the caller's tree stays what its marks made it.
+template <int dim>
+bool refine_leaves_under_bad_cells(const TetMesh& mesh, const TetImprovementParameters& targets,
+                                   const LabelVolume<dim>& volume, LabelOctree<dim>& octree,
+                                   unsigned int grading, unsigned int threads) {
+  if constexpr (dim != 3)
+    return false;
+  else {
+    using Box = std::array<std::array<double, 3>, 2>; // units: lower, upper
+    std::vector<Box> boxes;
+    for (const auto& t : mesh.cells) {
+      const auto& x = mesh.vertices;
+      const TetQuality q = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+      if (q.min_dihedral >= targets.target_min_dihedral && q.liu_joe >= targets.target_min_liu_joe)
+        continue;
+      Box box{{{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}}};
+      for (const auto v : t) {
+        const auto u = world_to_units(volume, octree.geometry, x[v]);
+        for (int d = 0; d < 3; ++d) {
+          box[0][d] = std::min(box[0][d], u[d]);
+          box[1][d] = std::max(box[1][d], u[d]);
+        }
+      }
+      boxes.push_back(box);
+    }
+    const auto& leaves = octree.tree.leaves();
+    std::vector<char> marked(leaves.size(), 0);
+    bool any = false;
+    for (std::size_t l = 0; l < leaves.size(); ++l) {
+      if (leaves[l].level == 0)
+        continue;
+      for (const Box& box : boxes) {
+        bool meets = true;
+        for (int d = 0; d < 3; ++d)
+          meets = meets && double(leaves[l].anchor[d]) <= box[1][d] &&
+                  double(leaves[l].anchor[d] + leaves[l].width()) >= box[0][d];
+        if (meets) {
+          marked[l] = 1;
+          any = true;
+          break;
+        }
+      }
+    }
+    if (!any)
+      return false;
+    octree.tree.refine_marked(marked);
+    octree.tree.balance(grading, threads);
+    return true;
+  }
+}
+
 constexpr unsigned int max_quality_passes = 2;
 
-} // namespace
-
+// make_simplex_mesh and make_simplex_mesh_on_octree: the first pass on the tree of the size
+// criteria or on the given one, then passes that refine around elements below the floors.
 template <int dim>
-TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
-                                     const TetMeshParameters& parameters, PhaseLog* log) {
+TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
+                                            const TetMeshParameters& parameters, PhaseLog* log,
+                                            const LabelOctree<dim>* given) {
   TetMeshResult<dim> result;
   SimplexMesh<dim>& mesh = result.mesh;
   TetMeshReport& report = result.report;
@@ -56,9 +109,14 @@ TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
   // another pass is tried.
   std::optional<TetMeshResult<dim>> best;
   std::size_t best_misses = 0, n_leaves = 0, remeshed_around = 0;
+  std::optional<LabelOctree<dim>> refined; // the given tree, refined around bad elements
   for (unsigned int pass = 0;; ++pass) {
     report = {};
-    if (pass == 0)
+    if (given) {
+      if (pass == 0)
+        refined = *given;
+      mesh = mesh_simplices_on_octree<dim>(volume, meshing, *refined, phases, report.build);
+    } else if (pass == 0)
       mesh = mesh_simplices<dim>(volume, meshing, log, &report.build);
     else {
       phases.begin("octree");
@@ -82,12 +140,19 @@ TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
         improvement.length_scale = report.build.leaf_size;
       improvement.local_feature_scale = meshing.adaptivity.enabled;
       report.improvement = improve_tet_mesh(mesh, improvement, log);
-      if (!meshing.adaptivity.enabled)
+      if (!meshing.adaptivity.enabled && !given)
         break;
       const std::vector<SizeBox> boxes =
           finest_leaves_around_bad_cells(mesh, improvement, report.build.leaf_size);
       const bool improved = !best || boxes.size() < best_misses;
       if (boxes.empty() || boxes.size() > 1000 || pass == max_quality_passes) {
+        if (improved)
+          best.reset();
+        break;
+      }
+      if (given && !refine_leaves_under_bad_cells(mesh, improvement, volume, *refined,
+                                                  meshing.adaptivity.grading, meshing.threads)) {
+        phases.note("the leaves around them are the finest already: keeping this mesh");
         if (improved)
           best.reset();
         break;
@@ -100,7 +165,8 @@ TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
                   " elements below the quality floors: meshing again with the finest leaves "
                   "around them");
       remeshed_around += boxes.size();
-      meshing.adaptivity.boxes.insert(meshing.adaptivity.boxes.end(), boxes.begin(), boxes.end());
+      if (!given)
+        meshing.adaptivity.boxes.insert(meshing.adaptivity.boxes.end(), boxes.begin(), boxes.end());
     } else
       break;
   }
@@ -119,6 +185,27 @@ TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
   return result;
 }
 
+} // namespace
+
+template <int dim>
+TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
+                                     const TetMeshParameters& parameters, PhaseLog* log) {
+  return make_simplex_mesh_passes<dim>(volume, parameters, log, nullptr);
+}
+
+template <int dim>
+TetMeshResult<dim> make_simplex_mesh_on_octree(const LabelVolume<dim>& volume,
+                                               const TetMeshParameters& parameters,
+                                               const LabelOctree<dim>& octree, PhaseLog* log) {
+  return make_simplex_mesh_passes<dim>(volume, parameters, log, &octree);
+}
+
+template TetMeshResult<2> make_simplex_mesh_on_octree<2>(const LabelVolume<2>&,
+                                                         const TetMeshParameters&,
+                                                         const LabelOctree<2>&, PhaseLog*);
+template TetMeshResult<3> make_simplex_mesh_on_octree<3>(const LabelVolume<3>&,
+                                                         const TetMeshParameters&,
+                                                         const LabelOctree<3>&, PhaseLog*);
 template TetMeshResult<2> make_simplex_mesh<2>(const LabelVolume<2>&, const TetMeshParameters&,
                                                PhaseLog*);
 template TetMeshResult<3> make_simplex_mesh<3>(const LabelVolume<3>&, const TetMeshParameters&,

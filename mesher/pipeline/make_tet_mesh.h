@@ -17,6 +17,7 @@
 #include "mesher/elements/simplex_builder.h"
 #include "mesher/improvement/tet/tet_improvement_parameters.h"
 #include "mesher/improvement/tet/tet_improvement_report.h"
+#include "mesher/octree/build_octree.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"
@@ -67,6 +68,15 @@ struct TetMeshResult {
 template <int dim>
 TetMeshResult<dim> make_simplex_mesh(const LabelVolume<dim>& volume,
                                      const TetMeshParameters& parameters, PhaseLog* log = nullptr);
+
+// The same on a tree given by the caller (build_label_octree's, refined further by a
+// solution-adaptive loop; 2:1 balanced): the elements follow its leaves. Elements still below
+// the quality floors after the improvement split the leaves they touch once, on a copy of the
+// tree, and the image is meshed again (at most twice), so the caller's tree is never changed.
+template <int dim>
+TetMeshResult<dim>
+make_simplex_mesh_on_octree(const LabelVolume<dim>& volume, const TetMeshParameters& parameters,
+                            const LabelOctree<dim>& octree, PhaseLog* log = nullptr);
 
 inline TetMeshResult<3> make_tet_mesh(const LabelVolume<3>& volume,
                                       const TetMeshParameters& parameters = {},
