@@ -188,6 +188,9 @@ int main(int argc, char** argv) {
                   << std::endl;
       if (!uniform.empty()) {
         const CycleRecord& finest = uniform.back();
+        if (cycles.back().energy_error > finest.energy_error)
+          std::cout << "The loop did not reach the finest uniform mesh's energy error "
+                    << finest.energy_error << " in " << cycles.size() << " cycles" << std::endl;
         for (const CycleRecord& r : cycles)
           if (r.energy_error <= finest.energy_error) {
             std::cout << "The loop reached the finest uniform mesh's energy error "

@@ -60,8 +60,8 @@ TEST_P(SoftSegmentation, P1OnLabelmeshTetsConvergesOptimally) {
     char line[200];
     std::snprintf(line, sizeof line, "%4u %8u %9.3e %6s %9.3e %6s %8.2f %8.2f\n", ns[i],
                   unsigned(r.n_dofs), r.l2,
-                  i ? std::to_string(std::log2(l2[i - 1] / l2[i])).substr(0, 4).c_str() : "-",
-                  r.h1, i ? std::to_string(std::log2(h1[i - 1] / h1[i])).substr(0, 4).c_str() : "-",
+                  i ? std::to_string(std::log2(l2[i - 1] / l2[i])).substr(0, 4).c_str() : "-", r.h1,
+                  i ? std::to_string(std::log2(h1[i - 1] / h1[i])).substr(0, 4).c_str() : "-",
                   r.l2_share_interface, r.h1_share_interface);
     table << line;
   }

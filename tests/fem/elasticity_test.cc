@@ -61,9 +61,9 @@ void check(const Case& c) {
     const dealii::Vector<float> vm = elasticity.von_mises_per_cell();
     double worst = 0;
     for (const auto& cell : tria.active_cell_iterators())
-      worst = std::max(worst, std::abs(vm[cell->active_cell_index()] -
-                                       c.von_mises(cell->material_id())) /
-                                  c.von_mises(cell->material_id()));
+      worst = std::max(worst,
+                       std::abs(vm[cell->active_cell_index()] - c.von_mises(cell->material_id())) /
+                           c.von_mises(cell->material_id()));
     EXPECT_LT(worst, 1e-5) << "von Mises stress";
   }
 }
@@ -75,7 +75,8 @@ void check(const Case& c) {
 Case uniaxial(const bool hexes, const unsigned int degree) {
   const double s = 0.3, E1 = 1, E2 = 2, nu_over_E = 0.2;
   Case c;
-  c.name = std::string("uniaxial ") + (hexes ? "hexes" : "tets") + " degree " + std::to_string(degree);
+  c.name =
+      std::string("uniaxial ") + (hexes ? "hexes" : "tets") + " degree " + std::to_string(degree);
   c.hexes = hexes;
   c.degree = degree;
   c.parameters = "  set Young's modulus = 1: 1, 2: 2\n"
@@ -126,7 +127,9 @@ Case confined_body_force(const bool hexes) {
   const auto M = [](double E, double nu) { return E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)); };
   const double M1 = M(3, 0.25), M2 = M(0.5, 0.45);
   // integral of sigma from x0 to x
-  const auto S = [=](double x) { return t * (x - x0) + b * (0.5 * (x - x0) - (x * x - x0 * x0) / 2); };
+  const auto S = [=](double x) {
+    return t * (x - x0) + b * (0.5 * (x - x0) - (x * x - x0 * x0) / 2);
+  };
   Case c;
   c.name = std::string("confined with body force, ") + (hexes ? "hexes" : "tets") + " degree 2";
   c.hexes = hexes;
@@ -146,13 +149,27 @@ Case confined_body_force(const bool hexes) {
 
 } // namespace
 
-TEST(ElasticityBar, UniaxialTensionTetsP1) { check(uniaxial(false, 1)); }
-TEST(ElasticityBar, UniaxialTensionTetsP2) { check(uniaxial(false, 2)); }
-TEST(ElasticityBar, UniaxialTensionHexesQ1) { check(uniaxial(true, 1)); }
-TEST(ElasticityBar, ConfinedCompressionTetsP1) { check(confined(false)); }
-TEST(ElasticityBar, ConfinedCompressionHexesQ1) { check(confined(true)); }
-TEST(ElasticityBar, BodyForceTetsP2) { check(confined_body_force(false)); }
-TEST(ElasticityBar, BodyForceHexesQ2) { check(confined_body_force(true)); }
+TEST(ElasticityBar, UniaxialTensionTetsP1) {
+  check(uniaxial(false, 1));
+}
+TEST(ElasticityBar, UniaxialTensionTetsP2) {
+  check(uniaxial(false, 2));
+}
+TEST(ElasticityBar, UniaxialTensionHexesQ1) {
+  check(uniaxial(true, 1));
+}
+TEST(ElasticityBar, ConfinedCompressionTetsP1) {
+  check(confined(false));
+}
+TEST(ElasticityBar, ConfinedCompressionHexesQ1) {
+  check(confined(true));
+}
+TEST(ElasticityBar, BodyForceTetsP2) {
+  check(confined_body_force(false));
+}
+TEST(ElasticityBar, BodyForceHexesQ2) {
+  check(confined_body_force(true));
+}
 
 TEST(Elasticity, InvalidPoissonsRatioIsAnError) {
   dealii::Triangulation<3> tria;

@@ -19,8 +19,8 @@ inline LabelVolume<3> two_halves(const std::size_t nx, const std::size_t ny, con
   LabelVolume<3> v;
   v.size = {{nx, ny, nz}};
   v.spacing = {{h, h, h}};
-  v.origin = Point<3>(-(double(nx) - 1) * h / 2, -(double(ny) - 1) * h / 2,
-                      -(double(nz) - 1) * h / 2);
+  v.origin =
+      Point<3>(-(double(nx) - 1) * h / 2, -(double(ny) - 1) * h / 2, -(double(nz) - 1) * h / 2);
   v.labels.resize(v.n_points());
   for (std::size_t p = 0; p < v.n_points(); ++p)
     v.labels[p] = (p % nx) < nx / 2 ? 1 : 2;

@@ -6,6 +6,7 @@
 #include "fem/nested_spheres.h"
 #include "fem/poisson.h"
 #include "tests/fem/fem_test_meshes.h"
+#include "tests/fem/kellogg_loop.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -24,7 +25,9 @@ using namespace labelmesh::fem;
 namespace {
 
 const MPI_Comm world = MPI_COMM_WORLD;
-bool root() { return dealii::Utilities::MPI::this_mpi_process(world) == 0; }
+bool root() {
+  return dealii::Utilities::MPI::this_mpi_process(world) == 0;
+}
 
 // max |a - b| / max |b| over DoFs matched by (component, support point); on rank 0.
 double relative_difference(const std::vector<NodalValue<3>>& a,
@@ -61,7 +64,8 @@ void spheres_on_two_ranks(const unsigned int n, const ImageForm form, const Mesh
   const auto tria = nested_spheres_triangulation(n, form, kind, world);
   PoissonSettings<3> settings;
   settings.degree = degree;
-  settings.conductivity = MaterialTable("Conductivity", {{1, problem.k_core}, {2, problem.k_shell}});
+  settings.conductivity =
+      MaterialTable("Conductivity", {{1, problem.k_core}, {2, problem.k_shell}});
   settings.source = std::make_shared<dealii::Functions::ConstantFunction<3>>(1.0);
   const auto outer = std::make_shared<dealii::ScalarFunctionFromFunctionObject<3>>(
       [problem](const dealii::Point<3>& x) { return problem.value(x.norm(), 2); });
@@ -143,9 +147,9 @@ TEST(TwoRanks, ElasticityBarExactAndEqualToSerial) {
     EXPECT_LE(relative_difference(values, serial.gather_nodal_values()), 1e-10);
     double error = 0;
     for (const auto& v : values) {
-      const double exact = v.component == 0
-                               ? (v.point[0] < 0 ? 0.3 * (v.point[0] + 0.5) : 0.15 + 0.15 * v.point[0])
-                               : -0.2 * 0.3 * (v.point[v.component] + 0.25);
+      const double exact =
+          v.component == 0 ? (v.point[0] < 0 ? 0.3 * (v.point[0] + 0.5) : 0.15 + 0.15 * v.point[0])
+                           : -0.2 * 0.3 * (v.point[v.component] + 0.25);
       error = std::max(error, std::abs(v.value - exact));
     }
     EXPECT_LT(error, 1e-10);
@@ -154,11 +158,33 @@ TEST(TwoRanks, ElasticityBarExactAndEqualToSerial) {
 
 TEST(TwoRanks, MeshingErrorOnRankZeroReachesEveryRank) {
   try {
-    make_triangulation<3>(world, [](dealii::Triangulation<3>&) {
-      throw Error("cannot read 'missing.nii.gz'");
-    });
+    make_triangulation<3>(
+        world, [](dealii::Triangulation<3>&) { throw Error("cannot read 'missing.nii.gz'"); });
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "cannot read 'missing.nii.gz'");
+  }
+}
+
+TEST(TwoRanks, RemeshingLoopGivesTheSerialMeshesAndErrors) {
+  // Kellogg's problem (gamma = 0.1) through the loop on both ranks (the image meshed on rank 0,
+  // the cells distributed, the indicators summed per leaf over the ranks) and on each rank
+  // alone: the same trees, meshes and errors.
+  const KelloggLoop parallel = run_kellogg_loop(Kellogg(), 4, {}, world);
+  const KelloggLoop serial = run_kellogg_loop(Kellogg(), 4, {}, MPI_COMM_SELF);
+  ASSERT_EQ(parallel.cycles.size(), serial.cycles.size());
+  for (std::size_t i = 0; i < serial.cycles.size(); ++i) {
+    const CycleRecord &p = parallel.cycles[i], &s = serial.cycles[i];
+    EXPECT_EQ(p.n_cells, s.n_cells) << "cycle " << i;
+    EXPECT_EQ(p.n_leaves, s.n_leaves) << "cycle " << i;
+    EXPECT_EQ(p.n_dofs, s.n_dofs) << "cycle " << i;
+    EXPECT_NEAR(p.energy_error, s.energy_error, 1e-10 * s.energy_error) << "cycle " << i;
+    // Indicators are floats (deal.II estimators use Vector<float>), summed in another order.
+    EXPECT_NEAR(p.estimate, s.estimate, 1e-6 * s.estimate) << "cycle " << i;
+  }
+  ASSERT_EQ(parallel.octree.tree.n_leaves(), serial.octree.tree.n_leaves());
+  for (std::size_t l = 0; l < serial.octree.tree.n_leaves(); ++l) {
+    EXPECT_EQ(parallel.octree.tree.leaves()[l].anchor, serial.octree.tree.leaves()[l].anchor);
+    EXPECT_EQ(parallel.octree.tree.leaves()[l].level, serial.octree.tree.leaves()[l].level);
   }
 }
