@@ -1,9 +1,9 @@
 # fem: Poisson and linear elasticity on labelmesh meshes with deal.II + PETSc (serial or MPI
 # through parallel::fullydistributed::Triangulation), parameters from parameters/*.prm files.
-# Eight translation units (each deal.II-heavy TU costs ~20 s and 1.5 GB to compile).
+# Nine translation units (each deal.II-heavy TU costs ~20 s and 1.5 GB to compile).
 add_library(labelmesh_fem STATIC
   parameters.cc mesh.cc linear_problem.cc poisson.cc elasticity.cc nested_spheres.cc kellogg.cc
-  remeshing_loop.cc)
+  remeshing_loop.cc dealii_refinement.cc)
 add_library(labelmesh::fem ALIAS labelmesh_fem)
 set_target_properties(labelmesh_fem PROPERTIES EXPORT_NAME fem)
 target_include_directories(labelmesh_fem PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>

@@ -85,6 +85,8 @@ void LinearProblem<dim>::setup_system(
 
   constraints_.clear();
   constraints_.reinit(locally_relevant_);
+  // Hanging nodes of locally refined hex meshes (none on labelmesh's conforming meshes).
+  DoFTools::make_hanging_node_constraints(dof_handler_, constraints_);
   add_constraints(constraints_);
   constraints_.close();
 

@@ -75,12 +75,12 @@ nested_spheres_triangulation(const unsigned int n, const ImageForm form, const M
   });
 }
 
-SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria,
-                                  const NestedSpheres& problem, const unsigned int degree,
-                                  const SolverSettings& solver, const std::string& output) {
-  dealii::Timer timer;
+namespace {
+
+// k per material, f = 1, and the shell branch at every boundary id of tria.
+PoissonSettings<3> nested_spheres_settings(const dealii::Triangulation<3>& tria,
+                                           const NestedSpheres& problem) {
   PoissonSettings<3> settings;
-  settings.degree = degree;
   settings.conductivity =
       MaterialTable("Conductivity", {{1, problem.k_core}, {2, problem.k_shell}});
   settings.source = std::make_shared<dealii::Functions::ConstantFunction<3>>(1.0);
@@ -97,6 +97,34 @@ SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria,
   ids = dealii::Utilities::MPI::compute_set_union(ids, tria.get_communicator());
   for (const auto id : ids)
     settings.dirichlet[id] = outer;
+  return settings;
+}
+
+} // namespace
+
+CycleOutput solve_nested_spheres_cycle(const dealii::Triangulation<3>& tria,
+                                       const NestedSpheres& problem, const bool kelly) {
+  Poisson<3> poisson(tria, nested_spheres_settings(tria, problem));
+  CycleOutput out;
+  out.n_dofs = poisson.n_dofs();
+  out.solve_seconds = poisson.run().seconds;
+  dealii::Timer timer;
+  out.indicators = kelly ? poisson.kelly_indicators() : poisson.flux_jump_indicators();
+  out.estimate = std::sqrt(
+      dealii::Utilities::MPI::sum(double(out.indicators.norm_sqr()), poisson.communicator()));
+  out.estimate_seconds = timer.wall_time();
+  const ErrorNorms e = poisson.error(problem.exact());
+  out.l2_error = e.l2;
+  out.h1_error = e.h1_seminorm;
+  return out;
+}
+
+SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria,
+                                  const NestedSpheres& problem, const unsigned int degree,
+                                  const SolverSettings& solver, const std::string& output) {
+  dealii::Timer timer;
+  PoissonSettings<3> settings = nested_spheres_settings(tria, problem);
+  settings.degree = degree;
   settings.solver = solver;
 
   Poisson<3> poisson(tria, settings);

@@ -21,6 +21,7 @@
 
 #include "fem/linear_problem.h"
 #include "fem/parameters.h"
+#include "fem/remeshing_loop.h"
 
 #include <deal.II/grid/tria.h>
 
@@ -75,5 +76,11 @@ struct SphereResult {
 SphereResult solve_nested_spheres(const dealii::Triangulation<3>& tria,
                                   const NestedSpheres& problem, unsigned int degree,
                                   const SolverSettings& solver, const std::string& output = "");
+
+// One cycle of an adaptive study of the nested spheres (the remeshing loop's or deal.II's own
+// refinement's): solve with P1/Q1 and CG + AMG, the flux-jump estimator (or, with kelly, the
+// Kelly indicator, as deal.II's tutorials refine), and the L2 and H1 errors.
+CycleOutput solve_nested_spheres_cycle(const dealii::Triangulation<3>& tria,
+                                       const NestedSpheres& problem, bool kelly = false);
 
 } // namespace labelmesh::fem

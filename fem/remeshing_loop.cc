@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <numeric>
 #include <sstream>
 
@@ -87,13 +88,24 @@ void record_mesh(const LabelVolume<dim>& volume, const TetMeshResult<dim>& resul
   double voxel = std::abs(volume.direction.determinant());
   for (int d = 0; d < dim; ++d)
     voxel *= volume.spacing[d];
-  const auto voxels = count_voxels(volume);
+  // The image's volume of each label: voxel counts, or for soft segmentations the sums of the
+  // fractions.
+  std::map<Label, double> image_volume;
+  if (volume.has_fractions())
+    for (std::size_t m = 0; m < volume.fraction_labels.size(); ++m) {
+      double sum = 0;
+      for (const float f : volume.fractions[m])
+        sum += f;
+      image_volume[volume.fraction_labels[m]] = sum * voxel;
+    }
+  else
+    for (const auto& [label, count] : count_voxels(volume))
+      image_volume[label] = double(count) * voxel;
   for (const auto& [label, material] : report.statistics.materials) {
-    const auto it = voxels.find(label);
-    if (it != voxels.end())
+    const auto it = image_volume.find(label);
+    if (it != image_volume.end() && it->second > 0)
       record.max_volume_deviation =
-          std::max(record.max_volume_deviation,
-                   std::abs(material.volume / (double(it->second) * voxel) - 1));
+          std::max(record.max_volume_deviation, std::abs(material.volume / it->second - 1));
   }
   int finest = 1 << 20;
   for (std::size_t level = 0; level < report.build.leaves_per_level.size(); ++level)

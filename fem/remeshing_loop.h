@@ -104,7 +104,8 @@ struct CycleRecord {
   double mesh_seconds = 0, solve_seconds = 0, estimate_seconds = 0;
   // The mesh's checks, as labelmesh's report has them.
   double min_dihedral = 0, min_liu_joe = 0;
-  double max_volume_deviation = 0; // largest |material volume / voxel volume - 1|
+  // Largest |material volume / image volume - 1| (voxel counts, or fraction sums if soft).
+  double max_volume_deviation = 0;
   std::size_t cells_below_floors = 0;
   bool conforming = false;
   std::size_t marked_refine = 0, merged = 0;

@@ -4,7 +4,11 @@
 // gamma = 0.1, the loop reaches the finest uniform mesh's error with a fraction of its DoFs,
 // refines below the voxels at the singular axis only, every cycle's mesh passes the checks, and
 // the loop is deterministic.
+#include "fem/dealii_refinement.h"
+#include "fem/nested_spheres.h"
 #include "mesher/dealii/to_dealii.h"
+#include "mesher/pipeline/make_hex_mesh.h"
+#include "mesher/volume/phantoms.h"
 #include "tests/fem/kellogg_loop.h"
 
 #include <deal.II/base/function.h>
@@ -30,13 +34,14 @@ Kellogg gamma_05() {
   return k;
 }
 
-void expect_meshes_pass_the_checks(const std::vector<CycleRecord>& records) {
+void expect_meshes_pass_the_checks(const std::vector<CycleRecord>& records,
+                                   double volume_tolerance = 1e-4) {
   for (const CycleRecord& r : records) {
     EXPECT_TRUE(r.conforming) << "cycle " << r.cycle;
     EXPECT_GE(r.min_dihedral, 10.0) << "cycle " << r.cycle;
     EXPECT_GE(r.min_liu_joe, 0.1) << "cycle " << r.cycle;
     EXPECT_EQ(r.cells_below_floors, 0u) << "cycle " << r.cycle;
-    EXPECT_LT(r.max_volume_deviation, 1e-4) << "cycle " << r.cycle; // planar interfaces
+    EXPECT_LT(r.max_volume_deviation, volume_tolerance) << "cycle " << r.cycle;
   }
 }
 
@@ -164,4 +169,66 @@ TEST(RemeshingLoop, CoarseningMergesLeavesOfSmallErrorButNeverBeyondTheGeometry)
   const unsigned int geometry_level = unsigned(1 - run.octree.geometry.finest_level); // 2 voxels
   for (const auto& leaf : run.octree.tree.leaves())
     EXPECT_LE(leaf.level, geometry_level);
+}
+
+namespace {
+
+struct SphereStudy {
+  std::vector<CycleRecord> loop, uniform, dealii;
+};
+
+// The nested spheres (binary label map) at n^3 voxels: the remeshing loop from leaves of 4
+// voxels everywhere down to the voxels, uniform remeshing at 4, 2 and 1 voxels, and deal.II's
+// Kelly refinement of labelmesh's hex mesh at 2 voxels, all P1/Q1.
+SphereStudy sphere_study(const NestedSpheres& problem, unsigned int n, unsigned int cycles) {
+  const LabelVolume<3> image = phantoms::nested_spheres<3>(n, problem.r_core, problem.r_shell);
+  const double voxel = 1.0 / n;
+  TetMeshParameters mesh;
+  mesh.meshing.adaptivity.min_size = mesh.meshing.adaptivity.max_size = 4 * voxel;
+  RemeshingLoopSettings settings;
+  settings.cycles = cycles;
+  settings.finest_size = voxel;
+  settings.verbose = false;
+  const CycleSolver<3> solve = [&](const CycleInput<3>& input) {
+    return solve_nested_spheres_cycle(*input.tria, problem);
+  };
+  RemeshingLoop<3> loop(image, mesh, settings, MPI_COMM_SELF);
+  loop.run(solve);
+  SphereStudy study{loop.records(),
+                    uniform_remeshing<3>(image, mesh, {4, 2, 1}, solve, MPI_COMM_SELF, false),
+                    {}};
+  HexMeshParameters hex;
+  hex.meshing.size = 2 * voxel;
+  dealii::parallel::distributed::Triangulation<3> tria(MPI_COMM_SELF);
+  to_dealii(make_hex_mesh(image, hex).mesh, tria);
+  settings.cycles = 30;
+  settings.max_dofs = 2 * study.loop.back().n_dofs;
+  study.dealii = refine_with_dealii(
+      tria,
+      [&](const CycleInput<3>& input) {
+        return solve_nested_spheres_cycle(*input.tria, problem, true);
+      },
+      settings);
+  return study;
+}
+
+} // namespace
+
+TEST(RemeshingLoop, SpheresConvergeToTheVoxelsAndBeatDealiiRefinementAtEqualDoFs) {
+  // deal.II's children keep the first hex mesh's interface facets: its L2 error stalls near
+  // 1e-4 (k2 = 10). The loop contours the interfaces again at every cycle. (Uniform remeshing is
+  // still ahead of the loop at equal DoFs on this smooth solution: see the benchmark tables.)
+  for (const double k_shell : {10.0, 0.1}) {
+    NestedSpheres problem;
+    problem.k_shell = k_shell;
+    const SphereStudy s = sphere_study(problem, 24, 6);
+    expect_meshes_pass_the_checks(s.loop, 0.01); // curved interfaces: within 1% of the voxels
+    EXPECT_EQ(s.loop.back().finest_level, 0);    // down to the voxels
+    EXPECT_LT(5 * s.loop.back().l2_error, s.loop.front().l2_error) << "k2 " << k_shell;
+    EXPECT_LT(3 * s.loop.back().h1_error, s.loop.front().h1_error) << "k2 " << k_shell;
+    const double dofs = double(s.loop.back().n_dofs);
+    const double dealii = error_at_dofs(s.dealii, dofs, ErrorKind::l2);
+    ASSERT_GT(dealii, 0) << "deal.II's refinement does not reach " << dofs << " DoFs";
+    EXPECT_LT(s.loop.back().l2_error, dealii) << "k2 " << k_shell;
+  }
 }

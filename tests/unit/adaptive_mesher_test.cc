@@ -116,6 +116,32 @@ TEST(AdaptiveOctree, GradingWidensTheTransitions) {
   EXPECT_GT(graded.n_leaves(), plain.n_leaves());
 }
 
+TEST(AdaptiveOctree, CoarseningMergesCompleteMarkedFamiliesOnly) {
+  // 12 units: the root of level 3 is cut by the far faces, its level-2 children at 8 are cut too.
+  AdaptiveOctree<3> tree({12, 12, 12}, 3);
+  const std::size_t before = tree.n_leaves();
+  std::vector<char> all(tree.n_leaves(), 1);
+  tree.refine_marked(all);
+  ASSERT_GT(tree.n_leaves(), before);
+  // Everything marked, merges allowed: each complete family merges back, once.
+  std::vector<char> marked(tree.n_leaves(), 1);
+  const std::size_t merges = tree.coarsen_marked(marked, [](const auto&) { return true; });
+  EXPECT_EQ(tree.n_leaves(), before);
+  EXPECT_EQ(merges, before);
+  // A family with one leaf unmarked, or refused by may_merge, stays.
+  tree.refine_marked(std::vector<char>(tree.n_leaves(), 1));
+  marked.assign(tree.n_leaves(), 1);
+  marked[0] = 0;
+  tree.coarsen_marked(marked, [](const auto& parent) { return parent.anchor[2] < 8; });
+  std::size_t fine = 0;
+  for (const auto& leaf : tree.leaves())
+    fine += leaf.level == 1;
+  EXPECT_GT(fine, 0u);
+  for (const auto& leaf : tree.leaves()) // refused: every leaf at z >= 8 stays fine
+    if (leaf.anchor[2] >= 8)
+      EXPECT_LT(leaf.level, 2u);
+}
+
 TEST(AdaptiveOctree, SizeBoxIndexFindsWhatAPassOverTheBoxesFinds) {
   std::mt19937 random(3);
   std::uniform_real_distribution<double> unit(0, 1);
