@@ -287,14 +287,22 @@ void RemeshingLoop<dim>::mark_and_adapt(const std::vector<double>& leaf_error,
                    [&](std::size_t a, std::size_t b) { return leaf_error[a] > leaf_error[b]; });
   const double total = std::accumulate(leaf_error.begin(), leaf_error.end(), 0.0);
 
-  std::vector<char> refine(n, 0), coarsen(n, 0);
+  std::vector<char> refine(n, 0), coarsen(n, 0), splittable(n, 0);
+  double splittable_total = 0;
+  for (std::size_t l = 0; l < n; ++l)
+    if ((splittable[l] = may_split(octree_, leaves[l])))
+      splittable_total += leaf_error[l];
   if (settings_.marking == LeafMarking::fixed_fraction) {
+    // Doerfler: the fraction of what refinement can reduce (leaves at the finest level, or held
+    // a voxel wide at the image's faces, cannot be split).
     double sum = 0;
     for (const std::size_t l : order) {
-      if (sum >= settings_.refine_fraction * total)
+      if (sum >= settings_.refine_fraction * splittable_total)
         break;
-      sum += leaf_error[l];
-      refine[l] = leaves[l].level > 0;
+      if (splittable[l]) {
+        sum += leaf_error[l];
+        refine[l] = 1;
+      }
     }
     sum = 0;
     for (auto it = order.rbegin(); it != order.rend(); ++it) {
@@ -306,8 +314,11 @@ void RemeshingLoop<dim>::mark_and_adapt(const std::vector<double>& leaf_error,
   } else {
     const auto n_refine = std::size_t(std::llround(settings_.refine_fraction * double(n)));
     const auto n_coarsen = std::size_t(std::llround(settings_.coarsen_fraction * double(n)));
-    for (std::size_t k = 0; k < n_refine && k < n; ++k)
-      refine[order[k]] = leaves[order[k]].level > 0;
+    for (std::size_t k = 0, marked = 0; marked < n_refine && k < n; ++k)
+      if (splittable[order[k]]) {
+        refine[order[k]] = 1;
+        ++marked;
+      }
     for (std::size_t k = 0; k < n_coarsen && k < n; ++k)
       coarsen[order[n - 1 - k]] = !refine[order[n - 1 - k]];
   }

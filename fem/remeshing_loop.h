@@ -15,7 +15,9 @@
 // interface from the image at every cycle. Leaves may become finer than the voxels (down to
 // "Finest size"): labels are then those of the nearest voxel and interfaces stay on the voxel
 // faces the image puts them on, so the geometry stays the image's while the elements shrink,
-// which a singular solution needs.
+// which a singular solution needs. Within a voxel of the image's faces leaves stay at least a
+// voxel wide (may_split in mesher/octree/build_octree.h): the ghost cells there are half a voxel
+// thick.
 //
 // Cycle 0's octree is build_label_octree's for the meshing parameters as given (its "Min size"
 // is the geometry's finest leaf); only the solution makes leaves finer than that. Coarsening

@@ -471,6 +471,24 @@ std::size_t leaf_at(const LabelOctree<dim>& octree, const LabelVolume<dim>& volu
   return octree.tree.locate(unit);
 }
 
+template <int dim>
+bool may_split(const LabelOctree<dim>& octree, const typename AdaptiveOctree<dim>::Leaf& leaf) {
+  if (leaf.level == 0)
+    return false;
+  const int child_level_in_voxels = octree.geometry.finest_level + int(leaf.level) - 1;
+  if (child_level_in_voxels >= 0)
+    return true;
+  for (int d = 0; d < dim; ++d) {
+    const double margin = 1 / octree.geometry.unit_voxels(d); // a voxel, in units
+    if (double(leaf.anchor[d]) < margin ||
+        double(leaf.anchor[d] + leaf.width()) > double(octree.tree.n_units()[d]) - margin)
+      return false;
+  }
+  return true;
+}
+
+template bool may_split<2>(const LabelOctree<2>&, const AdaptiveOctree<2>::Leaf&);
+template bool may_split<3>(const LabelOctree<3>&, const AdaptiveOctree<3>::Leaf&);
 template std::array<double, 2> world_to_units<2>(const LabelVolume<2>&, const LeafGeometry<2>&,
                                                  const Point<2>&);
 template std::array<double, 3> world_to_units<3>(const LabelVolume<3>&, const LeafGeometry<3>&,

@@ -52,6 +52,14 @@ template <int dim>
 std::size_t leaf_at(const LabelOctree<dim>& octree, const LabelVolume<dim>& volume,
                     const Point<dim>& world);
 
+// May the leaf be split? Not at level 0, and not below the voxel size within a voxel of the
+// lattice's faces: between the outermost grid points and the image box lies half a voxel of
+// ghost cells, and elements between it and leaves much smaller than a voxel are needles that
+// no improvement can fix. (Leaves a voxel inside may be split to any level: the 2:1 grading
+// towards the faces then keeps the leaves there about half a voxel wide.)
+template <int dim>
+bool may_split(const LabelOctree<dim>& octree, const typename AdaptiveOctree<dim>::Leaf& leaf);
+
 // Throws Error for sizes that make no tree (negative, larger than the image, a lattice too fine
 // for the octree's coordinates).
 template <int dim>

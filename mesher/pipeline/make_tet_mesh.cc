@@ -69,7 +69,7 @@ bool refine_leaves_under_bad_cells(const TetMesh& mesh, const TetImprovementPara
     std::vector<char> marked(leaves.size(), 0);
     bool any = false;
     for (std::size_t l = 0; l < leaves.size(); ++l) {
-      if (leaves[l].level == 0)
+      if (!may_split(octree, leaves[l]))
         continue;
       for (const Box& box : boxes) {
         bool meets = true;

@@ -1,5 +1,5 @@
-// Kellogg's problem through the remeshing loop at test size (a 16^2 x 4 quadrant image, leaves
-// of 2 voxels at cycle 0, P1, CG + AMG), shared by the serial and the MPI tests.
+// Kellogg's problem through the remeshing loop at test size (a 16^2 x 8 voxel quadrant image,
+// leaves of 2 voxels at cycle 0, P1, CG + AMG), shared by the serial and the MPI tests.
 #pragma once
 
 #include "fem/kellogg.h"
@@ -21,7 +21,7 @@ inline KelloggLoop run_kellogg_loop(const Kellogg& kellogg, unsigned int cycles,
                                     const std::vector<double>& uniform_sizes,
                                     MPI_Comm comm = MPI_COMM_SELF, unsigned int threads = 1,
                                     RemeshingLoopSettings settings = {}) {
-  const LabelVolume<3> image = kellogg_image(16, 0.5);
+  const LabelVolume<3> image = kellogg_image(16, 1.0);
   TetMeshParameters mesh;
   mesh.meshing.threads = threads;
   mesh.meshing.adaptivity.min_size = mesh.meshing.adaptivity.max_size = 0.25;
