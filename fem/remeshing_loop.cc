@@ -139,12 +139,15 @@ void broadcast_mesh_fields(CycleRecord& record, MPI_Comm comm) {
 template <int dim>
 std::unique_ptr<dealii::Triangulation<dim>>
 mesh_and_distribute(const LabelVolume<dim>& volume, MPI_Comm comm, CycleRecord& record,
-                    const std::function<TetMeshResult<dim>()>& make_mesh) {
+                    const std::function<TetMeshResult<dim>()>& make_mesh,
+                    const std::function<void(SimplexMesh<dim>&)>& hook) {
   auto tria = make_triangulation<dim>(comm, [&](dealii::Triangulation<dim>& serial) {
     dealii::Timer timer;
-    const TetMeshResult<dim> result = make_mesh();
+    TetMeshResult<dim> result = make_mesh();
     record.mesh_seconds = timer.wall_time();
     record_mesh(volume, result, record);
+    if (hook)
+      hook(result.mesh);
     to_dealii(result.mesh, serial);
   });
   broadcast_mesh_fields(record, comm);
@@ -188,8 +191,8 @@ std::string cycle_output(const std::string& output, unsigned int cycle) {
 } // namespace
 
 // The pipeline's parameters for the loop: adaptive, on a lattice finer than the geometry's
-// finest leaves. The geometry asks for leaves down to Min size (interfaces at Interface size or
-// Min size), the lattice goes on down to Finest size for the solution.
+// finest leaves. The geometry asks for leaves down to Min size, the lattice goes on down to
+// Finest size for the solution.
 template <int dim>
 TetMeshParameters on_loop_lattice(const TetMeshParameters& mesh, const LabelVolume<dim>& volume,
                                   const RemeshingLoopSettings& settings) {
@@ -198,12 +201,10 @@ TetMeshParameters on_loop_lattice(const TetMeshParameters& mesh, const LabelVolu
   a.enabled = true;
   const double voxel = mean_voxel_size(volume);
   const double geometry_finest = a.min_size > 0 ? a.min_size : voxel;
-  if (a.interface_size == 0)
-    a.interface_size = geometry_finest;
   const double finest = settings.finest_size > 0 ? settings.finest_size : voxel / 64;
   if (finest > geometry_finest * (1 + 1e-9))
     throw Error("Adaptive loop: Finest size is larger than the mesh's Min size");
-  a.min_size = finest;
+  a.lattice_size = finest;
   return p;
 }
 
@@ -219,9 +220,9 @@ void RemeshingLoop<dim>::run(const CycleSolver<dim>& solve) {
   for (unsigned int cycle = 0; cycle < settings_.cycles; ++cycle) {
     CycleRecord record;
     record.cycle = cycle;
-    auto tria = mesh_and_distribute<dim>(volume_, comm_, record, [&] {
-      return make_simplex_mesh_on_octree<dim>(volume_, mesh_, octree_);
-    });
+    auto tria = mesh_and_distribute<dim>(
+        volume_, comm_, record,
+        [&] { return make_simplex_mesh_on_octree<dim>(volume_, mesh_, octree_); }, hook_);
 
     // Each cell goes to the leaf holding its centroid.
     CycleInput<dim> input;
@@ -350,7 +351,7 @@ template <int dim>
 std::vector<CycleRecord>
 uniform_remeshing(const LabelVolume<dim>& volume, const TetMeshParameters& mesh,
                   const std::vector<double>& sizes_in_voxels, const CycleSolver<dim>& solve,
-                  MPI_Comm comm, bool verbose) {
+                  MPI_Comm comm, bool verbose, const std::function<void(SimplexMesh<dim>&)>& hook) {
   std::vector<CycleRecord> records;
   const double voxel = mean_voxel_size(volume);
   for (unsigned int k = 0; k < sizes_in_voxels.size(); ++k) {
@@ -361,8 +362,8 @@ uniform_remeshing(const LabelVolume<dim>& volume, const TetMeshParameters& mesh,
     a.interface_flatness = 0;
     CycleRecord record;
     record.cycle = k;
-    auto tria = mesh_and_distribute<dim>(volume, comm, record,
-                                         [&] { return make_simplex_mesh<dim>(volume, p); });
+    auto tria = mesh_and_distribute<dim>(
+        volume, comm, record, [&] { return make_simplex_mesh<dim>(volume, p); }, hook);
     // Uniform meshes: report the leaf level of the size itself.
     record.finest_level = int(std::lround(std::log2(sizes_in_voxels[k])));
     CycleInput<dim> input;
@@ -447,10 +448,12 @@ template class RemeshingLoop<3>;
 template std::vector<CycleRecord> uniform_remeshing<2>(const LabelVolume<2>&,
                                                        const TetMeshParameters&,
                                                        const std::vector<double>&,
-                                                       const CycleSolver<2>&, MPI_Comm, bool);
+                                                       const CycleSolver<2>&, MPI_Comm, bool,
+                                                       const std::function<void(SimplexMesh<2>&)>&);
 template std::vector<CycleRecord> uniform_remeshing<3>(const LabelVolume<3>&,
                                                        const TetMeshParameters&,
                                                        const std::vector<double>&,
-                                                       const CycleSolver<3>&, MPI_Comm, bool);
+                                                       const CycleSolver<3>&, MPI_Comm, bool,
+                                                       const std::function<void(SimplexMesh<3>&)>&);
 
 } // namespace labelmesh::fem

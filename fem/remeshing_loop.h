@@ -123,6 +123,10 @@ public:
   // Runs the cycles until the tolerance, the DoF budget or the cycle count stops them.
   void run(const CycleSolver<dim>& solve);
 
+  // Called on each cycle's mesh (on rank 0) before it goes to deal.II, e.g. to give the boundary
+  // facets of an electrode their own boundary id.
+  void set_mesh_hook(std::function<void(SimplexMesh<dim>&)> hook) { hook_ = std::move(hook); }
+
   const std::vector<CycleRecord>& records() const { return records_; }
   // cycle, cells, DoFs, leaves, finest, estimate, L2, H1, energy (where known), min dihedral,
   // mesh/solve/estimate seconds; rates of the estimate and errors against DoFs.
@@ -139,6 +143,7 @@ private:
   LabelOctree<dim> geometry_; // cycle 0: coarsening stops at its leaves
   LabelOctree<dim> octree_;   // the current tree
   std::vector<CycleRecord> records_;
+  std::function<void(SimplexMesh<dim>&)> hook_;
 };
 
 // The same problem on uniform meshes, one per leaf size (in voxels, e.g. 8, 4, 2, 1), as the
@@ -148,7 +153,8 @@ template <int dim>
 std::vector<CycleRecord>
 uniform_remeshing(const LabelVolume<dim>& volume, const TetMeshParameters& mesh,
                   const std::vector<double>& sizes_in_voxels, const CycleSolver<dim>& solve,
-                  MPI_Comm comm, bool verbose = true);
+                  MPI_Comm comm, bool verbose = true,
+                  const std::function<void(SimplexMesh<dim>&)>& hook = {});
 
 // A ConvergenceTable of records (what RemeshingLoop::convergence_table gives).
 dealii::ConvergenceTable convergence_table(const std::vector<CycleRecord>& records);

@@ -24,7 +24,10 @@ struct SizeBox {
 // the finest width closest to it. All sizes are world units; 0 means the default.
 struct AdaptivityParameters {
   bool enabled = false;
-  double min_size = 0;       // finest leaves; default the voxel size (smaller: below a voxel)
+  double min_size = 0; // finest leaves; default the voxel size (smaller: below a voxel)
+  // The leaf lattice, when finer than min_size: leaves the size criteria never ask for, which
+  // callers refining the tree themselves (a solution-adaptive loop) may split down to. 0: min_size.
+  double lattice_size = 0;
   double max_size = 0;       // coarsest leaves; default 16 voxels, capped by the image
   double interface_size = 0; // leaves holding two labels; default min_size
   // Leaves holding two labels whose interface is this flat (voxels: the largest distance of

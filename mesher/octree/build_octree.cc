@@ -79,9 +79,11 @@ public:
                const LeafGeometry<dim>& geometry)
       : volume_(volume), adaptivity_(adaptivity), geometry_(geometry),
         voxel_(leaf_unit_size(volume)), boxes_(all_boxes(adaptivity)),
-        interface_size_(adaptivity.interface_size > 0 ? adaptivity.interface_size
-                                                      : std::ldexp(voxel_, geometry.finest_level)) {
-  }
+        interface_size_(adaptivity.interface_size > 0
+                            ? adaptivity.interface_size
+                            : (adaptivity.min_size > 0
+                                   ? adaptivity.min_size
+                                   : std::ldexp(voxel_, geometry.finest_level))) {}
 
   bool split(const Leaf& leaf) const {
     const double width = std::ldexp(voxel_, geometry_.finest_level + int(leaf.level));
@@ -362,7 +364,7 @@ void keep_components(const LabelVolume<dim>& volume, const AdaptivityParameters&
               tree.n_units()[d] - 1);
         }
         const std::size_t leaf = tree.locate(unit);
-        if (tree.leaves()[leaf].level > 0) {
+        if (tree.leaves()[leaf].level > octree.geometry_level) {
           marked[leaf] = 1;
           refined[c] = 1;
           marked_any = true;
@@ -403,7 +405,13 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
                                     const MeshingParameters& parameters) {
   const AdaptivityParameters& adaptivity = parameters.adaptivity;
   LeafGeometry<dim> geometry;
-  geometry.finest_level = level_for_size(volume, adaptivity.min_size, "--min-size");
+  const int geometry_finest = level_for_size(volume, adaptivity.min_size, "--min-size");
+  geometry.finest_level = geometry_finest;
+  if (adaptivity.lattice_size > 0) {
+    geometry.finest_level = level_for_size(volume, adaptivity.lattice_size, "the lattice size");
+    if (geometry.finest_level > geometry_finest)
+      throw Error("the leaf lattice is coarser than --min-size");
+  }
   const int coarsest =
       adaptivity.max_size > 0 ? level_for_size(volume, adaptivity.max_size, "--max-size") : 4;
   if (coarsest < geometry.finest_level)
@@ -441,9 +449,12 @@ LabelOctree<dim> build_label_octree(const LabelVolume<dim>& volume,
     --max_level;
 
   LabelOctree<dim> result{AdaptiveOctree<dim>(n_units, max_level), geometry};
+  result.geometry_level = unsigned(geometry_finest - geometry.finest_level);
   const SizeCriteria<dim> criteria(volume, adaptivity, result.geometry);
   result.tree.refine_top_down(
-      [&](const typename AdaptiveOctree<dim>::Leaf& leaf) { return criteria.split(leaf); },
+      [&](const typename AdaptiveOctree<dim>::Leaf& leaf) {
+        return leaf.level > result.geometry_level && criteria.split(leaf);
+      },
       parameters.threads);
   result.tree.balance(adaptivity.grading, parameters.threads);
   keep_components(volume, adaptivity, parameters.threads, result);

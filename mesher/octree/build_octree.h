@@ -38,6 +38,9 @@ struct LabelOctree {
   // point, and of those the ones still without one at the finest level (min_size too coarse).
   std::size_t components_refined = 0;
   std::size_t components_lost = 0;
+  // The tree level of min_size: the size criteria and the refinement for pieces stop there, the
+  // lattice (lattice_size) may go finer (0 unless lattice_size is finer than min_size).
+  unsigned int geometry_level = 0;
 };
 
 // The octree units (fractional, finest leaf widths) of a world point: the inverse of where the
