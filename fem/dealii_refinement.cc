@@ -24,12 +24,7 @@ std::vector<CycleRecord> refine_with_dealii(dealii::parallel::distributed::Trian
     CycleRecord r;
     r.cycle = cycle;
     r.n_cells = n_global_cells(tria);
-    r.n_dofs = out.n_dofs;
-    r.estimate = out.estimate;
-    r.l2_error = out.l2_error.value_or(-1);
-    r.h1_error = out.h1_error.value_or(-1);
-    r.energy_error = out.energy_error.value_or(-1);
-    r.solve_seconds = out.solve_seconds;
+    record_solution(out, r);
     records.push_back(r);
     if (settings.verbose && dealii::Utilities::MPI::this_mpi_process(tria.get_communicator()) == 0)
       std::cout << "deal.II refinement " << cycle << ": " << r.n_cells << " cells, " << r.n_dofs

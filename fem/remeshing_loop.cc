@@ -174,7 +174,13 @@ void print_progress(const CycleRecord& r, MPI_Comm comm, const std::string& what
   std::cout << line.str() << std::endl;
 }
 
-void take_solution(const CycleOutput& out, CycleRecord& record) {
+std::string cycle_output(const std::string& output, unsigned int cycle) {
+  return output.empty() ? "" : output + "-" + dealii::Utilities::int_to_string(cycle, 2);
+}
+
+} // namespace
+
+void record_solution(const CycleOutput& out, CycleRecord& record) {
   record.n_dofs = out.n_dofs;
   record.estimate = out.estimate;
   record.l2_error = out.l2_error.value_or(-1);
@@ -183,12 +189,6 @@ void take_solution(const CycleOutput& out, CycleRecord& record) {
   record.solve_seconds = out.solve_seconds;
   record.estimate_seconds = out.estimate_seconds;
 }
-
-std::string cycle_output(const std::string& output, unsigned int cycle) {
-  return output.empty() ? "" : output + "-" + dealii::Utilities::int_to_string(cycle, 2);
-}
-
-} // namespace
 
 // The pipeline's parameters for the loop: adaptive, on a lattice finer than the geometry's
 // finest leaves. The geometry asks for leaves down to Min size, the lattice goes on down to
@@ -245,7 +245,7 @@ void RemeshingLoop<dim>::run(const CycleSolver<dim>& solve) {
       }
 
     const CycleOutput output = solve(input);
-    take_solution(output, record);
+    record_solution(output, record);
 
     std::vector<double> leaf_error(octree_.tree.n_leaves(), 0.0);
     for (const auto& cell : tria->active_cell_iterators())
@@ -373,7 +373,7 @@ uniform_remeshing(const LabelVolume<dim>& volume, const TetMeshParameters& mesh,
     for (const auto& cell : tria->active_cell_iterators())
       if (cell->is_locally_owned())
         input.leaf_level[cell->active_cell_index()] = float(record.finest_level);
-    take_solution(solve(input), record);
+    record_solution(solve(input), record);
     records.push_back(record);
     if (verbose)
       print_progress(record, comm, "uniform");

@@ -113,6 +113,9 @@ struct CycleRecord {
   std::size_t marked_refine = 0, merged = 0;
 };
 
+// Copies a cycle's DoFs, estimate, errors and times into its record.
+void record_solution(const CycleOutput& out, CycleRecord& record);
+
 template <int dim>
 class RemeshingLoop {
 public:

@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 
 using namespace labelmesh;
 using namespace labelmesh::fem;
@@ -233,7 +234,16 @@ TEST(RemeshingLoop, SpheresConvergeToTheVoxelsAndBeatDealiiRefinementAtEqualDoFs
     const double dofs = double(s.loop.back().n_dofs);
     const double dealii = error_at_dofs(s.dealii, dofs, ErrorKind::l2);
     ASSERT_GT(dealii, 0) << "deal.II's refinement does not reach " << dofs << " DoFs";
-    if (k_shell < 1) // the stiff core: the loop is ahead already (at k2 = 10 within 10%)
+    // The comparison, for the benchmark tables.
+    std::cout << "k2/k1 " << k_shell << " at " << dofs << " DoFs: L2 loop "
+              << s.loop.back().l2_error << ", uniform "
+              << error_at_dofs(s.uniform, dofs, ErrorKind::l2) << ", deal.II " << dealii
+              << "; H1 loop " << s.loop.back().h1_error << ", uniform "
+              << error_at_dofs(s.uniform, dofs, ErrorKind::h1) << ", deal.II "
+              << error_at_dofs(s.dealii, dofs, ErrorKind::h1) << "; deal.II L2 from "
+              << s.dealii.front().l2_error << " to " << s.dealii.back().l2_error << " in "
+              << s.dealii.size() << " cycles" << std::endl;
+    if (k_shell < 1) // the stiff core: the loop is ahead already (at k2 = 10 within 20%)
       EXPECT_LT(s.loop.back().l2_error, dealii) << "k2 " << k_shell;
     else
       EXPECT_LT(s.loop.back().l2_error, 1.2 * dealii) << "k2 " << k_shell;
