@@ -152,9 +152,11 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
   const auto& fe = *this->fe_;
   const auto& mapping = *this->mapping_;
   Vector<float> indicators(this->tria_.n_active_cells());
+  // P1: u_h is linear in each cell, so the element residual is f alone.
+  const bool second_derivatives = this->degree_ > 1;
   FEValues<dim> fe_values(mapping, fe, this->quadrature_,
-                          update_values | update_hessians | update_quadrature_points |
-                              update_JxW_values);
+                          update_values | update_quadrature_points | update_JxW_values |
+                              (second_derivatives ? update_hessians : update_default));
   const UpdateFlags face_flags =
       update_gradients | update_quadrature_points | update_normal_vectors | update_JxW_values;
   FEFaceValues<dim> here(mapping, fe, this->face_quadrature_, face_flags);
@@ -162,7 +164,7 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
   const unsigned int n_face_q = this->face_quadrature_.size();
   std::vector<Tensor<1, dim>> grad_here(n_face_q), grad_there(n_face_q);
   std::vector<Tensor<2, dim>> hessians(this->quadrature_.size());
-  std::vector<double> f(this->quadrature_.size()), h(n_face_q);
+  std::vector<double> f(this->quadrature_.size()), h(n_face_q), jump(n_face_q);
   for (const auto& cell : this->dof_handler_.active_cell_iterators()) {
     if (!cell->is_locally_owned())
       continue;
@@ -171,10 +173,11 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
     // Element residual f + k laplace u_h (zero Laplacian for P1).
     fe_values.reinit(cell);
     settings_.source->value_list(fe_values.get_quadrature_points(), f);
-    fe_values.get_function_hessians(this->solution_, hessians);
+    if (second_derivatives)
+      fe_values.get_function_hessians(this->solution_, hessians);
     double residual = 0;
     for (const unsigned int q : fe_values.quadrature_point_indices()) {
-      const double r = f[q] + k * trace(hessians[q]);
+      const double r = f[q] + (second_derivatives ? k * trace(hessians[q]) : 0.0);
       residual += r * r * fe_values.JxW(q);
     }
     eta2 += cell->diameter() * cell->diameter() / k * residual;
@@ -182,7 +185,6 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
       const auto face_iterator = cell->face(face);
       here.reinit(cell, face);
       here.get_function_gradients(this->solution_, grad_here);
-      std::vector<double> jump(n_face_q, 0.0);
       double k_face = k;
       if (face_iterator->at_boundary()) {
         const types::boundary_id id = face_iterator->boundary_id();

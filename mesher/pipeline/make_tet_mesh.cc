@@ -14,19 +14,29 @@ namespace labelmesh {
 
 namespace {
 
+// The elements below the improvement's quality floors.
+std::vector<std::size_t> cells_below_floors(const TetMesh& mesh,
+                                            const TetImprovementParameters& targets) {
+  std::vector<std::size_t> bad;
+  const auto& x = mesh.vertices;
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+    const auto& t = mesh.cells[c];
+    const TetQuality q = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+    if (q.min_dihedral < targets.target_min_dihedral || q.liu_joe < targets.target_min_liu_joe)
+      bad.push_back(c);
+  }
+  return bad;
+}
+
 // Adaptive meshes: a configuration of coarse leaves where no improvement reaches the floors (a
 // junction curve next to a coarse flat interface, say) gets the finest leaves instead, in boxes
 // of two finest leaves around each element below them.
-std::vector<SizeBox> finest_leaves_around_bad_cells(const TetMesh& mesh,
-                                                    const TetImprovementParameters& targets,
-                                                    double leaf_size) {
+std::vector<SizeBox> finest_leaves_around(const TetMesh& mesh, const std::vector<std::size_t>& bad,
+                                          double leaf_size) {
   std::vector<SizeBox> boxes;
-  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+  for (const std::size_t c : bad) {
     const auto& t = mesh.cells[c];
     const auto& x = mesh.vertices;
-    const TetQuality q = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-    if (q.min_dihedral >= targets.target_min_dihedral && q.liu_joe >= targets.target_min_liu_joe)
-      continue;
     const Point<3> centre = 0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]);
     SizeBox box;
     for (int d = 0; d < 3; ++d) {
@@ -42,22 +52,18 @@ std::vector<SizeBox> finest_leaves_around_bad_cells(const TetMesh& mesh,
 // A given tree (a solution-adaptive loop's): the leaves that elements below the floors touch
 // are split once per pass, on a copy, so that the caller's tree stays what its marks made it.
 template <int dim>
-bool refine_leaves_under_bad_cells(const TetMesh& mesh, const TetImprovementParameters& targets,
-                                   const LabelVolume<dim>& volume, LabelOctree<dim>& octree,
-                                   unsigned int grading, unsigned int threads) {
+bool refine_leaves_under(const TetMesh& mesh, const std::vector<std::size_t>& bad,
+                         const LabelVolume<dim>& volume, LabelOctree<dim>& octree,
+                         unsigned int grading, unsigned int threads) {
   if constexpr (dim != 3)
     return false;
   else {
     using Box = std::array<std::array<double, 3>, 2>; // units: lower, upper
     std::vector<Box> boxes;
-    for (const auto& t : mesh.cells) {
-      const auto& x = mesh.vertices;
-      const TetQuality q = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-      if (q.min_dihedral >= targets.target_min_dihedral && q.liu_joe >= targets.target_min_liu_joe)
-        continue;
+    for (const std::size_t c : bad) {
       Box box{{{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}}};
-      for (const auto v : t) {
-        const auto u = world_to_units(volume, octree.geometry, x[v]);
+      for (const auto v : mesh.cells[c]) {
+        const auto u = world_to_units(volume, octree.geometry, mesh.vertices[v]);
         for (int d = 0; d < 3; ++d) {
           box[0][d] = std::min(box[0][d], u[d]);
           box[1][d] = std::max(box[1][d], u[d]);
@@ -142,16 +148,16 @@ TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
       report.improvement = improve_tet_mesh(mesh, improvement, log);
       if (!meshing.adaptivity.enabled && !given)
         break;
-      const std::vector<SizeBox> boxes =
-          finest_leaves_around_bad_cells(mesh, improvement, report.build.leaf_size);
+      const std::vector<std::size_t> bad = cells_below_floors(mesh, improvement);
+      const std::vector<SizeBox> boxes = finest_leaves_around(mesh, bad, report.build.leaf_size);
       const bool improved = !best || boxes.size() < best_misses;
       if (boxes.empty() || boxes.size() > 1000 || pass == max_quality_passes) {
         if (improved)
           best.reset();
         break;
       }
-      if (given && !refine_leaves_under_bad_cells(mesh, improvement, volume, *refined,
-                                                  meshing.adaptivity.grading, meshing.threads)) {
+      if (given && !refine_leaves_under(mesh, bad, volume, *refined, meshing.adaptivity.grading,
+                                        meshing.threads)) {
         phases.note("the leaves around them are the finest already: keeping this mesh");
         if (improved)
           best.reset();
