@@ -24,8 +24,15 @@
 // As in examples/adaptive_poisson (fem/remeshing_loop.h), with the flux-jump estimator. Each
 // cycle's mesh contours every area's interfaces from the atlas again, and leaves may go below
 // the atlas's 1 mm voxels where the estimator asks. The program prints a ConvergenceTable of the
-// estimate, writes adaptive_electrode-CYCLE.vtu, and prints how far the finest leaves are from the
-// electrode box: whether the refinement gathers at the rim.
+// estimate, writes adaptive_electrode-CYCLE.vtu, and counts where the finest leaves are.
+//
+// What to expect
+// --------------
+// The rim is not the only singular line: where the grounded bottom face cuts the brain's surface
+// (the sulci it crosses) Dirichlet meets Neumann again, and the areas' interfaces meet that face.
+// At the defaults (8 cycles, about 30 s) the finest leaves, a quarter of a voxel, all lie within
+// 4 mm of the electrode's rim or of the grounded face but a handful, and none farther than 5 mm;
+// coarse leaves stay in between.
 //
 // Running it
 // ----------
@@ -42,6 +49,8 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
+#include <map>
 
 using namespace labelmesh;
 using namespace labelmesh::fem;
@@ -109,14 +118,31 @@ int main(int argc, char** argv) {
     mesh.meshing = mesh_settings.meshing;
     mesh.improve = mesh_settings.improve;
     mesh.improvement = mesh_settings.improvement;
+    // The hook also keeps the electrode's rim, where the solution is singular, as edges of the
+    // last mesh: those between an electrode facet and an insulated surface facet.
     RemeshingLoop<3> loop(image, mesh, loop_settings, comm);
+    using Segment = std::array<Point<3>, 2>;
+    std::vector<Segment> electrode_rim;
     loop.set_mesh_hook([&](TetMesh& m) {
+      // Per boundary edge, the kinds of facets around it; bit 0: electrode, 1: insulated surface.
+      std::map<std::array<std::uint32_t, 2>, std::uint8_t> kinds;
       for (std::size_t f = 0; f < m.boundary_facets.size(); ++f) {
         const auto& t = m.boundary_facets[f];
         const Point<3> c = (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3;
-        if (m.boundary_ids[f] == label_surface_boundary_id && inside(c))
-          m.boundary_ids[f] = 10;
+        BoundaryId& id = m.boundary_ids[f];
+        if (id == label_surface_boundary_id && inside(c))
+          id = 10;
+        const std::uint8_t bit = id == 10                          ? 1
+                                 : id == label_surface_boundary_id ? 2
+                                 : id == 4                         ? 4
+                                                                   : 0;
+        for (int k = 0; k < 3; ++k)
+          kinds[{std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])}] |= bit;
       }
+      electrode_rim.clear();
+      for (const auto& [edge, kind] : kinds)
+        if (kind == 3)
+          electrode_rim.push_back({m.vertices[edge[0]], m.vertices[edge[1]]});
     });
 
     // 3. One cycle: solve, estimate, write.
@@ -144,8 +170,19 @@ int main(int argc, char** argv) {
       unsigned int finest = ~0u;
       for (const auto& leaf : octree.tree.leaves())
         finest = std::min(finest, leaf.level);
+      // Each finest leaf's distance to the electrode's rim and to the grounded face. (Where that
+      // face cuts the brain's surface and the areas' interfaces, the solution is singular too.)
+      const auto distance = [](const std::vector<Segment>& line, const Point<3>& x) {
+        double d = std::numeric_limits<double>::infinity();
+        for (const auto& [a, b] : line) {
+          const double t = std::clamp((x - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+          d = std::min(d, (a + t * (b - a) - x).norm());
+        }
+        return d;
+      };
+      const double near = 4; // mm
+      std::size_t n_finest = 0, at_electrode = 0, at_ground = 0, elsewhere = 0;
       double farthest = 0;
-      std::size_t n_finest = 0;
       for (const auto& leaf : octree.tree.leaves()) {
         if (leaf.level != finest)
           continue;
@@ -154,19 +191,23 @@ int main(int argc, char** argv) {
         for (int d = 0; d < 3; ++d)
           index[d] = octree.geometry.voxel_coordinate(d, leaf.anchor[d] + leaf.width() / 2);
         const Point<3> x = image.to_world(index);
-        // Distance to the box's surface (the rim lies on it).
-        const Point<3> below = (lower - x).cwiseMax(0), above = (x - upper).cwiseMax(0);
-        double to_surface = (below + above).norm();
-        if (to_surface == 0)
-          to_surface = std::min((x - lower).minCoeff(), (upper - x).minCoeff());
-        farthest = std::max(farthest, to_surface);
+        const double e = distance(electrode_rim, x);
+        const double g = (index[2] + 0.5) * image.spacing[2];
+        farthest = std::max(farthest, std::min(e, g));
+        if (e <= near)
+          ++at_electrode;
+        else if (g <= near)
+          ++at_ground;
+        else
+          ++elsewhere;
       }
       std::cout << "\n"
                 << n_finest << " leaves of the finest level ("
-                << std::ldexp(1.0, octree.geometry.finest_level + int(finest))
-                << " voxel); the farthest is " << farthest
-                << " mm from the electrode box's surface (the crop is " << image.size[0]
-                << " mm wide)" << std::endl;
+                << std::ldexp(1.0, octree.geometry.finest_level + int(finest)) << " voxel):\n  "
+                << at_electrode << " within " << near << " mm of the electrode's rim ("
+                << electrode_rim.size() << " edges),\n  " << at_ground << " within " << near
+                << " mm of the grounded face,\n  " << elsewhere
+                << " elsewhere; the farthest from both is " << farthest << " mm" << std::endl;
     }
   } catch (const std::exception& e) {
     if (root)

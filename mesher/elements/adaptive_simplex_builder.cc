@@ -21,6 +21,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <tuple>
 
 namespace labelmesh {
 
@@ -384,11 +385,112 @@ private:
     return {0, q0};
   }
 
+  // Units that could emit the same base triangle: the two halves of a coarse leaf's edge split by
+  // a finer leaf's corner share the three coarse cells around it, and if both take the diagonal
+  // between the two coarse cells beside the finer quadrant, the triangle of those three is a base
+  // facet twice. Where the middle point is meshed one of the two choices is inverted, so each
+  // unit's best diagonal avoids it; where it is not, nothing does. Such units form a group, and a
+  // group's diagonals are chosen together (group_of_[u] is its first unit).
+  void find_diagonal_groups() {
+    const auto& units = dual_->units();
+    group_of_.resize(units.size());
+    for (std::size_t u = 0; u < units.size(); ++u)
+      group_of_[u] = static_cast<std::uint32_t>(u);
+    if constexpr (dim == 3) {
+      struct Candidate {
+        std::array<std::uint32_t, 3> triangle;
+        std::uint32_t unit;
+      };
+      std::vector<Candidate> candidates;
+      for (std::size_t u = 0; u < units.size(); ++u) {
+        if (!touches_meshed(units[u]))
+          continue;
+        for (int diagonal = 0; diagonal < (units[u].n_ring == 4 ? 2 : 1); ++diagonal)
+          for (auto facet : base_facets(units[u], diagonal)) {
+            std::sort(facet.begin(), facet.end());
+            candidates.push_back({facet, static_cast<std::uint32_t>(u)});
+          }
+      }
+      std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+        return std::tie(a.triangle, a.unit) < std::tie(b.triangle, b.unit);
+      });
+      const auto find = [&](std::uint32_t u) {
+        while (group_of_[u] != u)
+          u = group_of_[u] = group_of_[group_of_[u]];
+        return u;
+      };
+      for (std::size_t k = 1; k < candidates.size(); ++k)
+        if (candidates[k].triangle == candidates[k - 1].triangle &&
+            candidates[k].unit != candidates[k - 1].unit) {
+          const std::uint32_t a = find(candidates[k].unit), b = find(candidates[k - 1].unit);
+          group_of_[std::max(a, b)] = std::min(a, b);
+        }
+      for (std::size_t u = 0; u < units.size(); ++u)
+        group_of_[u] = find(static_cast<std::uint32_t>(u));
+    }
+    group_members_.clear();
+    for (std::size_t u = 0; u < units.size(); ++u)
+      if (group_of_[u] != u)
+        group_members_.emplace_back(group_of_[u], static_cast<std::uint32_t>(u));
+    std::sort(group_members_.begin(), group_members_.end());
+  }
+
+  // Whether the units' base triangles, with these diagonals, are all distinct.
+  bool distinct_base_facets(const std::vector<std::uint32_t>& members,
+                            const std::vector<std::uint8_t>& diagonals) const {
+    std::vector<std::array<std::uint32_t, dim>> facets;
+    for (std::size_t k = 0; k < members.size(); ++k)
+      for (auto facet : base_facets(dual_->units()[members[k]], diagonals[k])) {
+        std::sort(facet.begin(), facet.end());
+        facets.push_back(facet);
+      }
+    std::sort(facets.begin(), facets.end());
+    return std::adjacent_find(facets.begin(), facets.end()) == facets.end();
+  }
+
+  // Each unit's better diagonal; in a group, the best choice whose base triangles are distinct
+  // (the units' own best choices where those are).
   void settle(std::size_t u, std::vector<std::size_t>& bad, std::vector<std::size_t>& free) {
-    const Unit& unit = dual_->units()[u];
-    const int best = best_diagonal(unit).first;
-    diagonal_[u] = static_cast<std::uint8_t>(best);
-    evaluate(unit, best, &bad, &free);
+    const auto& units = dual_->units();
+    std::vector<std::uint32_t> members{static_cast<std::uint32_t>(u)};
+    const auto first = std::lower_bound(group_members_.begin(), group_members_.end(),
+                                        std::pair<std::uint32_t, std::uint32_t>(u, 0));
+    for (auto it = first; it != group_members_.end() && it->first == u; ++it)
+      members.push_back(it->second);
+    std::vector<std::uint8_t> chosen(members.size());
+    std::vector<std::array<double, 2>> quality(members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      const Unit& unit = units[members[k]];
+      quality[k][0] = evaluate(unit, 0, nullptr);
+      quality[k][1] =
+          unit.n_ring == 4 ? evaluate(unit, 1, nullptr) : -std::numeric_limits<double>::infinity();
+      chosen[k] = quality[k][1] > quality[k][0];
+    }
+    if (members.size() > 1 && !distinct_base_facets(members, chosen) && members.size() <= 12) {
+      // The valid combination whose worst element is best (first in enumeration order on ties).
+      double best_worst = -std::numeric_limits<double>::infinity();
+      std::optional<std::vector<std::uint8_t>> best;
+      std::vector<std::uint8_t> trial(members.size());
+      for (std::uint32_t code = 0; code < (1u << members.size()); ++code) {
+        bool possible = true;
+        double worst = std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < members.size(); ++k) {
+          trial[k] = (code >> k) & 1;
+          possible = possible && (trial[k] == 0 || units[members[k]].n_ring == 4);
+          worst = std::min(worst, quality[k][trial[k]]);
+        }
+        if (possible && (!best || worst > best_worst) && distinct_base_facets(members, trial)) {
+          best = trial;
+          best_worst = worst;
+        }
+      }
+      if (best)
+        chosen = *best;
+    }
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      diagonal_[members[k]] = chosen[k];
+      evaluate(units[members[k]], chosen[k], &bad, &free);
+    }
   }
 
   // A minimizer without Hermite data moved to where the worst element around it is best, among
@@ -429,6 +531,7 @@ private:
 
   void choose_diagonals_and_repair() {
     const auto& units = dual_->units();
+    find_diagonal_groups();
     diagonal_.assign(units.size(), 0);
     const unsigned int threads = std::max(1u, parameters_.threads);
     relocated_.assign(minimizers_->n_cells(), 0);
@@ -436,7 +539,7 @@ private:
     parallel_for_chunks(units.size(), threads,
                         [&](std::size_t begin, std::size_t end, unsigned int thread) {
                           for (std::size_t u = begin; u < end; ++u)
-                            if (touches_meshed(units[u]))
+                            if (touches_meshed(units[u]) && group_of_[u] == u)
                               settle(u, bad_per_thread[thread], free_per_thread[thread]);
                         });
     std::vector<std::size_t> bad, free;
@@ -467,6 +570,8 @@ private:
       if (&cells == &free) // the elements still bad are found again below
         for (const std::size_t c : bad)
           add_units_of(c);
+      for (auto& u : around)
+        u = group_of_[u];
       std::sort(around.begin(), around.end());
       around.erase(std::unique(around.begin(), around.end()), around.end());
       bad.clear();
@@ -603,6 +708,8 @@ private:
   std::vector<Crossing<dim>> crossings_;
   DualMinimizers<dim>* minimizers_ = nullptr;
   std::vector<std::uint8_t> diagonal_;
+  std::vector<std::uint32_t> group_of_; // units choosing their diagonals together
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> group_members_; // (first, other member)
   std::vector<char> relocated_;                   // free minimizers moved by the repair (each once)
   std::optional<SliceInterpolation<dim>> slices_; // anisotropic voxels only
 };

@@ -47,6 +47,10 @@ add_test(NAME examples.adaptive_poisson
   COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/adaptive_poisson
     adaptive_poisson.txt $<TARGET_FILE:adaptive_poisson>)
 set_tests_properties(examples.adaptive_poisson PROPERTIES TIMEOUT 900)
+add_test(NAME examples.adaptive_electrode
+  COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/adaptive_electrode
+    adaptive_electrode.txt $<TARGET_FILE:adaptive_electrode>)
+set_tests_properties(examples.adaptive_electrode PROPERTIES TIMEOUT 900)
 if(LABELMESH_MPIRUN)
   add_test(NAME examples.adaptive_poisson.two_ranks
     COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/adaptive_poisson-mpi

@@ -268,6 +268,20 @@ TEST(AdaptiveMesher, PhantomsConformAcrossLevels) {
   expect_valid_adaptive_mesh(phantoms::random_noise<3>(24, 4, 9), background, 0.05);
 }
 
+// Interface leaves coarser than the finest ones: where a coarse leaf's edge is split by a finer
+// leaf's corner whose label is not meshed, the two halves of the edge share three coarse cells,
+// and their diagonals must not both give the triangle of those three (it would be a base facet
+// twice: an interior facet listed as boundary).
+TEST(AdaptiveMesher, CoarseInterfaceLeavesBesideFinerOnesConform) {
+  for (const std::uint32_t seed : {1u, 2u, 3u}) {
+    const auto volume = phantoms::random_noise<3>(20, 3, seed);
+    auto p = adaptive();
+    p.adaptivity.interface_size = 2.0 / 20;
+    p.adaptivity.max_size = 8.0 / 20;
+    expect_valid_adaptive_mesh(volume, p, 0.05);
+  }
+}
+
 // The pipeline as the CLI runs it (volume matching, improvement, meshing again around elements
 // left below the floors) on every phantom: the floors across level changes, volumes within 1%
 // of the voxels, every piece kept, and the same mesh on 1 and 3 threads.
