@@ -39,9 +39,12 @@
 // The comparison
 // --------------
 // The same problem is then solved on uniform meshes of the same image (leaf sizes from the
-// .prm, e.g. 8, 4, 2, 1 voxels), and the program prints both ConvergenceTables, the H1 rates
-// against DoFs over the loop's last cycles, and how many DoFs the loop needed to reach the
-// finest uniform mesh's H1 error.
+// .prm, e.g. 8, 4, 2, 1 voxels), and refined by deal.II itself: labelmesh's hex mesh of the
+// image at cycle 0's leaf size goes into a parallel::distributed::Triangulation, whose cells
+// are split with hanging nodes where the same estimator asks (fem/dealii_refinement.h, as in
+// step-6 and step-40). The program prints the three ConvergenceTables, the energy-error rates
+// against DoFs over the loop's last cycles, how many DoFs the loop needed to reach the finest
+// uniform mesh's error, and deal.II's error at the loop's last number of DoFs.
 //
 // Running it
 // ----------
@@ -50,14 +53,18 @@
 // Other published parameter sets go in subsection "Kellogg" (gamma = 0.5: R = 5.8284271247461907,
 // Rho = pi/4, Sigma = -2.3561944901923448); the program refuses parameters that do not solve
 // Kellogg's transmission conditions.
+#include "fem/dealii_refinement.h"
 #include "fem/kellogg.h"
 #include "fem/mesh.h"
 #include "fem/poisson.h"
 #include "fem/remeshing_loop.h"
+#include "mesher/dealii/to_dealii.h"
+#include "mesher/pipeline/make_hex_mesh.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/timer.h>
+#include <deal.II/distributed/tria.h>
 
 #include <cmath>
 #include <iostream>
@@ -91,6 +98,9 @@ int main(int argc, char** argv) {
     prm.enter_subsection("Comparison");
     prm.declare_entry("Uniform sizes", "4, 2, 1", dealii::Patterns::Anything(),
                       "Leaf sizes in voxels of the uniform meshes to compare with (empty: none)");
+    prm.declare_entry("deal.II refinement", "true", dealii::Patterns::Bool(),
+                      "Also refine the hex mesh of cycle 0's leaf size with deal.II's own "
+                      "refinement (hanging nodes), up to twice the loop's last DoFs");
     prm.leave_subsection();
     prm.enter_subsection("Finite elements");
     prm.declare_entry("Degree", "1", dealii::Patterns::Integer(1, 2), "Polynomial degree");
@@ -111,6 +121,7 @@ int main(int argc, char** argv) {
     std::vector<double> uniform_sizes;
     for (const auto& s : split_top_level(prm.get("Uniform sizes"), ','))
       uniform_sizes.push_back(std::stod(s));
+    const bool dealii_refinement = prm.get_bool("deal.II refinement");
     prm.leave_subsection();
     prm.enter_subsection("Finite elements");
     poisson_settings.degree = unsigned(prm.get_integer("Degree"));
@@ -167,14 +178,35 @@ int main(int argc, char** argv) {
     loop.run(solve);
     const auto& cycles = loop.records();
 
-    // 4. The uniform meshes of the same image, and the comparison.
+    // 4. The uniform meshes of the same image.
     const auto uniform = uniform_remeshing<3>(image, mesh, uniform_sizes, solve, comm);
+
+    // 5. deal.II's own refinement of the hex mesh at cycle 0's leaf size (every rank builds the
+    // same coarse mesh; p4est partitions it), up to twice the loop's last DoFs.
+    std::vector<CycleRecord> dealii_cycles;
+    if (dealii_refinement) {
+      HexMeshParameters hex;
+      hex.meshing.size = mesh.meshing.adaptivity.min_size;
+      dealii::parallel::distributed::Triangulation<3> tria(comm);
+      to_dealii(make_hex_mesh(image, hex).mesh, tria);
+      RemeshingLoopSettings settings = loop_settings;
+      settings.cycles = 30;
+      settings.max_dofs = 2 * cycles.back().n_dofs;
+      settings.output.clear();
+      dealii_cycles = refine_with_dealii(tria, solve, settings);
+    }
+
+    // 6. The comparison.
     if (root) {
       std::cout << "\nAdaptive remeshing (rates against DoFs):\n";
       loop.convergence_table().write_text(std::cout);
       if (!uniform.empty()) {
         std::cout << "\nUniform remeshing:\n";
         convergence_table(uniform).write_text(std::cout);
+      }
+      if (!dealii_cycles.empty()) {
+        std::cout << "\ndeal.II's refinement of the hex mesh (hanging nodes):\n";
+        convergence_table(dealii_cycles).write_text(std::cout);
       }
       const std::size_t last = cycles.size() - 1;
       if (last >= 3)
@@ -185,6 +217,11 @@ int main(int argc, char** argv) {
       if (uniform.size() >= 2)
         std::cout << "Energy error rate of the uniform meshes: "
                   << dof_rate(uniform, uniform.size() - 2, uniform.size() - 1, ErrorKind::energy)
+                  << std::endl;
+      if (dealii_cycles.size() >= 4)
+        std::cout << "Energy error rate of deal.II's refinement over its last 3 cycles: "
+                  << dof_rate(dealii_cycles, dealii_cycles.size() - 4, dealii_cycles.size() - 1,
+                              ErrorKind::energy)
                   << std::endl;
       if (!uniform.empty()) {
         const CycleRecord& finest = uniform.back();
@@ -199,6 +236,13 @@ int main(int argc, char** argv) {
                       << " of the uniform mesh's " << finest.n_dofs << std::endl;
             break;
           }
+      }
+      if (!dealii_cycles.empty()) {
+        const CycleRecord& r = cycles.back();
+        const double theirs = error_at_dofs(dealii_cycles, double(r.n_dofs), ErrorKind::energy);
+        if (theirs > 0)
+          std::cout << "At the loop's last " << r.n_dofs << " DoFs: energy error " << r.energy_error
+                    << " (loop) against " << theirs << " (deal.II's refinement)" << std::endl;
       }
     }
   } catch (const std::exception& e) {

@@ -153,16 +153,22 @@ PiecewiseSolution<3> Kellogg::exact() const {
 
 double Kellogg::energy_error(const LinearProblem<3>& problem) const {
   using namespace dealii;
-  if (!problem.simplex() || problem.degree() != 1 || problem.fe().n_components() != 1)
-    throw Error("Kellogg::energy_error: P1 on tetrahedra only");
+  if (problem.fe().n_components() != 1)
+    throw Error("Kellogg::energy_error: a scalar problem is needed");
   const MaterialTable k = conductivity();
-  const QGaussSimplex<2> face_quadrature(4);
+  // Rules exact for |grad u_h|^2 on affine cells and for the smooth boundary integrand.
+  const unsigned int degree = problem.degree();
+  const Quadrature<2> face_quadrature = problem.simplex()
+                                            ? Quadrature<2>(QGaussSimplex<2>(degree + 3))
+                                            : Quadrature<2>(QGauss<2>(degree + 3));
+  const Quadrature<3> cell_quadrature = problem.simplex() ? Quadrature<3>(QGaussSimplex<3>(degree))
+                                                          : Quadrature<3>(QGauss<3>(degree + 1));
   FEFaceValues<3> face_values(problem.mapping(), problem.fe(), face_quadrature,
                               update_values | update_quadrature_points | update_normal_vectors |
                                   update_JxW_values);
-  FEValues<3> cell_values(problem.mapping(), problem.fe(), QGaussSimplex<3>(1),
+  FEValues<3> cell_values(problem.mapping(), problem.fe(), cell_quadrature,
                           update_gradients | update_JxW_values);
-  std::vector<Tensor<1, 3>> grad(1);
+  std::vector<Tensor<1, 3>> grad(cell_quadrature.size());
   std::vector<double> uh(face_quadrature.size());
   double sum = 0;
   for (const auto& cell : problem.dof_handler().active_cell_iterators()) {
@@ -171,7 +177,8 @@ double Kellogg::energy_error(const LinearProblem<3>& problem) const {
     const unsigned int m = cell->material_id();
     cell_values.reinit(cell);
     cell_values.get_function_gradients(problem.solution(), grad);
-    sum += k(m) * grad[0].norm_square() * cell->measure();
+    for (unsigned int q = 0; q < cell_quadrature.size(); ++q)
+      sum += k(m) * grad[q].norm_square() * cell_values.JxW(q);
     for (const unsigned int f : cell->face_indices())
       if (cell->face(f)->at_boundary() && cell->face(f)->boundary_id() < 4) {
         face_values.reinit(cell, f);

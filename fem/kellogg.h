@@ -61,8 +61,9 @@ struct Kellogg {
   // u at any point (by the quadrant it is in), as Dirichlet data.
   std::shared_ptr<const dealii::Function<3>> boundary_values() const;
 
-  // The energy error ||k^(1/2) grad(u - u_h)|| of a P1 solution u_h, without quadrature of the
-  // singular gradient. In each quadrant u is harmonic, so by Green's identity
+  // The energy error ||k^(1/2) grad(u - u_h)|| of a conforming u_h (tets, or hexes with hanging
+  // nodes; any degree), without quadrature of the singular gradient. In each quadrant u is
+  // harmonic, so by Green's identity
   //   ||u - u_h||_E^2 = sum_m int_(boundary of Omega_m) k (u - 2 u_h) du/dn + ||u_h||_E^2,
   // and across the interfaces the boundary terms cancel (u, u_h and k du/dn are continuous), as
   // they vanish on the faces z = const (du/dz = 0): what is left is an integral over the four

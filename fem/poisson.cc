@@ -12,6 +12,7 @@
 #include <deal.II/numerics/vector_tools.h>
 
 #include <limits>
+#include <optional>
 
 namespace labelmesh::fem {
 
@@ -161,8 +162,39 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
       update_gradients | update_quadrature_points | update_normal_vectors | update_JxW_values;
   FEFaceValues<dim> here(mapping, fe, this->face_quadrature_, face_flags);
   FEFaceValues<dim> there(mapping, fe, this->face_quadrature_, face_flags);
+  // Hex meshes refined by deal.II have hanging nodes: faces seen from a coarser side are
+  // integrated subface by subface.
+  std::optional<FESubfaceValues<dim>> here_subface, there_subface;
+  if (!this->simplex()) {
+    here_subface.emplace(mapping, fe, this->face_quadrature_, face_flags);
+    there_subface.emplace(mapping, fe, this->face_quadrature_, face_flags);
+  }
   const unsigned int n_face_q = this->face_quadrature_.size();
   std::vector<Tensor<1, dim>> grad_here(n_face_q), grad_there(n_face_q);
+  // h_F / (24 k_F) ||k du/dn jump||_F^2 on an interior face (or subface) seen from both sides.
+  const auto interior_jump = [&](const FEFaceValuesBase<dim>& a, const FEFaceValuesBase<dim>& b,
+                                 double k_a, types::material_id material_b, double diameter) {
+    a.get_function_gradients(this->solution_, grad_here);
+    b.get_function_gradients(this->solution_, grad_there);
+    const double k_b = settings_.conductivity(material_b);
+    double integral = 0;
+    for (unsigned int q = 0; q < n_face_q; ++q) {
+      // The two sides may number the face's quadrature points differently (face orientation
+      // on simplices): pair each point with the nearest one of the other side.
+      unsigned int p = 0;
+      double best = std::numeric_limits<double>::max();
+      for (unsigned int r = 0; r < n_face_q; ++r) {
+        const double d = a.quadrature_point(q).distance_square(b.quadrature_point(r));
+        if (d < best) {
+          best = d;
+          p = r;
+        }
+      }
+      const double jump = (k_a * grad_here[q] - k_b * grad_there[p]) * a.normal_vector(q);
+      integral += jump * jump * a.JxW(q);
+    }
+    return diameter / (24 * std::max(k_a, k_b)) * integral;
+  };
   std::vector<Tensor<2, dim>> hessians(this->quadrature_.size());
   std::vector<double> f(this->quadrature_.size()), h(n_face_q), jump(n_face_q);
   for (const auto& cell : this->dof_handler_.active_cell_iterators()) {
@@ -183,10 +215,10 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
     eta2 += cell->diameter() * cell->diameter() / k * residual;
     for (const unsigned int face : cell->face_indices()) {
       const auto face_iterator = cell->face(face);
-      here.reinit(cell, face);
-      here.get_function_gradients(this->solution_, grad_here);
-      double k_face = k;
+      if (!face_iterator->has_children())
+        here.reinit(cell, face);
       if (face_iterator->at_boundary()) {
+        here.get_function_gradients(this->solution_, grad_here);
         const types::boundary_id id = face_iterator->boundary_id();
         if (settings_.dirichlet.count(id))
           continue;
@@ -197,32 +229,30 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
           std::fill(h.begin(), h.end(), 0.0);
         for (unsigned int q = 0; q < n_face_q; ++q)
           jump[q] = k * (grad_here[q] * here.normal_vector(q)) - h[q];
+        double face_integral = 0;
+        for (unsigned int q = 0; q < n_face_q; ++q)
+          face_integral += jump[q] * jump[q] * here.JxW(q);
+        eta2 += face_iterator->diameter() / (24 * k) * face_integral;
+      } else if (face_iterator->has_children()) {
+        // Finer neighbours (hanging nodes on hex meshes): one subface each.
+        for (unsigned int sub = 0; sub < face_iterator->n_active_descendants(); ++sub) {
+          const auto neighbor = cell->neighbor_child_on_subface(face, sub);
+          here_subface->reinit(cell, face, sub);
+          there.reinit(neighbor, cell->neighbor_of_neighbor(face));
+          eta2 += interior_jump(*here_subface, there, k, neighbor->material_id(),
+                                face_iterator->child(sub)->diameter());
+        }
+      } else if (cell->neighbor_is_coarser(face)) {
+        const auto neighbor = cell->neighbor(face);
+        const auto [neighbor_face, sub] = cell->neighbor_of_coarser_neighbor(face);
+        there_subface->reinit(neighbor, neighbor_face, sub);
+        eta2 += interior_jump(here, *there_subface, k, neighbor->material_id(),
+                              face_iterator->diameter());
       } else {
         const auto neighbor = cell->neighbor(face);
-        const unsigned int neighbor_face = cell->neighbor_of_neighbor(face);
-        there.reinit(neighbor, neighbor_face);
-        there.get_function_gradients(this->solution_, grad_there);
-        const double k_there = settings_.conductivity(neighbor->material_id());
-        // The two sides may number the face's quadrature points differently (face orientation
-        // on simplices): pair each point with the nearest one of the other side.
-        for (unsigned int q = 0; q < n_face_q; ++q) {
-          unsigned int p = 0;
-          double best = std::numeric_limits<double>::max();
-          for (unsigned int r = 0; r < n_face_q; ++r) {
-            const double d = here.quadrature_point(q).distance_square(there.quadrature_point(r));
-            if (d < best) {
-              best = d;
-              p = r;
-            }
-          }
-          jump[q] = (k * grad_here[q] - k_there * grad_there[p]) * here.normal_vector(q);
-        }
-        k_face = std::max(k, k_there);
+        there.reinit(neighbor, cell->neighbor_of_neighbor(face));
+        eta2 += interior_jump(here, there, k, neighbor->material_id(), face_iterator->diameter());
       }
-      double face_integral = 0;
-      for (unsigned int q = 0; q < n_face_q; ++q)
-        face_integral += jump[q] * jump[q] * here.JxW(q);
-      eta2 += face_iterator->diameter() / (24 * k_face) * face_integral;
     }
     indicators[cell->active_cell_index()] = float(std::sqrt(eta2));
   }

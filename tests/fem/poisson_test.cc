@@ -143,6 +143,43 @@ TEST_P(PoissonExactness, PiecewiseLinearAcrossTheInterface) {
   EXPECT_LT(max_error, 1e-9) << (hexes ? "hexes" : "tets") << ", degree " << degree;
 }
 
+// The residual estimator is zero where u_h is exact (the flux k du/dn continuous, the Neumann
+// data met), also across the hanging nodes of a hex mesh refined on one side of the interface
+// and partly across it, and positive where the Neumann data is not met.
+TEST(FluxJumpIndicators, VanishForTheExactSolutionAcrossHangingNodes) {
+  for (const bool refined : {false, true}) {
+    dealii::Triangulation<3> tria;
+    test_meshes::mesh_volume(test_meshes::two_halves(8, 4, 4, 0.125), true, tria);
+    if (refined) {
+      for (const auto& cell : tria.active_cell_iterators())
+        if (cell->center()[0] < 0.2 && cell->center()[1] < 0)
+          cell->set_refine_flag();
+      tria.execute_coarsening_and_refinement();
+    }
+    for (const bool exact : {true, false}) {
+      dealii::ParameterHandler prm;
+      PoissonSettings<3>::declare_parameters(prm);
+      parse_parameter_string(prm, std::string("subsection Poisson\n"
+                                              "  set Conductivity = 1: 1, 2: 4\n"
+                                              "  set Dirichlet = 0: x + 2*y; 1: x/4 + 2*y\n"
+                                              "  set Neumann = 2: if(x < 0, -2, -8); 3: ") +
+                                      (exact ? "if(x < 0, 2, 8)" : "0") +
+                                      "\n"
+                                      "end\n"
+                                      "subsection Solver\n  set Tolerance = 1e-12\nend\n");
+      PoissonSettings<3> settings;
+      settings.parse_parameters(prm);
+      Poisson<3> poisson(tria, settings);
+      poisson.run();
+      const auto eta = poisson.flux_jump_indicators();
+      if (exact)
+        EXPECT_LT(eta.linfty_norm(), 1e-7) << (refined ? "hanging nodes" : "conforming");
+      else
+        EXPECT_GT(eta.l2_norm(), 0.1) << (refined ? "hanging nodes" : "conforming");
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Meshes, PoissonExactness,
                          ::testing::Combine(::testing::Bool(), ::testing::Values(1u, 2u)),
                          [](const auto& info) {

@@ -86,6 +86,35 @@ TEST(Kellogg, EnergyIdentityEqualsQuadratureWhereQuadratureIsAccurate) {
   }
 }
 
+TEST(Kellogg, EnergyIdentityOnHexesWithHangingNodes) {
+  // deal.II's refinement is measured by the same identity: on labelmesh's hex mesh of the
+  // quadrants, refined twice at the axis (hanging nodes), with u_h = 0 as above, the identity
+  // against a Gauss rule of k |grad u|^2 at gamma = 0.5.
+  const Kellogg k = gamma_05();
+  const auto image = kellogg_image(16, 0.5);
+  HexMeshParameters hex;
+  dealii::Triangulation<3> tria;
+  to_dealii(make_hex_mesh(image, hex).mesh, tria);
+  for (int round = 0; round < 2; ++round) {
+    for (const auto& cell : tria.active_cell_iterators())
+      if (std::hypot(cell->center()[0], cell->center()[1]) < 0.3)
+        cell->set_refine_flag();
+    tria.execute_coarsening_and_refinement();
+  }
+  ASSERT_TRUE(tria.has_hanging_nodes());
+  PoissonSettings<3> settings;
+  settings.conductivity = k.conductivity();
+  settings.dirichlet[0] = std::make_shared<dealii::Functions::ZeroFunction<3>>();
+  Poisson<3> zero(tria, settings);
+  zero.run();
+  const ErrorNorms gauss = zero.error(k.exact());
+  double energy = 0;
+  for (const auto& cell : tria.active_cell_iterators())
+    energy += k.conductivity()(cell->material_id()) *
+              gauss.h1_squared_per_cell[cell->active_cell_index()];
+  EXPECT_NEAR(energy / std::pow(k.energy_error(zero), 2), 1.0, 0.01);
+}
+
 TEST(RemeshingLoop, KelloggGammaHalfConvergesAtTheOptimalRate) {
   const KelloggLoop run = run_kellogg_loop(gamma_05(), 6, {2, 1});
   const auto& c = run.cycles;
