@@ -6,9 +6,11 @@
 #   adaptive_poisson  Kellogg's problem: FE error estimates refine the octree, the image is
 #                meshed again (the solution-adaptive remeshing loop)
 #   adaptive_electrode  the loop on the Brodmann atlas with an electrode patch on its surface
+#   adaptive_elasticity  the loop on a stiff cube inclusion in a soft matrix under pressure
 # and one that takes its options from the command line and does without fem/:
 #   heterogeneous_poisson  labelmesh in a plain deal.II program (its own assembly and solve)
-foreach(example poisson elasticity convergence adaptive_poisson adaptive_electrode)
+foreach(example poisson elasticity convergence adaptive_poisson adaptive_electrode
+    adaptive_elasticity)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cc)
     add_executable(${example} ${example}.cc)
     target_link_libraries(${example}

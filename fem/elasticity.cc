@@ -1,5 +1,6 @@
 #include "fem/elasticity.h"
 
+#include <deal.II/base/mpi.h>
 #include <deal.II/base/symmetric_tensor.h>
 #include <deal.II/dofs/dof_tools.h>
 #include <deal.II/fe/fe_values.h>
@@ -13,6 +14,8 @@
 #include <deal.II/numerics/error_estimator.h>
 #include <deal.II/numerics/vector_tools.h>
 
+#include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace labelmesh::fem {
@@ -221,6 +224,133 @@ Vector<float> Elasticity<dim>::kelly_indicators() const {
   KellyErrorEstimator<dim>::estimate(*this->mapping_, this->dof_handler_, this->face_quadrature_,
                                      {}, this->solution_, indicators);
   return indicators;
+}
+
+template <int dim>
+Vector<float> Elasticity<dim>::traction_jump_indicators() const {
+  if (this->tria_.has_hanging_nodes())
+    throw Error(
+        "Elasticity::traction_jump_indicators: meshes with hanging nodes are not supported");
+  const auto& fe = *this->fe_;
+  const FEValuesExtractors::Vector u(0);
+  const bool second_derivatives = this->degree_ > 1; // P1: div sigma(u_h) = 0 in each cell
+  FEValues<dim> fe_values(*this->mapping_, fe, this->quadrature_,
+                          update_values | update_quadrature_points | update_JxW_values |
+                              (second_derivatives ? update_hessians : update_default));
+  const UpdateFlags face_flags =
+      update_gradients | update_quadrature_points | update_normal_vectors | update_JxW_values;
+  FEFaceValues<dim> here(*this->mapping_, fe, this->face_quadrature_, face_flags);
+  FEFaceValues<dim> there(*this->mapping_, fe, this->face_quadrature_, face_flags);
+  const unsigned int n_q = this->quadrature_.size(), n_face_q = this->face_quadrature_.size();
+  std::vector<Vector<double>> b(n_q, Vector<double>(dim)), t(n_face_q, Vector<double>(dim));
+  std::vector<Tensor<3, dim>> hessians(n_q);
+  std::vector<SymmetricTensor<2, dim>> eps_here(n_face_q), eps_there(n_face_q);
+  const auto stress = [](const SymmetricTensor<2, dim>& eps, double lambda, double mu) {
+    return lambda * trace(eps) * unit_symmetric_tensor<dim>() + 2 * mu * eps;
+  };
+  const auto lame = [&](types::material_id m) {
+    return lame_parameters(settings_.youngs_modulus(m), settings_.poissons_ratio(m), m);
+  };
+  Vector<float> indicators(this->tria_.n_active_cells());
+  for (const auto& cell : this->dof_handler_.active_cell_iterators()) {
+    if (!cell->is_locally_owned())
+      continue;
+    const types::material_id m = cell->material_id();
+    const double E = settings_.youngs_modulus(m);
+    const auto [lambda, mu] = lame(m);
+    double eta2 = 0;
+    // Element residual b + div sigma(u_h).
+    fe_values.reinit(cell);
+    settings_.body_force->vector_value_list(fe_values.get_quadrature_points(), b);
+    if (second_derivatives)
+      fe_values[u].get_function_hessians(this->solution_, hessians);
+    double residual = 0;
+    for (unsigned int q = 0; q < n_q; ++q)
+      for (int i = 0; i < dim; ++i) {
+        double r = b[q][i];
+        if (second_derivatives) // div sigma = mu laplace u + (lambda + mu) grad div u
+          for (int j = 0; j < dim; ++j)
+            r += mu * hessians[q][i][j][j] + (lambda + mu) * hessians[q][j][j][i];
+        residual += r * r * fe_values.JxW(q);
+      }
+    eta2 += cell->diameter() * cell->diameter() / E * residual;
+    for (const unsigned int face : cell->face_indices()) {
+      const auto face_iterator = cell->face(face);
+      here.reinit(cell, face);
+      here[u].get_function_symmetric_gradients(this->solution_, eps_here);
+      double E_face = E, integral = 0;
+      if (face_iterator->at_boundary()) {
+        const types::boundary_id id = face_iterator->boundary_id();
+        if (settings_.displacement.count(id))
+          continue;
+        const auto traction = settings_.traction.find(id);
+        for (auto& v : t)
+          v = 0;
+        if (traction != settings_.traction.end())
+          traction->second->vector_value_list(here.get_quadrature_points(), t);
+        for (unsigned int q = 0; q < n_face_q; ++q) {
+          const Tensor<1, dim> sigma_n = stress(eps_here[q], lambda, mu) * here.normal_vector(q);
+          for (int i = 0; i < dim; ++i)
+            integral += std::pow(sigma_n[i] - t[q][i], 2) * here.JxW(q);
+        }
+      } else {
+        const auto neighbor = cell->neighbor(face);
+        there.reinit(neighbor, cell->neighbor_of_neighbor(face));
+        there[u].get_function_symmetric_gradients(this->solution_, eps_there);
+        const auto [lambda_there, mu_there] = lame(neighbor->material_id());
+        E_face = std::max(E, settings_.youngs_modulus(neighbor->material_id()));
+        for (unsigned int q = 0; q < n_face_q; ++q) {
+          const unsigned int p = matching_face_point(here, q, there);
+          const Tensor<1, dim> jump =
+              (stress(eps_here[q], lambda, mu) - stress(eps_there[p], lambda_there, mu_there)) *
+              here.normal_vector(q);
+          integral += jump.norm_square() * here.JxW(q);
+        }
+      }
+      eta2 += face_iterator->diameter() / (24 * E_face) * integral;
+    }
+    indicators[cell->active_cell_index()] = float(std::sqrt(eta2));
+  }
+  return indicators;
+}
+
+template <int dim>
+double Elasticity<dim>::compliance() const {
+  const auto& fe = *this->fe_;
+  const FEValuesExtractors::Vector u(0);
+  FEValues<dim> fe_values(*this->mapping_, fe, this->quadrature_,
+                          update_values | update_quadrature_points | update_JxW_values);
+  FEFaceValues<dim> face_values(*this->mapping_, fe, this->face_quadrature_,
+                                update_values | update_quadrature_points | update_JxW_values);
+  std::vector<Vector<double>> b(this->quadrature_.size(), Vector<double>(dim));
+  std::vector<Vector<double>> t(this->face_quadrature_.size(), Vector<double>(dim));
+  std::vector<Tensor<1, dim>> values(this->quadrature_.size()),
+      face_values_u(this->face_quadrature_.size());
+  double work = 0;
+  for (const auto& cell : this->dof_handler_.active_cell_iterators()) {
+    if (!cell->is_locally_owned())
+      continue;
+    fe_values.reinit(cell);
+    settings_.body_force->vector_value_list(fe_values.get_quadrature_points(), b);
+    fe_values[u].get_function_values(this->solution_, values);
+    for (const unsigned int q : fe_values.quadrature_point_indices())
+      for (int i = 0; i < dim; ++i)
+        work += b[q][i] * values[q][i] * fe_values.JxW(q);
+    for (const unsigned int face : cell->face_indices()) {
+      if (!cell->face(face)->at_boundary())
+        continue;
+      const auto it = settings_.traction.find(cell->face(face)->boundary_id());
+      if (it == settings_.traction.end())
+        continue;
+      face_values.reinit(cell, face);
+      it->second->vector_value_list(face_values.get_quadrature_points(), t);
+      face_values[u].get_function_values(this->solution_, face_values_u);
+      for (const unsigned int q : face_values.quadrature_point_indices())
+        for (int i = 0; i < dim; ++i)
+          work += t[q][i] * face_values_u[q][i] * face_values.JxW(q);
+    }
+  }
+  return Utilities::MPI::sum(work, this->communicator());
 }
 
 template <int dim>

@@ -69,6 +69,22 @@ public:
   // KellyErrorEstimator on the displacement (jumps of its gradient across faces).
   dealii::Vector<float> kelly_indicators() const;
 
+  // The residual estimator of the energy error for piecewise constant materials, per active cell
+  // (zero on cells not owned here), as Poisson::flux_jump_indicators with the traction for the
+  // flux:
+  //   eta_K^2 = h_K^2 / E_K ||b + div sigma(u_h)||_K^2 + sum_F h_F / (24 E_F) ||J||_F^2,
+  // J the jump of sigma(u_h) n across an interior face (E_F the larger E of its sides),
+  // sigma(u_h) n - t on a traction or free face, nothing on displacement faces. Unlike Kelly's
+  // gradient jumps it is zero across an interface where the traction is continuous, so a stiff
+  // inclusion's faces are refined only where the solution asks (its edges and corners).
+  // Conforming meshes only (no hanging nodes): the remeshing loop's tets.
+  dealii::Vector<float> traction_jump_indicators() const;
+
+  // The work of the loads, (b, u_h) + (t, u_h)_{Gamma_t} over all ranks: the compliance, which
+  // for zero prescribed displacements equals the energy a(u_h, u_h) and grows to a(u, u) as
+  // the mesh is refined (a(u - u_h, u - u_h) = a(u, u) - a(u_h, u_h)).
+  double compliance() const;
+
   // Cell averages of the von Mises stress sqrt(3/2 s:s), s the deviatoric stress (in 2D with
   // sigma_zz = lambda tr eps of plane strain), per active cell.
   dealii::Vector<float> von_mises_per_cell() const;

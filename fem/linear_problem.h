@@ -20,6 +20,7 @@
 #include <deal.II/base/tensor.h>
 #include <deal.II/dofs/dof_handler.h>
 #include <deal.II/fe/fe.h>
+#include <deal.II/fe/fe_values.h>
 #include <deal.II/fe/mapping.h>
 #include <deal.II/grid/tria.h>
 #include <deal.II/lac/affine_constraints.h>
@@ -29,6 +30,7 @@
 #include <deal.II/numerics/data_out.h>
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -63,6 +65,23 @@ struct SolveReport {
   double relative_residual = 0; // ||b - A x|| / ||b|| after solving
   double seconds = 0;
 };
+
+// The quadrature point of face values b at the place of point q of face values a: the two sides
+// of a face may number its points differently (face orientations on simplices).
+template <int dim>
+unsigned int matching_face_point(const dealii::FEFaceValuesBase<dim>& a, unsigned int q,
+                                 const dealii::FEFaceValuesBase<dim>& b) {
+  unsigned int p = 0;
+  double best = std::numeric_limits<double>::max();
+  for (unsigned int r = 0; r < b.n_quadrature_points; ++r) {
+    const double d = a.quadrature_point(q).distance_square(b.quadrature_point(r));
+    if (d < best) {
+      best = d;
+      p = r;
+    }
+  }
+  return p;
+}
 
 // Value of one DoF at its support point, for comparing solutions across meshes with the same
 // vertices (serial and distributed).

@@ -179,17 +179,7 @@ Vector<float> Poisson<dim>::flux_jump_indicators() const {
     const double k_b = settings_.conductivity(material_b);
     double integral = 0;
     for (unsigned int q = 0; q < n_face_q; ++q) {
-      // The two sides may number the face's quadrature points differently (face orientation
-      // on simplices): pair each point with the nearest one of the other side.
-      unsigned int p = 0;
-      double best = std::numeric_limits<double>::max();
-      for (unsigned int r = 0; r < n_face_q; ++r) {
-        const double d = a.quadrature_point(q).distance_square(b.quadrature_point(r));
-        if (d < best) {
-          best = d;
-          p = r;
-        }
-      }
+      const unsigned int p = matching_face_point(a, q, b);
       const double jump = (k_a * grad_here[q] - k_b * grad_there[p]) * a.normal_vector(q);
       integral += jump * jump * a.JxW(q);
     }

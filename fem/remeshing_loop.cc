@@ -171,6 +171,8 @@ void print_progress(const CycleRecord& r, MPI_Comm comm, const std::string& what
     line << ", H1 error " << r.h1_error;
   if (r.l2_error >= 0)
     line << ", L2 error " << r.l2_error;
+  for (const auto& [name, value] : r.quantities)
+    line << ", " << name << " " << value;
   std::cout << line.str() << std::endl;
 }
 
@@ -188,6 +190,7 @@ void record_solution(const CycleOutput& out, CycleRecord& record) {
   record.energy_error = out.energy_error.value_or(-1);
   record.solve_seconds = out.solve_seconds;
   record.estimate_seconds = out.estimate_seconds;
+  record.quantities = out.quantities;
 }
 
 // The pipeline's parameters for the loop: adaptive, on a lattice finer than the geometry's
@@ -403,6 +406,8 @@ dealii::ConvergenceTable convergence_table(const std::vector<CycleRecord>& recor
       table.add_value("energy", r.energy_error);
       energy = true;
     }
+    for (const auto& [name, value] : r.quantities)
+      table.add_value(name, value);
     table.add_value("min dih", r.min_dihedral);
     table.add_value("mesh s", r.mesh_seconds);
     table.add_value("solve s", r.solve_seconds);
@@ -416,6 +421,11 @@ dealii::ConvergenceTable convergence_table(const std::vector<CycleRecord>& recor
       // dim = 1: the rate against DoFs, -d log e / d log N.
       table.evaluate_convergence_rates(column, "DoFs",
                                        dealii::ConvergenceTable::reduction_rate_log2, 1);
+    }
+  if (!records.empty())
+    for (const auto& [name, value] : records.front().quantities) {
+      table.set_scientific(name, true);
+      table.set_precision(name, 5);
     }
   for (const char* column : {"min dih", "mesh s", "solve s", "estimate s"}) {
     table.set_precision(column, 2);

@@ -91,6 +91,9 @@ struct CycleOutput {
   std::optional<double> l2_error, h1_error, energy_error;
   unsigned long n_dofs = 0;
   double solve_seconds = 0, estimate_seconds = 0;
+  // Quantities of interest (name, value; the same names every cycle), e.g. an elastic body's
+  // compliance or its largest stress: columns of the convergence table and the progress line.
+  std::vector<std::pair<std::string, double>> quantities;
 };
 
 template <int dim>
@@ -111,6 +114,7 @@ struct CycleRecord {
   std::size_t cells_below_floors = 0;
   bool conforming = false;
   std::size_t marked_refine = 0, merged = 0;
+  std::vector<std::pair<std::string, double>> quantities; // CycleOutput's
 };
 
 // Copies a cycle's DoFs, estimate, errors and times into its record.
@@ -131,8 +135,8 @@ public:
   void set_mesh_hook(std::function<void(SimplexMesh<dim>&)> hook) { hook_ = std::move(hook); }
 
   const std::vector<CycleRecord>& records() const { return records_; }
-  // cycle, cells, DoFs, leaves, finest, estimate, L2, H1, energy (where known), min dihedral,
-  // mesh/solve/estimate seconds; rates of the estimate and errors against DoFs.
+  // cycle, cells, DoFs, leaves, finest, estimate, L2, H1, energy (where known), the quantities,
+  // min dihedral, mesh/solve/estimate seconds; rates of the estimate and errors against DoFs.
   dealii::ConvergenceTable convergence_table() const;
   const LabelOctree<dim>& octree() const { return octree_; }
 

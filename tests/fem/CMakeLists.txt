@@ -51,6 +51,10 @@ add_test(NAME examples.adaptive_electrode
   COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/adaptive_electrode
     adaptive_electrode.txt $<TARGET_FILE:adaptive_electrode>)
 set_tests_properties(examples.adaptive_electrode PROPERTIES TIMEOUT 900)
+add_test(NAME examples.adaptive_elasticity
+  COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/adaptive_elasticity
+    adaptive_elasticity.txt $<TARGET_FILE:adaptive_elasticity>)
+set_tests_properties(examples.adaptive_elasticity PROPERTIES TIMEOUT 900)
 if(LABELMESH_MPIRUN)
   add_test(NAME examples.adaptive_poisson.two_ranks
     COMMAND ${RUN_EXAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/examples/adaptive_poisson-mpi

@@ -32,6 +32,7 @@ struct Case {
   std::function<double(const dealii::Point<3>&, unsigned int)> exact;
   // exact cell-average von Mises stress for a material
   std::function<double(dealii::types::material_id)> von_mises;
+  double compliance = 0; // exact work of the loads (0: not checked)
 };
 
 void check(const Case& c) {
@@ -56,6 +57,11 @@ void check(const Case& c) {
   }
   EXPECT_GT(max_u, 1e-3);
   EXPECT_LT(max_error, 1e-9 * max_u) << "largest nodal error " << max_error;
+  // The solution is exact: the traction is continuous and meets the loads, so the residual
+  // estimator vanishes.
+  EXPECT_LT(elasticity.traction_jump_indicators().linfty_norm(), 1e-8);
+  if (c.compliance != 0)
+    EXPECT_NEAR(elasticity.compliance(), c.compliance, 1e-9 * c.compliance);
 
   if (c.von_mises) {
     const dealii::Vector<float> vm = elasticity.von_mises_per_cell();
@@ -89,6 +95,7 @@ Case uniaxial(const bool hexes, const unsigned int degree) {
     return -nu_over_E * s * (k == 1 ? p[1] - y0 : p[2] - z0);
   };
   c.von_mises = [=](dealii::types::material_id) { return s; };
+  c.compliance = s * c.exact(dealii::Point<3>(0.5, 0, 0), 0) * 0.25; // t u_x on the x+ face
   return c;
 }
 
@@ -117,6 +124,7 @@ Case confined(const bool hexes) {
   c.von_mises = [=](dealii::types::material_id m) {
     return m == 1 ? std::abs(s) * 2 * mu(3, 0.25) / M1 : std::abs(s) * 2 * mu(0.5, 0.45) / M2;
   };
+  c.compliance = s * c.exact(dealii::Point<3>(0.5, 0, 0), 0) * 0.25;
   return c;
 }
 
@@ -169,6 +177,35 @@ TEST(ElasticityBar, BodyForceTetsP2) {
 }
 TEST(ElasticityBar, BodyForceHexesQ2) {
   check(confined_body_force(true));
+}
+
+TEST(Elasticity, TractionJumpsFlagAMismatchedInterface) {
+  // Uniaxial tension (the rollers of the exact case above) with nu / E different in the two
+  // halves: the lateral contractions differ, the interface carries shear tractions the P1
+  // solution cannot balance exactly, and the indicators are largest next to the interface.
+  dealii::Triangulation<3> tria;
+  test_meshes::mesh_volume(test_meshes::two_halves(8, 4, 4, 0.125), false, tria);
+  dealii::ParameterHandler prm;
+  ElasticitySettings<3>::declare_parameters(prm);
+  parse_parameter_string(prm, "subsection Elasticity\n"
+                              "  set Young's modulus = 1: 1, 2: 10\n"
+                              "  set Poisson's ratio = 1: 0.45, 2: 0.1\n"
+                              "  set Displacement = 0: 0, *, *; 2: *, 0, *; 4: *, *, 0\n"
+                              "  set Traction = 1: 0.3, 0, 0\n"
+                              "end\n");
+  ElasticitySettings<3> settings;
+  settings.parse_parameters(prm);
+  Elasticity<3> elasticity(tria, settings);
+  elasticity.run();
+  const auto eta = elasticity.traction_jump_indicators();
+  double near = 0, far = 0;
+  for (const auto& cell : tria.active_cell_iterators())
+    (std::abs(cell->center()[0]) < 0.125 ? near : far) = std::max(
+        std::abs(cell->center()[0]) < 0.125 ? near : far, double(eta[cell->active_cell_index()]));
+  EXPECT_GT(near, 1e-4);
+  EXPECT_GT(near, far);
+  // Energy = work of the loads for zero prescribed displacements: positive.
+  EXPECT_GT(elasticity.compliance(), 0);
 }
 
 TEST(Elasticity, InvalidPoissonsRatioIsAnError) {
