@@ -115,16 +115,27 @@ public:
     log_.begin("elements");
     choose_diagonals_and_repair();
     SimplexMesh<dim> mesh = emit();
-    if (parameters_.adaptivity.match_volumes && !volume_.has_fractions()) {
+    if (parameters_.adaptivity.match_volumes) {
       log_.begin("volume matching");
       double voxel = 1;
       for (int d = 0; d < dim; ++d)
         voxel *= volume_.spacing[d];
-      const auto counts = count_voxels(volume_);
+      // The image's volume of each label: its voxels, or the sum of its fractions.
+      std::map<Label, double> image;
+      if (volume_.has_fractions())
+        for (std::size_t m = 0; m < volume_.fraction_labels.size(); ++m) {
+          double sum = 0;
+          for (const float f : volume_.fractions[m])
+            sum += f;
+          image[volume_.fraction_labels[m]] = sum * voxel;
+        }
+      else
+        for (const auto& [label, count] : count_voxels(volume_))
+          image[label] = double(count) * voxel;
       std::map<Label, double> targets;
       for (const Label l : meshed_labels)
-        if (const auto it = counts.find(l); it != counts.end())
-          targets[l] = double(it->second) * voxel;
+        if (const auto it = image.find(l); it != image.end())
+          targets[l] = it->second;
       statistics_.volume_matching = match_label_volumes(mesh, targets, parameters_.threads);
     }
     log_.end();

@@ -207,11 +207,13 @@ struct SphereStudy {
   std::vector<CycleRecord> loop, uniform, dealii;
 };
 
-// The nested spheres (binary label map) at n^3 voxels: the remeshing loop from leaves of 4
-// voxels everywhere down to the voxels, uniform remeshing at 4, 2 and 1 voxels, and deal.II's
-// Kelly refinement of labelmesh's hex mesh at 2 voxels, all P1/Q1.
-SphereStudy sphere_study(const NestedSpheres& problem, unsigned int n, unsigned int cycles) {
-  const LabelVolume<3> image = phantoms::nested_spheres<3>(n, problem.r_core, problem.r_shell);
+// The nested spheres (binary label map, or soft: exact ball fractions) at n^3 voxels: the loop from
+// leaves of 4 voxels everywhere down to the voxels, uniform remeshing at 4, 2 and 1 voxels, and
+// deal.II's Kelly refinement of labelmesh's hex mesh at 2 voxels, all P1/Q1.
+SphereStudy sphere_study(const NestedSpheres& problem, unsigned int n, unsigned int cycles,
+                         bool soft = false) {
+  const LabelVolume<3> image =
+      phantoms::nested_spheres<3>(n, problem.r_core, problem.r_shell, soft);
   const double voxel = 1.0 / n;
   TetMeshParameters mesh;
   mesh.meshing.adaptivity.min_size = mesh.meshing.adaptivity.max_size = 4 * voxel;
@@ -246,35 +248,39 @@ SphereStudy sphere_study(const NestedSpheres& problem, unsigned int n, unsigned 
 
 TEST(RemeshingLoop, SpheresConvergeToTheVoxelsAndBeatDealiiRefinementAtEqualDoFs) {
   // deal.II's children keep the first hex mesh's interface facets: its L2 error stalls near
-  // 1e-4 (k2 = 10). The loop contours the interfaces again at every cycle. (Uniform remeshing is
+  // 1e-4 (k2 = 10). The loop contours the interfaces again at every cycle, from the label map
+  // and from the soft segmentation (whose volumes the matching keeps). (Uniform remeshing is
   // still ahead of the loop at equal DoFs on this smooth solution: see the benchmark tables.)
   for (const double k_shell : {10.0, 0.1}) {
     NestedSpheres problem;
     problem.k_shell = k_shell;
-    const SphereStudy s = sphere_study(problem, 24, 6);
-    expect_meshes_pass_the_checks(s.loop, 0.01); // curved interfaces: within 1% of the voxels
-    EXPECT_EQ(s.loop.back().finest_level, 0);    // down to the voxels
-    EXPECT_LT(5 * s.loop.back().l2_error, s.loop.front().l2_error) << "k2 " << k_shell;
-    EXPECT_LT(3 * s.loop.back().h1_error, s.loop.front().h1_error) << "k2 " << k_shell;
-    // At k2 = 10 deal.II's L2 error stalls at the first mesh's interface error; the loop's does
-    // not.
-    if (k_shell > 1)
-      EXPECT_GT(s.dealii.back().l2_error, 0.7 * s.dealii.front().l2_error);
-    const double dofs = double(s.loop.back().n_dofs);
-    const double dealii = error_at_dofs(s.dealii, dofs, ErrorKind::l2);
-    ASSERT_GT(dealii, 0) << "deal.II's refinement does not reach " << dofs << " DoFs";
-    // The comparison, for the benchmark tables.
-    std::cout << "k2/k1 " << k_shell << " at " << dofs << " DoFs: L2 loop "
-              << s.loop.back().l2_error << ", uniform "
-              << error_at_dofs(s.uniform, dofs, ErrorKind::l2) << ", deal.II " << dealii
-              << "; H1 loop " << s.loop.back().h1_error << ", uniform "
-              << error_at_dofs(s.uniform, dofs, ErrorKind::h1) << ", deal.II "
-              << error_at_dofs(s.dealii, dofs, ErrorKind::h1) << "; deal.II L2 from "
-              << s.dealii.front().l2_error << " to " << s.dealii.back().l2_error << " in "
-              << s.dealii.size() << " cycles" << std::endl;
-    if (k_shell < 1) // the stiff core: the loop is ahead already (at k2 = 10 within 20%)
-      EXPECT_LT(s.loop.back().l2_error, dealii) << "k2 " << k_shell;
-    else
-      EXPECT_LT(s.loop.back().l2_error, 1.2 * dealii) << "k2 " << k_shell;
+    for (const bool soft : {false, true}) {
+      SCOPED_TRACE(soft ? "soft" : "binary");
+      const SphereStudy s = sphere_study(problem, 24, 6, soft);
+      expect_meshes_pass_the_checks(s.loop, 0.01); // curved interfaces: within 1% of the voxels
+      EXPECT_EQ(s.loop.back().finest_level, 0);    // down to the voxels
+      EXPECT_LT(5 * s.loop.back().l2_error, s.loop.front().l2_error) << "k2 " << k_shell;
+      EXPECT_LT(3 * s.loop.back().h1_error, s.loop.front().h1_error) << "k2 " << k_shell;
+      // At k2 = 10 deal.II's L2 error stalls at the first mesh's interface error; the loop's does
+      // not.
+      if (k_shell > 1)
+        EXPECT_GT(s.dealii.back().l2_error, 0.7 * s.dealii.front().l2_error);
+      const double dofs = double(s.loop.back().n_dofs);
+      const double dealii = error_at_dofs(s.dealii, dofs, ErrorKind::l2);
+      ASSERT_GT(dealii, 0) << "deal.II's refinement does not reach " << dofs << " DoFs";
+      // The comparison, for the benchmark tables.
+      std::cout << (soft ? "soft" : "binary") << " k2/k1 " << k_shell << " at " << dofs
+                << " DoFs: L2 loop " << s.loop.back().l2_error << ", uniform "
+                << error_at_dofs(s.uniform, dofs, ErrorKind::l2) << ", deal.II " << dealii
+                << "; H1 loop " << s.loop.back().h1_error << ", uniform "
+                << error_at_dofs(s.uniform, dofs, ErrorKind::h1) << ", deal.II "
+                << error_at_dofs(s.dealii, dofs, ErrorKind::h1) << "; deal.II L2 from "
+                << s.dealii.front().l2_error << " to " << s.dealii.back().l2_error << " in "
+                << s.dealii.size() << " cycles" << std::endl;
+      if (k_shell < 1) // the stiff core: the loop is ahead already (at k2 = 10 within 20%)
+        EXPECT_LT(s.loop.back().l2_error, dealii) << "k2 " << k_shell;
+      else
+        EXPECT_LT(s.loop.back().l2_error, 1.2 * dealii) << "k2 " << k_shell;
+    }
   }
 }

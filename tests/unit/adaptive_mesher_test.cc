@@ -241,6 +241,31 @@ TEST(AdaptiveMesher, VolumeMatchingRestoresVoxelVolumesOnCoarseInterfaces) {
   expect_volumes_matched(phantoms::nested_spheres<2>(96), adaptive(2));
 }
 
+TEST(AdaptiveMesher, SoftSegmentationsKeepTheirFractionVolumesOnCoarseLeaves) {
+  // A soft segmentation's volumes are the sums of its fractions (here the exact ball fractions
+  // of each voxel): on coarse interface leaves (flat enough for the label test) and on leaves of
+  // 4 voxels everywhere, the matching brings each material to them, as voxel counts for a label
+  // map. Before it did so, the core of the 24^3 spheres came out 12% small on coarse leaves.
+  const std::size_t n = 24;
+  const auto volume = phantoms::nested_spheres<3>(n, 0.25, 0.4, true);
+  const double exact[3] = {0, phantoms::ball_measure<3>(0.25),
+                           phantoms::ball_measure<3>(0.4) - phantoms::ball_measure<3>(0.25)};
+  for (const double leaves : {0.0, 4.0}) {
+    auto p = adaptive();
+    p.adaptivity.max_size = 4.0 / n;
+    if (leaves > 0)
+      p.adaptivity.min_size = p.adaptivity.interface_size = leaves / n;
+    SimplexBuildStatistics s;
+    const auto mesh = mesh_simplices<3>(volume, p, nullptr, &s);
+    EXPECT_TRUE(check_conformity(mesh).ok());
+    ASSERT_TRUE(s.volume_matching);
+    const auto stats = compute_statistics(mesh);
+    for (const Label l : {1, 2})
+      EXPECT_NEAR(stats.materials.at(l).volume / exact[l], 1.0, 1e-3)
+          << "label " << int(l) << ", leaves " << leaves;
+  }
+}
+
 TEST(AdaptiveMesher, UniformTreeGivesTheUniformMesh) {
   // With the coarsest size at the finest, the adaptive tree is the uniform lattice: the same
   // number of tets and the same volumes as the uniform builder.
