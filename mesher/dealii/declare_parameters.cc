@@ -383,6 +383,10 @@ void declare_parameters(ParameterTable& table, TetImprovementParameters& p) {
             "How far interface, boundary and curve vertices may move from their input position, "
             "in leaf widths",
             "", &fraction);
+  table.add("Corner displacement", p.corner_displacement,
+            "How far corners (where four or more materials meet) of elements still below the "
+            "target floors may move, in leaf widths (0: corners stay)",
+            "", &fraction);
   table.add("Length scale", p.length_scale,
             "Leaf width (world units) for the displacement bound (0: the mesh's leaf size)", "",
             &non_negative);

@@ -185,6 +185,47 @@ LabelVolume<3> islands(std::size_t n, std::uint32_t seed) {
   return v;
 }
 
+LabelVolume<3> sector_junctions(std::size_t n, std::uint32_t seed) {
+  auto v = unit_box<3>(n);
+  Uniform uniform(seed);
+  const double tilt[2] = {0.4 * uniform() - 0.2, 0.4 * uniform() - 0.2};
+  const Point<3> centre(0.1 * uniform() - 0.05, 0.1 * uniform() - 0.05, 0.1 * uniform() - 0.05);
+  const Point<3> slab_normal =
+      Point<3>(0.6 * uniform() - 0.3, 0.6 * uniform() - 0.3, 1).normalized();
+  const double slab_offset = uniform();
+  for (std::size_t p = 0; p < v.n_points(); ++p) {
+    const Point<3> x = centre_of(v, p) - centre;
+    if (x.norm() > 0.45)
+      continue;
+    const double theta = std::atan2(x[1] + tilt[1] * x[2], x[0] + tilt[0] * x[2]);
+    const int sector = int(std::floor((theta + M_PI) / (2 * M_PI) * 7)) % 7;
+    const int slab = int(std::floor((x.dot(slab_normal) + 1) * 3 + slab_offset)) % 3;
+    v.labels[p] = Label(1 + sector + 7 * slab);
+  }
+  return v;
+}
+
+LabelVolume<3> crossing_sheets(std::size_t n, std::uint32_t seed) {
+  auto v = unit_box<3>(n);
+  const double h = 1.0 / double(n);
+  Uniform uniform(seed);
+  const auto direction = [&] {
+    return Point<3>(2 * uniform() - 1, 2 * uniform() - 1, 2 * uniform() - 1).normalized();
+  };
+  const Point<3> a_normal = direction(), b_normal = direction();
+  const double a_offset = uniform(), b_offset = uniform();
+  for (std::size_t p = 0; p < v.n_points(); ++p) {
+    const Point<3> x = centre_of(v, p);
+    if (x.norm() > 0.45)
+      continue;
+    // Layer indices along the two directions (thickness 1.5 and 2 voxels).
+    const int a = int(std::floor((x.dot(a_normal) + 2) / (1.5 * h) + a_offset)) % 4;
+    const int b = int(std::floor((x.dot(b_normal) + 2) / (2 * h) + b_offset)) % 3;
+    v.labels[p] = Label(1 + a + 4 * b);
+  }
+  return v;
+}
+
 LabelVolume<3> touching_box(std::size_t n) {
   auto v = unit_box<3>(n);
   const Point<3> corner(0.35, 0.35, 0.35);

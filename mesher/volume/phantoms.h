@@ -40,6 +40,17 @@ LabelVolume<3> islands(std::size_t n, std::uint32_t seed);
 // A ball cut by three box faces (label 1) and a slab through the box (label 2), background 0.
 LabelVolume<3> touching_box(std::size_t n);
 
+// Many labels at one place: seven sectors around an axis tilted against the grid, cut by three
+// tilted slabs (labels 1..21), in a ball (background 0 outside): seven labels meet along lines
+// and fourteen at points, as at the junctions of fine atlases. The seed draws the tilts and
+// offsets.
+LabelVolume<3> sector_junctions(std::size_t n, std::uint32_t seed);
+
+// Two families of oblique layers, 1.5 and 2 voxels thick, crossing each other (labels 1..12,
+// one per pair of layers), in a ball: thin regions meeting at angles. The seed draws the
+// directions and offsets.
+LabelVolume<3> crossing_sheets(std::size_t n, std::uint32_t seed);
+
 // Independent random labels 0..n_labels-1 per voxel.
 template <int dim>
 LabelVolume<dim> random_noise(std::size_t n, unsigned int n_labels, std::uint32_t seed);

@@ -8,9 +8,12 @@
 #include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/improvement/tet/improvement_mesh.h"
 #include "mesher/improvement/tet/measures.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/quality/tet_quality.h"
 #include "mesher/volume/phantoms.h"
+
+#include "tests/quality_floors.h"
 
 #include <gtest/gtest.h>
 
@@ -463,6 +466,38 @@ TEST(TetImprovement, ThinSheets) {
   expect_valid(volume, r.mesh);
   expect_targets(r.mesh, r.report);
   EXPECT_GT(figures_of(r.input).max_edge_ratio, 8.5); // needles before
+}
+
+// Where thin layers cross, and where seven labels meet along lines and fourteen at points, the
+// worst tets may have all four vertices on feature curves and corners, none free to move. The
+// corners of tets still below the floors may move (Corner displacement): on these crossing
+// sheets (64^3, voxel size) the worst tet goes from 4.1 degrees with corners held to above 10.
+TEST(TetImprovement, CornersOfTetsBelowTheFloorsMove) {
+  const auto sheets = phantoms::crossing_sheets(64, 5);
+  TetMeshParameters p; // the CLI's pipeline and defaults
+  p.meshing.threads = 2;
+  const auto moved = make_tet_mesh(sheets, p).mesh;
+  p.improvement.corner_displacement = 0;
+  const auto held = make_tet_mesh(sheets, p).mesh;
+  EXPECT_LT(summarize_quality(held).figure("min_dihedral").min, 10.0);
+  const QualitySummary q = summarize_quality(moved);
+  EXPECT_TRUE(check_conformity(moved).ok());
+  EXPECT_EQ(q.n_inverted, 0u);
+  EXPECT_GE(q.figure("min_dihedral").min, 10.0);
+  EXPECT_GE(q.figure("liu_joe").min, 0.1);
+  // The layers are 1.5 voxels thick: the 1st percentile stays at 23 degrees with or without.
+  EXPECT_GE(q.figure("min_dihedral").p01, 20.0);
+  // Corners moved no farther than their bound (a quarter voxel here), so every material keeps
+  // its volume to the improvement's usual tolerance.
+  const auto before = compute_statistics(held), after = compute_statistics(moved);
+  for (const auto& [label, material] : before.materials)
+    EXPECT_NEAR(after.materials.at(label).volume / material.volume, 1.0, 0.01) << "label " << label;
+  for (const double size : {0.0, 2.0 / 48}) {
+    TetMeshParameters junctions;
+    junctions.meshing.size = size;
+    junctions.meshing.threads = 2;
+    expect_quality_floors(make_tet_mesh(phantoms::sector_junctions(48, 3), junctions).mesh);
+  }
 }
 
 TEST(TetImprovement, IslandsSurvive) {

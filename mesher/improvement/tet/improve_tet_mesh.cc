@@ -311,7 +311,8 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
         counts = {{"2-3 flips", flips.face_flips + more.face_flips},
                   {"edge removals", flips.edge_removals + more.edge_removals},
                   {"vertices optimized", moves.candidates},
-                  {"vertex moves", moves.moves}};
+                  {"vertex moves", moves.moves},
+                  {"corner moves", moves.corner_moves}};
       });
     if (!improved(round_start, current, p))
       break;

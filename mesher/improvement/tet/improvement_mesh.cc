@@ -322,7 +322,8 @@ Point<3> ImprovementMesh::keep_on_box_faces(const std::uint32_t v, Point<3> d) c
   return d;
 }
 
-Point<3> ImprovementMesh::allowed_displacement(const std::uint32_t v, const Point<3>& d) const {
+Point<3> ImprovementMesh::allowed_displacement(const std::uint32_t v, const Point<3>& d,
+                                               const bool free_corners) const {
   switch (dimension[v]) {
   case interior:
     return d;
@@ -335,7 +336,7 @@ Point<3> ImprovementMesh::allowed_displacement(const std::uint32_t v, const Poin
     return keep_on_box_faces(v, d.dot(t) * t);
   }
   default:
-    return Point<3>::Zero();
+    return free_corners ? keep_on_box_faces(v, d) : Point<3>::Zero();
   }
 }
 

@@ -107,7 +107,9 @@ public:
   // The part of a displacement the vertex may make without leaving its features to first order:
   // all of it inside, the tangential part on a surface, the part along the curve on a curve,
   // nothing at a corner; box-face vertices never leave their planes.
-  Point<3> allowed_displacement(std::uint32_t v, const Point<3>& d) const;
+  // With free_corners, a corner may move in any direction (in its box-face planes).
+  Point<3> allowed_displacement(std::uint32_t v, const Point<3>& d,
+                                bool free_corners = false) const;
   // Removes the components along the normals of the box faces the vertex lies on.
   Point<3> keep_on_box_faces(std::uint32_t v, Point<3> d) const;
   // Whether a feature vertex at x stays within max_feature_displacement of its input position.

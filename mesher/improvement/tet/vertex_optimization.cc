@@ -46,9 +46,11 @@ bool is_sliver_candidate(const ImprovementMesh& m, const std::uint32_t c,
 }
 
 bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double feature_cap,
-                     const double edge_ratio_threshold) {
-  if (m.dimension[v] == corner)
+                     const double edge_ratio_threshold, const double corner_cap) {
+  const bool is_corner = m.dimension[v] == corner;
+  if (is_corner && !(corner_cap > 0))
     return false;
+  const double cap = is_corner ? corner_cap : feature_cap;
   auto& x = m.mesh.vertices;
   std::vector<std::uint32_t> star;
   for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
@@ -103,7 +105,8 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
       if (a.value < worst + active_band) {
         const auto& t = m.mesh.cells[a.cell];
         const std::array<Point<3>, 4> p = {x[t[0]], x[t[1]], x[t[2]], x[t[3]]};
-        const Point<3> g = m.allowed_displacement(v, dihedral_gradient(p, a.edge, a.slot));
+        const Point<3> g =
+            m.allowed_displacement(v, dihedral_gradient(p, a.edge, a.slot), is_corner);
         if (g.allFinite())
           active.push_back(g);
       }
@@ -116,14 +119,14 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
     // The worst angle grows at rate `norm` along the unit direction: aim at 3 degrees more,
     // never farther than a third of the shortest edge.
     double step = std::min(0.05 / norm, shortest / 3);
-    const Point<3> unit = m.allowed_displacement(v, direction / norm);
+    const Point<3> unit = m.allowed_displacement(v, direction / norm, is_corner);
     const Point<3> start = x[v];
     bool improved = false;
     const ShapeBounds better(std::min(before.min_liu_joe, 0.2), before.min_dihedral + 1e-4,
                              std::max(max_ratio, edge_ratio_threshold));
     for (int attempt = 0; attempt < 6; ++attempt, step *= 0.5) {
       const Point<3> y = start + step * unit;
-      if (!m.within_feature_cap(v, y, feature_cap))
+      if (!m.within_feature_cap(v, y, cap))
         continue;
       if (m.star_within(v, y, better)) {
         x[v] = y;
@@ -169,6 +172,22 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
     statistics.moves += moves;
     if (moves == 0)
       break;
+  }
+  // Tets still below the floors whose other vertices could not help (all on curves or corners,
+  // where many labels meet): their corners, in cell order.
+  if (parameters.corner_displacement > 0) {
+    std::vector<char> corner_candidate(m.mesh.n_vertices(), 0);
+    for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
+      if (m.cell_alive[c] && (m.cached_dihedral[c] < parameters.target_min_dihedral ||
+                              m.cached_liu_joe[c] < parameters.target_min_liu_joe))
+        for (const auto v : m.mesh.cells[c])
+          if (m.dimension[v] == corner && m.vertex_alive[v])
+            corner_candidate[v] = 1;
+    for (std::uint32_t v = 0; v < corner_candidate.size(); ++v)
+      if (corner_candidate[v] &&
+          optimize_vertex(m, v, parameters.max_feature_displacement,
+                          parameters.edge_ratio_threshold, parameters.corner_displacement))
+        ++statistics.corner_moves;
   }
   return statistics;
 }

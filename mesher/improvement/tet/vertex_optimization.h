@@ -24,15 +24,19 @@ bool is_sliver_candidate(const ImprovementMesh& mesh, std::uint32_t cell,
 
 // Moves v to a better position; returns whether it moved. The largest incident edge ratio may
 // grow to max(before, edge_ratio_threshold), no further.
+// A corner moves only with corner_cap > 0, in any direction (in its box-face planes), at most
+// corner_cap from its input position (in the units of feature_cap).
 bool optimize_vertex(ImprovementMesh& mesh, std::uint32_t v, double feature_cap,
-                     double edge_ratio_threshold);
+                     double edge_ratio_threshold, double corner_cap = 0);
 
 struct VertexOptimizationStatistics {
   std::size_t candidates = 0; // vertices of bad tets
   std::size_t moves = 0;
+  std::size_t corner_moves = 0; // corners of tets still below the target floors
 };
 
-// Sweeps over the vertices of the bad tets.
+// Sweeps over the vertices of the bad tets; then, for the tets still below the target floors,
+// over their corners (parameters.corner_displacement).
 VertexOptimizationStatistics optimize_vertices(ImprovementMesh& mesh,
                                                const TetImprovementParameters& parameters);
 
