@@ -471,7 +471,8 @@ TEST(TetImprovement, ThinSheets) {
 // Where thin layers cross, and where seven labels meet along lines and fourteen at points, the
 // worst tets may have all four vertices on feature curves and corners, none free to move. The
 // corners of tets still below the floors may move (Corner displacement): on these crossing
-// sheets (64^3, voxel size) the worst tet goes from 4.1 degrees with corners held to above 10.
+// sheets (64^3, voxel size) the worst tet goes from 4.1 degrees with corners held to 13, the 1st
+// percentile from 23.3 to 25.3.
 TEST(TetImprovement, CornersOfTetsBelowTheFloorsMove) {
   const auto sheets = phantoms::crossing_sheets(64, 5);
   TetMeshParameters p; // the CLI's pipeline and defaults
@@ -485,8 +486,11 @@ TEST(TetImprovement, CornersOfTetsBelowTheFloorsMove) {
   EXPECT_EQ(q.n_inverted, 0u);
   EXPECT_GE(q.figure("min_dihedral").min, 10.0);
   EXPECT_GE(q.figure("liu_joe").min, 0.1);
-  // The layers are 1.5 voxels thick: the 1st percentile stays at 23 degrees with or without.
-  EXPECT_GE(q.figure("min_dihedral").p01, 20.0);
+  // With corners held the 1st percentile is 23.3 degrees (layers 1.5 voxels thick, crossing:
+  // the tets along their crossing lines have one vertex inside and the rest on curves and
+  // corners); the corners of the tets below it move while it misses its target.
+  EXPECT_LT(summarize_quality(held).figure("min_dihedral").p01, 25.0);
+  EXPECT_GE(q.figure("min_dihedral").p01, 25.0);
   // Corners moved no farther than their bound (a quarter voxel here), so every material keeps
   // its volume to the improvement's usual tolerance.
   const auto before = compute_statistics(held), after = compute_statistics(moved);

@@ -41,9 +41,10 @@ struct TetImprovementParameters {
   // (worst 7.8 degrees, measured); 0.5 reaches 11.1 there.
   double max_feature_displacement = 0.5;
   // Corners (points where four or more materials meet, curve ends) stay where they are, except
-  // those of elements still below the target floors after the other vertices' moves: these may
-  // move in any direction (in their box-face planes) by this much at most, in the same units.
-  // Where many labels meet, such a tet may have no vertex that is free to move. 0: corners stay.
+  // those of elements still below the target floors after the other vertices' moves (below the
+  // 1st-percentile target too while the percentile misses it): these may move in any direction
+  // (in their box-face planes) by this much at most, in the same units. Where many labels meet,
+  // such a tet may have no vertex that is free to move. 0: corners stay.
   double corner_displacement = 0.25;
   // Leaf width (world units) the mesh was made with; 0: estimated from the mean cell volume.
   double length_scale = 0;

@@ -176,10 +176,22 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
   // Tets still below the floors whose other vertices could not help (all on curves or corners,
   // where many labels meet): their corners, in cell order.
   if (parameters.corner_displacement > 0) {
+    // While the 1st percentile is below its target, the corners of the tets below it too.
+    std::vector<float> alive;
+    for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
+      if (m.cell_alive[c])
+        alive.push_back(m.cached_dihedral[c]);
+    double floor = parameters.target_min_dihedral;
+    if (!alive.empty()) {
+      const auto k = alive.begin() + std::ptrdiff_t(alive.size() / 100);
+      std::nth_element(alive.begin(), k, alive.end());
+      if (*k < parameters.target_p01_dihedral)
+        floor = parameters.target_p01_dihedral;
+    }
     std::vector<char> corner_candidate(m.mesh.n_vertices(), 0);
     for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
-      if (m.cell_alive[c] && (m.cached_dihedral[c] < parameters.target_min_dihedral ||
-                              m.cached_liu_joe[c] < parameters.target_min_liu_joe))
+      if (m.cell_alive[c] &&
+          (m.cached_dihedral[c] < floor || m.cached_liu_joe[c] < parameters.target_min_liu_joe))
         for (const auto v : m.mesh.cells[c])
           if (m.dimension[v] == corner && m.vertex_alive[v])
             corner_candidate[v] = 1;

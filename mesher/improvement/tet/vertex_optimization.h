@@ -35,8 +35,9 @@ struct VertexOptimizationStatistics {
   std::size_t corner_moves = 0; // corners of tets still below the target floors
 };
 
-// Sweeps over the vertices of the bad tets; then, for the tets still below the target floors,
-// over their corners (parameters.corner_displacement).
+// Sweeps over the vertices of the bad tets; then, for the tets still below the target floors
+// (and below the 1st-percentile target while the percentile misses it), over their corners
+// (parameters.corner_displacement).
 VertexOptimizationStatistics optimize_vertices(ImprovementMesh& mesh,
                                                const TetImprovementParameters& parameters);
 
