@@ -412,15 +412,26 @@ private:
         std::array<std::uint32_t, 3> triangle;
         std::uint32_t unit;
       };
+      // Two of a triangle's three cells lie diagonally across the unit, so another unit sharing
+      // the triangle lies on the same line, and each of the three cells spans both: only
+      // triangles of cells longer than the unit can be shared (never on half edges, whose line
+      // holds no other unit on their side).
+      const auto& points = dual_->points();
+      const auto longer = [&](std::uint32_t cell, std::int64_t length) {
+        return tree_->leaves()[dual_->cells()[cell].leaf].width() > length;
+      };
       std::vector<Candidate> candidates;
       for (std::size_t u = 0; u < units.size(); ++u) {
-        if (!touches_meshed(units[u]))
+        const Unit& unit = units[u];
+        if (unit.is_half_edge() || !touches_meshed(unit))
           continue;
-        for (int diagonal = 0; diagonal < (units[u].n_ring == 4 ? 2 : 1); ++diagonal)
-          for (auto facet : base_facets(units[u], diagonal)) {
-            std::sort(facet.begin(), facet.end());
-            candidates.push_back({facet, static_cast<std::uint32_t>(u)});
-          }
+        const std::int64_t length = points[unit.high][unit.axis] - points[unit.low][unit.axis];
+        for (int diagonal = 0; diagonal < (unit.n_ring == 4 ? 2 : 1); ++diagonal)
+          for (auto facet : base_facets(unit, diagonal))
+            if (longer(facet[0], length) && longer(facet[1], length) && longer(facet[2], length)) {
+              std::sort(facet.begin(), facet.end());
+              candidates.push_back({facet, static_cast<std::uint32_t>(u)});
+            }
       }
       std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
         return std::tie(a.triangle, a.unit) < std::tie(b.triangle, b.unit);
@@ -440,9 +451,12 @@ private:
         group_of_[u] = find(static_cast<std::uint32_t>(u));
     }
     group_members_.clear();
+    in_group_.assign(units.size(), 0);
     for (std::size_t u = 0; u < units.size(); ++u)
-      if (group_of_[u] != u)
+      if (group_of_[u] != u) {
         group_members_.emplace_back(group_of_[u], static_cast<std::uint32_t>(u));
+        in_group_[u] = in_group_[group_of_[u]] = 1;
+      }
     std::sort(group_members_.begin(), group_members_.end());
   }
 
@@ -463,6 +477,12 @@ private:
   // (the units' own best choices where those are).
   void settle(std::size_t u, std::vector<std::size_t>& bad, std::vector<std::size_t>& free) {
     const auto& units = dual_->units();
+    if (!in_group_[u]) { // nearly every unit: alone
+      const int best = best_diagonal(units[u]).first;
+      diagonal_[u] = static_cast<std::uint8_t>(best);
+      evaluate(units[u], best, &bad, &free);
+      return;
+    }
     std::vector<std::uint32_t> members{static_cast<std::uint32_t>(u)};
     const auto first = std::lower_bound(group_members_.begin(), group_members_.end(),
                                         std::pair<std::uint32_t, std::uint32_t>(u, 0));
@@ -721,6 +741,7 @@ private:
   std::vector<std::uint8_t> diagonal_;
   std::vector<std::uint32_t> group_of_; // units choosing their diagonals together
   std::vector<std::pair<std::uint32_t, std::uint32_t>> group_members_; // (first, other member)
+  std::vector<char> in_group_;                    // units with others in their group
   std::vector<char> relocated_;                   // free minimizers moved by the repair (each once)
   std::optional<SliceInterpolation<dim>> slices_; // anisotropic voxels only
 };
