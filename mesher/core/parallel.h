@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <thread>
 #include <vector>
@@ -21,6 +22,28 @@ void parallel_for_chunks(std::size_t n, unsigned int threads, const Body& body) 
   std::vector<std::thread> pool;
   for (unsigned int t = 0; t < threads; ++t)
     pool.emplace_back([&, t] { body(n * t / threads, n * (t + 1) / threads, t); });
+  for (auto& thread : pool)
+    thread.join();
+}
+
+// Calls body(task, thread) for every task in [0, n), `threads` threads taking the next task as
+// they become free. Deterministic as long as each task writes only its own results.
+template <typename Body>
+void parallel_for_tasks(std::size_t n, unsigned int threads, const Body& body) {
+  threads = std::max(
+      1u, std::min<unsigned int>(threads, static_cast<unsigned int>(std::max<std::size_t>(n, 1))));
+  if (threads == 1) {
+    for (std::size_t task = 0; task < n; ++task)
+      body(task, 0u);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::vector<std::thread> pool;
+  for (unsigned int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (std::size_t task = next++; task < n; task = next++)
+        body(task, t);
+    });
   for (auto& thread : pool)
     thread.join();
 }

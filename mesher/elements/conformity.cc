@@ -1,7 +1,9 @@
 #include "mesher/elements/conformity.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/elements/conformity_tally.h"
 #include "mesher/elements/facet_buckets.h"
+#include "mesher/elements/vertex_star.h"
 
 #include <algorithm>
 #include <sstream>
@@ -18,15 +20,19 @@ double cell_measure(const SimplexMesh<dim>& mesh, std::size_t c) {
 }
 
 template <int dim>
-ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
+ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int threads) {
   using Facet = std::array<std::uint32_t, dim>;
+  using Entry = typename FacetBuckets<dim>::Entry;
+  threads = std::max(1u, threads);
   ConformityReport report;
-  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
-    if (!(cell_measure(mesh, c) > 0))
-      ++report.non_positive_cells;
+  std::vector<std::size_t> non_positive(threads, 0);
+  parallel_for_chunks(mesh.n_cells(), threads, [&](std::size_t begin, std::size_t end, unsigned t) {
+    for (std::size_t c = begin; c < end; ++c)
+      non_positive[t] += !(cell_measure(mesh, c) > 0);
+  });
+  for (const auto n : non_positive)
+    report.non_positive_cells += n;
 
-  // Every cell's facets, outward oriented.
-  const auto cells = outward_simplex_facets<dim>(mesh.n_vertices(), mesh.cells);
   const FacetBuckets<dim> boundary(mesh.n_vertices(), mesh.boundary_facets.size(),
                                    [&](std::size_t i, Facet& f, std::uint32_t& item) {
                                      f = mesh.boundary_facets[i];
@@ -37,21 +43,59 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh) {
                                        f = mesh.interface_facets[i];
                                        item = static_cast<std::uint32_t>(i);
                                      });
+  // The cells' facets are found from the cells around their smallest vertex, vertex by vertex,
+  // rather than all listed at once: a star is a quarter of the facet list's memory.
+  VertexStar cells_of;
+  cells_of.build(mesh.n_vertices(), mesh.cells, {});
   // Unlike the hex check, two cells on the same side of a facet are not counted (as before).
-  ConformityTally<dim, SimplexMesh<dim>, bool (*)(const typename FacetBuckets<dim>::Entry&)> tally(
-      mesh, report, [](const typename FacetBuckets<dim>::Entry& e) { return e.even; }, false);
-  for (std::size_t v = 0; v < cells.n_vertices(); ++v)
-    for (auto e = cells.begin(v); e != cells.end(v);) {
-      auto group_end = e + 1;
-      while (group_end != cells.end(v) && group_end->rest == e->rest)
-        ++group_end;
-      Facet f;
-      f[0] = static_cast<std::uint32_t>(v);
-      std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
-      tally.add(
-          e, group_end, [&] { return boundary.find(f); }, [&] { return interfaces.find(f); });
-      e = group_end;
-    }
+  ConformityTally<dim, SimplexMesh<dim>, bool (*)(const Entry&)> tally(
+      mesh, report, [](const Entry& e) { return e.even; }, false);
+  std::vector<ConformityReport> counts(threads);
+  parallel_for_chunks(mesh.n_vertices(), threads,
+                      [&](std::size_t begin, std::size_t end, unsigned t) {
+                        std::vector<Entry> entries;
+                        for (std::size_t v = begin; v < end; ++v) {
+                          // The outward facets of the cells around v whose smallest vertex is v.
+                          entries.clear();
+                          for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+                            for (int k = 0; k <= dim; ++k) {
+                              if (mesh.cells[*c][k] == v)
+                                continue;
+                              Facet f = outward_simplex_facet<dim>(mesh.cells[*c], k);
+                              const bool even = sort_with_parity(f);
+                              if (f[0] != v)
+                                continue;
+                              Entry e;
+                              std::copy(f.begin() + 1, f.end(), e.rest.begin());
+                              e.item = *c;
+                              e.even = even;
+                              entries.push_back(e);
+                            }
+                          std::sort(entries.begin(), entries.end());
+                          for (auto e = entries.begin(); e != entries.end();) {
+                            auto group_end = e + 1;
+                            while (group_end != entries.end() && group_end->rest == e->rest)
+                              ++group_end;
+                            Facet f;
+                            f[0] = static_cast<std::uint32_t>(v);
+                            std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
+                            tally.add(
+                                e, group_end, [&] { return boundary.find(f); },
+                                [&] { return interfaces.find(f); }, counts[t]);
+                            e = group_end;
+                          }
+                        }
+                      });
+  for (const auto& c : counts) {
+    report.over_shared_facets += c.over_shared_facets;
+    report.open_facets += c.open_facets;
+    report.unmatched_boundary_facets += c.unmatched_boundary_facets;
+    report.misoriented_boundary_facets += c.misoriented_boundary_facets;
+    report.interface_mismatches += c.interface_mismatches;
+    report.interior_facets += c.interior_facets;
+    report.boundary_facets += c.boundary_facets;
+    report.interface_facets += c.interface_facets;
+  }
   tally.finish();
   return report;
 }
@@ -68,8 +112,8 @@ std::string ConformityReport::summary() const {
   return s.str();
 }
 
-template ConformityReport check_conformity<2>(const SimplexMesh<2>&);
-template ConformityReport check_conformity<3>(const SimplexMesh<3>&);
+template ConformityReport check_conformity<2>(const SimplexMesh<2>&, unsigned int);
+template ConformityReport check_conformity<3>(const SimplexMesh<3>&, unsigned int);
 template double cell_measure<2>(const SimplexMesh<2>&, std::size_t);
 template double cell_measure<3>(const SimplexMesh<3>&, std::size_t);
 

@@ -29,8 +29,9 @@ struct ConformityReport {
   std::string summary() const;
 };
 
+// The same report on any number of threads.
 template <int dim>
-ConformityReport check_conformity(const SimplexMesh<dim>& mesh);
+ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int threads = 1);
 
 // Signed measure (volume or area) of cell c.
 template <int dim>

@@ -27,38 +27,40 @@ public:
         interface_matched_(mesh.interface_facets.size(), 0) {}
 
   // The entries [e, end) of the cells that have one facet; find_boundary() and find_interface()
-  // return the listed boundary and interface facets with its vertices as [lo, hi).
+  // return the listed boundary and interface facets with its vertices as [lo, hi). The facet
+  // counts go to `counts` (the report, or one thread's share of it: facets added from several
+  // threads at once must be distinct).
   template <class Iterator, class FindBoundary, class FindInterface>
   void add(Iterator e, Iterator end, const FindBoundary& find_boundary,
-           const FindInterface& find_interface) {
+           const FindInterface& find_interface, ConformityReport& counts) {
     const auto n = end - e;
     if (n > 2)
-      ++report_.over_shared_facets;
+      ++counts.over_shared_facets;
     else if (n == 1) {
-      ++report_.boundary_facets;
+      ++counts.boundary_facets;
       const auto [lo, hi] = find_boundary();
       if (lo == hi)
-        ++report_.open_facets;
+        ++counts.open_facets;
       else {
         for (auto b = lo; b != hi; ++b)
           boundary_matched_[b->item] = 1;
         if (hi - lo > 1)
-          ++report_.unmatched_boundary_facets;
+          ++counts.unmatched_boundary_facets;
         if (forward_(*lo) != forward_(*e))
-          ++report_.misoriented_boundary_facets;
+          ++counts.misoriented_boundary_facets;
       }
     } else {
       const auto& other = *(e + 1);
       const Label a = mesh_.materials[e->item], b = mesh_.materials[other.item];
       const auto [lo, hi] = find_interface();
       if (same_side_counts_ && forward_(*e) == forward_(other))
-        ++report_.interface_mismatches; // two cells on the same side of the facet
+        ++counts.interface_mismatches; // two cells on the same side of the facet
       if (a == b) {
-        ++report_.interior_facets;
+        ++counts.interior_facets;
         if (lo != hi)
-          ++report_.interface_mismatches;
+          ++counts.interface_mismatches;
       } else {
-        ++report_.interface_facets;
+        ++counts.interface_facets;
         bool good = hi - lo == 1;
         if (good) {
           interface_matched_[lo->item] = 1;
@@ -70,7 +72,7 @@ public:
                  forward_(*lo) == forward_(from);
         }
         if (!good)
-          ++report_.interface_mismatches;
+          ++counts.interface_mismatches;
       }
     }
   }

@@ -85,22 +85,29 @@ private:
   std::vector<Entry> entries_;
 };
 
-// The facets of all simplices (cells[c]: dim + 1 vertices, positively oriented), outward: the
-// facet opposite vertex k, in cell order, is outward for even k; odd k swap two vertices. The
-// item of an entry is its cell.
+// The facet opposite vertex k of a simplex (dim + 1 vertices, positively oriented), outward: in
+// cell order for even k, two vertices swapped for odd k.
+template <int dim, typename Cell>
+std::array<std::uint32_t, dim> outward_simplex_facet(const Cell& cell, const int k) {
+  std::array<std::uint32_t, dim> f;
+  int j = 0;
+  for (int v = 0; v <= dim; ++v)
+    if (v != k)
+      f[j++] = cell[v];
+  if (k % 2 == 1)
+    std::swap(f[0], f[1]);
+  return f;
+}
+
+// The facets of all simplices, outward (outward_simplex_facet). The item of an entry is its
+// cell.
 template <int dim, typename Cells>
 FacetBuckets<dim> outward_simplex_facets(std::size_t n_vertices, const Cells& cells) {
   return FacetBuckets<dim>(
       n_vertices, cells.size() * (dim + 1),
       [&](std::size_t i, std::array<std::uint32_t, dim>& f, std::uint32_t& item) {
         const std::size_t c = i / (dim + 1);
-        const int k = static_cast<int>(i % (dim + 1));
-        int j = 0;
-        for (int v = 0; v <= dim; ++v)
-          if (v != k)
-            f[j++] = cells[c][v];
-        if (k % 2 == 1)
-          std::swap(f[0], f[1]);
+        f = outward_simplex_facet<dim>(cells[c], static_cast<int>(i % (dim + 1)));
         item = static_cast<std::uint32_t>(c);
       });
 }

@@ -105,7 +105,7 @@ ConformityReport check_conformity(const CubeMesh<dim>& mesh) {
       ++group_end;
     tally.add(
         e, group_end, [&] { return find_all<dim>(boundary, e->key); },
-        [&] { return find_all<dim>(interfaces, e->key); });
+        [&] { return find_all<dim>(interfaces, e->key); }, report);
     e = group_end;
   }
   tally.finish();

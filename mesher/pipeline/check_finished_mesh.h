@@ -12,18 +12,31 @@
 
 namespace labelmesh {
 
+namespace internal {
+template <int dim>
+ConformityReport conformity_of(const SimplexMesh<dim>& mesh, const unsigned int threads) {
+  return check_conformity(mesh, threads);
+}
+// The hex check sorts one facet list, on one thread.
+template <int dim>
+ConformityReport conformity_of(const CubeMesh<dim>& mesh, unsigned int) {
+  return check_conformity(mesh);
+}
+} // namespace internal
+
 // Mesh: SimplexMesh<dim> or CubeMesh<dim>; Report: TetMeshReport or HexMeshReport.
 template <class Mesh, class Report>
 void check_finished_mesh(const Mesh& mesh, const bool check_conformity_too, Report& report,
-                         PhaseLog* log) {
+                         PhaseLog* log, const unsigned int threads) {
   if (log)
     log->begin("statistics and quality");
   report.statistics = compute_statistics(mesh);
-  report.quality = summarize_quality(mesh);
+  report.quality = summarize_quality(mesh, threads);
   if (check_conformity_too) {
     if (log)
       log->begin("conformity check");
-    report.conformity = check_conformity(mesh);
+    report.conformity = internal::conformity_of(mesh, threads);
+
     if (!report.conformity->ok())
       throw Error("internal error: the mesh is not conforming (" + report.conformity->summary() +
                   "); please report this input");

@@ -25,7 +25,7 @@ HexMeshResult<dim> make_cube_mesh(const LabelVolume<dim>& volume,
     report.improvement = improve_hex_mesh(mesh, improvement);
   }
 
-  check_finished_mesh(mesh, parameters.check_conformity, report, log);
+  check_finished_mesh(mesh, parameters.check_conformity, report, log, parameters.meshing.threads);
   return result;
 }
 

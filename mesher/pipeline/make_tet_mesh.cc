@@ -183,7 +183,7 @@ TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
     log->note(std::to_string(mesh.n_cells()) + " cells, " + std::to_string(mesh.n_vertices()) +
               " vertices");
 
-  check_finished_mesh(mesh, parameters.check_conformity, report, log);
+  check_finished_mesh(mesh, parameters.check_conformity, report, log, parameters.meshing.threads);
   const AdaptivityParameters& adaptivity = parameters.meshing.adaptivity;
   report.pieces = count_label_pieces(
       volume, mesh, report.build.meshed_labels,

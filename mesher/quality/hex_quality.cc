@@ -1,5 +1,7 @@
 #include "mesher/quality/hex_quality.h"
 
+#include "mesher/core/parallel.h"
+
 #include "mesher/output/atomic_file.h"
 
 #include <algorithm>
@@ -79,23 +81,28 @@ double cube_measure(const CubePoints<dim, double>& x) {
 }
 
 template <int dim>
-QualitySummary summarize_quality(const CubeMesh<dim>& mesh) {
+QualitySummary summarize_quality(const CubeMesh<dim>& mesh, unsigned int threads) {
   const std::size_t n = mesh.n_cells();
   std::vector<double> volume(n), jacobian(n), scaled(n), condition(n), oddy(n);
   QualitySummary s;
   s.dim = dim;
   s.n_cells = n;
-  for (std::size_t c = 0; c < n; ++c) {
-    const auto x = cell_points(mesh, c);
-    const auto q = cube_quality<dim>(x);
-    volume[c] = q.volume;
-    jacobian[c] = q.min_jacobian;
-    scaled[c] = q.min_scaled_jacobian;
-    condition[c] = q.max_condition;
-    oddy[c] = q.max_oddy;
-    if (!cube_is_valid<dim>(x))
-      ++s.n_inverted;
-  }
+  threads = std::max(1u, threads);
+  std::vector<std::size_t> inverted(threads, 0);
+  parallel_for_chunks(n, threads, [&](std::size_t begin, std::size_t end, unsigned int t) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const auto x = cell_points(mesh, c);
+      const auto q = cube_quality<dim>(x);
+      volume[c] = q.volume;
+      jacobian[c] = q.min_jacobian;
+      scaled[c] = q.min_scaled_jacobian;
+      condition[c] = q.max_condition;
+      oddy[c] = q.max_oddy;
+      inverted[t] += !cube_is_valid<dim>(x);
+    }
+  });
+  for (const auto i : inverted)
+    s.n_inverted += i;
   s.figures.push_back(
       summarize_values(dim == 3 ? "volume" : "area", volume, {{0.}, {}, 0., 0., 20}));
   s.figures.push_back(summarize_values("min_jacobian", jacobian, {{0.}, {}, 0., 0., 20}));
@@ -172,7 +179,7 @@ template double cube_min_scaled_jacobian<2>(const CubePoints<2, double>&);
 template double cube_min_scaled_jacobian<3>(const CubePoints<3, double>&);
 template double cube_measure<2>(const CubePoints<2, double>&);
 template double cube_measure<3>(const CubePoints<3, double>&);
-template QualitySummary summarize_quality(const CubeMesh<2>&);
-template QualitySummary summarize_quality(const CubeMesh<3>&);
+template QualitySummary summarize_quality(const CubeMesh<2>&, unsigned int);
+template QualitySummary summarize_quality(const CubeMesh<3>&, unsigned int);
 
 } // namespace labelmesh

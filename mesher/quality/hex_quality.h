@@ -207,7 +207,7 @@ CubePoints<dim, double> cell_points(const CubeMesh<dim>& mesh, std::size_t c) {
 // and oddy (the cell's largest), all at the corners and the centre. n_inverted counts the cells
 // that are not cube_is_valid (det J <= 0 at a corner, edge midpoint, face centre or the centre).
 template <int dim>
-QualitySummary summarize_quality(const CubeMesh<dim>& mesh);
+QualitySummary summarize_quality(const CubeMesh<dim>& mesh, unsigned int threads = 1);
 
 // SVG histograms of the scaled Jacobian and the condition number (counts on a log scale).
 void write_cube_histogram_svg(const QualitySummary& summary, const std::string& filename);

@@ -1,5 +1,6 @@
 #include "mesher/quality/quality_summary.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/output/atomic_file.h"
 #include "mesher/report/json_text.h"
 
@@ -27,9 +28,22 @@ std::size_t bin_of(const double x, const double lo, const double hi, const std::
 // Collects one figure over all cells. min/max/mean/thresholds/fixed-range histogram come from the
 // exact doubles; the percentiles (and a data-range histogram) come from a float copy, which
 // halves the memory for 20M cells and is far more precise than any quality figure needs.
+//
+// On many threads: the cells are cut into blocks of a fixed size, each block sums into its own
+// Partial and writes its cells' floats at their indices, and the partials are merged in block
+// order, so the figures are the same on any number of threads.
 class FigureAccumulator {
 public:
-  FigureAccumulator(std::string name, FigureSpec spec, const std::size_t n_expected)
+  // The exact part over some cells.
+  struct Partial {
+    double min = std::numeric_limits<double>::infinity();
+    double max = -std::numeric_limits<double>::infinity();
+    double sum = 0., compensation = 0.;
+    std::vector<std::size_t> below, above, counts;
+    std::size_t underflow = 0, overflow = 0;
+  };
+
+  FigureAccumulator(std::string name, FigureSpec spec, const std::size_t n_cells)
       : spec_(std::move(spec)) {
     summary_.name = std::move(name);
     for (const double t : spec_.below)
@@ -39,29 +53,48 @@ public:
     summary_.histogram.lo = spec_.lo;
     summary_.histogram.hi = spec_.hi;
     summary_.histogram.counts.assign(std::max(spec_.n_bins, 1u), 0);
-    summary_.min = std::numeric_limits<double>::infinity();
-    summary_.max = -std::numeric_limits<double>::infinity();
-    values_.reserve(n_expected);
+    values_.resize(n_cells);
+    total_ = partial();
   }
 
-  void add(double x) {
+  Partial partial() const {
+    Partial p;
+    p.below.assign(spec_.below.size(), 0);
+    p.above.assign(spec_.above.size(), 0);
+    p.counts.assign(summary_.histogram.counts.size(), 0);
+    return p;
+  }
+
+  // The figure of cell i.
+  void set(Partial& p, const std::size_t i, double x) const {
     // A NaN would break the ordering the percentiles rely on; only absurd input makes one.
     if (std::isnan(x))
       x = std::numeric_limits<double>::infinity();
-    values_.push_back(static_cast<float>(x));
-    summary_.min = std::min(summary_.min, x);
-    summary_.max = std::max(summary_.max, x);
-    // Neumaier's compensated sum: the mean of 20M volumes stays exact to round-off.
-    const double t = sum_ + x;
-    if (std::isfinite(t))
-      compensation_ += std::abs(sum_) >= std::abs(x) ? (sum_ - t) + x : (x - t) + sum_;
-    sum_ = t;
-    for (auto& [t, n] : summary_.below)
-      n += x < t;
-    for (auto& [t, n] : summary_.above)
-      n += x > t;
+    values_[i] = static_cast<float>(x);
+    p.min = std::min(p.min, x);
+    p.max = std::max(p.max, x);
+    add_compensated(p, x);
+    for (std::size_t k = 0; k < spec_.below.size(); ++k)
+      p.below[k] += x < spec_.below[k];
+    for (std::size_t k = 0; k < spec_.above.size(); ++k)
+      p.above[k] += x > spec_.above[k];
     if (fixed_range())
-      add_to_histogram(x);
+      add_to_histogram(p, summary_.histogram.lo, summary_.histogram.hi, x);
+  }
+
+  void merge(const Partial& p) {
+    total_.min = std::min(total_.min, p.min);
+    total_.max = std::max(total_.max, p.max);
+    total_.compensation += p.compensation;
+    add_compensated(total_, p.sum);
+    for (std::size_t k = 0; k < p.below.size(); ++k)
+      total_.below[k] += p.below[k];
+    for (std::size_t k = 0; k < p.above.size(); ++k)
+      total_.above[k] += p.above[k];
+    for (std::size_t k = 0; k < p.counts.size(); ++k)
+      total_.counts[k] += p.counts[k];
+    total_.underflow += p.underflow;
+    total_.overflow += p.overflow;
   }
 
   FigureSummary finish() {
@@ -71,7 +104,13 @@ public:
       s.min = s.max = s.mean = s.p01 = s.p99 = nan;
       return std::move(s);
     }
-    s.mean = (sum_ + compensation_) / s.count;
+    s.min = total_.min;
+    s.max = total_.max;
+    for (std::size_t k = 0; k < s.below.size(); ++k)
+      s.below[k].second = total_.below[k];
+    for (std::size_t k = 0; k < s.above.size(); ++k)
+      s.above[k].second = total_.above[k];
+    s.mean = (total_.sum + total_.compensation) / s.count;
     if (!fixed_range()) {
       s.histogram.lo = s.min;
       s.histogram.hi = s.max;
@@ -88,8 +127,11 @@ public:
           s.histogram.lo = s.histogram.hi = 0.;
       }
       for (const float x : values_)
-        add_to_histogram(x);
+        add_to_histogram(total_, s.histogram.lo, s.histogram.hi, x);
     }
+    s.histogram.counts = total_.counts;
+    s.histogram.underflow = total_.underflow;
+    s.histogram.overflow = total_.overflow;
     s.p01 = percentile(0.01);
     s.p99 = percentile(0.99);
     // The float copy must not report values outside the exact range.
@@ -102,18 +144,25 @@ public:
 private:
   bool fixed_range() const { return spec_.lo < spec_.hi; }
 
-  void add_to_histogram(const double x) {
-    Histogram& h = summary_.histogram;
-    if (fixed_range() && !(x >= h.lo))
-      ++h.underflow;
-    else if (fixed_range() && !(x <= h.hi))
-      ++h.overflow;
+  // Neumaier's compensated sum: the mean of 20M volumes stays exact to round-off.
+  static void add_compensated(Partial& p, const double x) {
+    const double t = p.sum + x;
+    if (std::isfinite(t))
+      p.compensation += std::abs(p.sum) >= std::abs(x) ? (p.sum - t) + x : (x - t) + p.sum;
+    p.sum = t;
+  }
+
+  void add_to_histogram(Partial& p, const double lo, const double hi, const double x) const {
+    if (fixed_range() && !(x >= lo))
+      ++p.underflow;
+    else if (fixed_range() && !(x <= hi))
+      ++p.overflow;
     else if (!std::isfinite(x))
-      ++(x < 0 ? h.underflow : h.overflow);
-    else if (h.hi > h.lo)
-      ++h.counts[bin_of(x, h.lo, h.hi, h.counts.size())];
+      ++(x < 0 ? p.underflow : p.overflow);
+    else if (hi > lo)
+      ++p.counts[bin_of(x, lo, hi, p.counts.size())];
     else
-      ++h.counts[0]; // all values equal
+      ++p.counts[0]; // all values equal
   }
 
   // Linear between the order statistics around p (n - 1), like numpy's default. nth_element
@@ -132,9 +181,41 @@ private:
 
   FigureSpec spec_;
   FigureSummary summary_;
-  std::vector<float> values_;
-  double sum_ = 0., compensation_ = 0.;
+  mutable std::vector<float> values_; // set() writes distinct indices from many threads
+  Partial total_;
 };
+
+// Calls figures(c, partials) for every cell on `threads` threads, partials being one block's
+// Partial per accumulator, and merges the blocks in order.
+template <typename Figures>
+void accumulate_blocks(const std::size_t n, const unsigned int threads,
+                       const std::vector<FigureAccumulator*>& accumulators, std::size_t& n_inverted,
+                       const Figures& figures) {
+  constexpr std::size_t block = 1 << 16;
+  const std::size_t n_blocks = (n + block - 1) / block;
+  std::vector<std::vector<FigureAccumulator::Partial>> partials(n_blocks);
+  std::vector<std::size_t> inverted(n_blocks, 0);
+  parallel_for_tasks(n_blocks, threads, [&](const std::size_t b, unsigned int) {
+    for (const auto* a : accumulators)
+      partials[b].push_back(a->partial());
+    for (std::size_t c = b * block; c < std::min(n, (b + 1) * block); ++c)
+      inverted[b] += !figures(c, partials[b]);
+  });
+  for (std::size_t b = 0; b < n_blocks; ++b) {
+    for (std::size_t k = 0; k < accumulators.size(); ++k)
+      accumulators[k]->merge(partials[b][k]);
+    n_inverted += inverted[b];
+  }
+}
+
+// The figures' percentiles and histograms, one figure per thread at a time.
+void finish_all(const std::vector<FigureAccumulator*>& accumulators, const unsigned int threads,
+                QualitySummary& s) {
+  s.figures.resize(accumulators.size());
+  parallel_for_tasks(accumulators.size(), threads, [&](const std::size_t k, unsigned int) {
+    s.figures[k] = accumulators[k]->finish();
+  });
+}
 
 FigureSpec ratio_spec() {
   return {{0.1, 0.2, 0.3}, {}, 0., 1., 20};
@@ -174,14 +255,16 @@ const FigureSummary& QualitySummary::figure(const std::string& name) const {
 FigureSummary summarize_values(const std::string& name, const std::vector<double>& values,
                                const FigureSpec& spec) {
   FigureAccumulator acc(name, spec, values.size());
-  for (const double x : values)
-    acc.add(x);
+  auto p = acc.partial();
+  for (std::size_t i = 0; i < values.size(); ++i)
+    acc.set(p, i, values[i]);
+  acc.merge(p);
   return acc.finish();
 }
 
 namespace {
 
-QualitySummary summarize_tets(const SimplexMesh<3>& mesh) {
+QualitySummary summarize_tets(const SimplexMesh<3>& mesh, const unsigned int threads) {
   const std::size_t n = mesh.n_cells();
   QualitySummary s;
   s.dim = 3;
@@ -192,29 +275,30 @@ QualitySummary summarize_tets(const SimplexMesh<3>& mesh) {
       max_dihedral("max_dihedral", angle_spec({}, {150., 160., 170.}), n),
       scaled_jacobian("scaled_jacobian", ratio_spec(), n),
       edge_length("edge_length", size_spec(), n); // the element sizes of an adaptive mesh
-  for (const auto& c : mesh.cells) {
+  const std::vector<FigureAccumulator*> figures = {
+      &volume, &liu_joe, &edge_ratio, &min_dihedral, &max_dihedral, &scaled_jacobian, &edge_length};
+  accumulate_blocks(n, threads, figures, s.n_inverted, [&](const std::size_t i, auto& p) {
+    const auto& c = mesh.cells[i];
     const TetQuality q = tet_quality(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]],
                                      mesh.vertices[c[3]]);
     double edges = 0;
-    for (int i = 0; i < 4; ++i)
-      for (int j = i + 1; j < 4; ++j)
-        edges += (mesh.vertices[c[i]] - mesh.vertices[c[j]]).norm();
-    edge_length.add(edges / 6);
-    s.n_inverted += !(q.volume > 0.);
-    volume.add(q.volume);
-    liu_joe.add(q.liu_joe);
-    edge_ratio.add(q.edge_ratio);
-    min_dihedral.add(q.min_dihedral);
-    max_dihedral.add(q.max_dihedral);
-    scaled_jacobian.add(q.scaled_jacobian);
-  }
-  for (FigureAccumulator* acc : {&volume, &liu_joe, &edge_ratio, &min_dihedral, &max_dihedral,
-                                 &scaled_jacobian, &edge_length})
-    s.figures.push_back(acc->finish());
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b)
+        edges += (mesh.vertices[c[a]] - mesh.vertices[c[b]]).norm();
+    volume.set(p[0], i, q.volume);
+    liu_joe.set(p[1], i, q.liu_joe);
+    edge_ratio.set(p[2], i, q.edge_ratio);
+    min_dihedral.set(p[3], i, q.min_dihedral);
+    max_dihedral.set(p[4], i, q.max_dihedral);
+    scaled_jacobian.set(p[5], i, q.scaled_jacobian);
+    edge_length.set(p[6], i, edges / 6);
+    return q.volume > 0.;
+  });
+  finish_all(figures, threads, s);
   return s;
 }
 
-QualitySummary summarize_triangles(const SimplexMesh<2>& mesh) {
+QualitySummary summarize_triangles(const SimplexMesh<2>& mesh, const unsigned int threads) {
   const std::size_t n = mesh.n_cells();
   QualitySummary s;
   s.dim = 2;
@@ -224,38 +308,40 @@ QualitySummary summarize_triangles(const SimplexMesh<2>& mesh) {
       min_angle("min_angle", angle_spec({10., 20., 30.}, {}), n),
       max_angle("max_angle", angle_spec({}, {120., 150., 170.}), n),
       edge_length("edge_length", size_spec(), n);
-  for (const auto& c : mesh.cells) {
+  const std::vector<FigureAccumulator*> figures = {&area,      &mean_ratio, &edge_ratio,
+                                                   &min_angle, &max_angle,  &edge_length};
+  accumulate_blocks(n, threads, figures, s.n_inverted, [&](const std::size_t i, auto& p) {
+    const auto& c = mesh.cells[i];
     const TriangleQuality q =
         triangle_quality(mesh.vertices[c[0]], mesh.vertices[c[1]], mesh.vertices[c[2]]);
-    edge_length.add(((mesh.vertices[c[0]] - mesh.vertices[c[1]]).norm() +
+    area.set(p[0], i, q.area);
+    mean_ratio.set(p[1], i, q.mean_ratio);
+    edge_ratio.set(p[2], i, q.edge_ratio);
+    min_angle.set(p[3], i, q.min_angle);
+    max_angle.set(p[4], i, q.max_angle);
+    edge_length.set(p[5], i,
+                    ((mesh.vertices[c[0]] - mesh.vertices[c[1]]).norm() +
                      (mesh.vertices[c[1]] - mesh.vertices[c[2]]).norm() +
                      (mesh.vertices[c[2]] - mesh.vertices[c[0]]).norm()) /
-                    3);
-    s.n_inverted += !(q.area > 0.);
-    area.add(q.area);
-    mean_ratio.add(q.mean_ratio);
-    edge_ratio.add(q.edge_ratio);
-    min_angle.add(q.min_angle);
-    max_angle.add(q.max_angle);
-  }
-  for (FigureAccumulator* acc :
-       {&area, &mean_ratio, &edge_ratio, &min_angle, &max_angle, &edge_length})
-    s.figures.push_back(acc->finish());
+                        3);
+    return q.area > 0.;
+  });
+  finish_all(figures, threads, s);
   return s;
 }
 
 } // namespace
 
 template <int dim>
-QualitySummary summarize_quality(const SimplexMesh<dim>& mesh) {
+QualitySummary summarize_quality(const SimplexMesh<dim>& mesh, const unsigned int threads) {
   if constexpr (dim == 3)
-    return summarize_tets(mesh);
+    return summarize_tets(mesh, std::max(1u, threads));
   else
-    return summarize_triangles(mesh);
+    return summarize_triangles(mesh, std::max(1u, threads));
 }
 
-template QualitySummary summarize_quality(const SimplexMesh<2>&);
-template QualitySummary summarize_quality(const SimplexMesh<3>&);
+template QualitySummary summarize_quality(const SimplexMesh<2>&, unsigned int);
+template QualitySummary summarize_quality(const SimplexMesh<3>&, unsigned int);
 
 std::string to_json(const QualitySummary& summary) {
   std::ostringstream out;

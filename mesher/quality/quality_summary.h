@@ -43,8 +43,9 @@ struct QualitySummary {
   const FigureSummary& figure(const std::string& name) const;
 };
 
+// The same figures on any number of threads.
 template <int dim>
-QualitySummary summarize_quality(const SimplexMesh<dim>& mesh);
+QualitySummary summarize_quality(const SimplexMesh<dim>& mesh, unsigned int threads = 1);
 
 // How one figure is summarized: thresholds and histogram bins. A histogram with lo == hi takes
 // its range from the data (min, max).

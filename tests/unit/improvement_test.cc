@@ -8,6 +8,8 @@
 #include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/improvement/tet/improvement_mesh.h"
 #include "mesher/improvement/tet/measures.h"
+#include "mesher/improvement/tet/move_schedule.h"
+#include "mesher/improvement/tet/quality_snapshot.h"
 #include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/quality/tet_quality.h"
@@ -559,17 +561,84 @@ TEST(TetImprovement, EveryStepAloneKeepsTheMeshValid) {
   EXPECT_EQ(r.mesh.vertices, r.input.vertices);
 }
 
+// Vertex moves run in blocks on all threads and flips are planned on all threads
+// (move_schedule.h, flips.cc): the same mesh, to the bit, on 1, 2 and 3 threads.
 TEST(TetImprovement, DeterministicForAnyThreadCount) {
-  const auto volume = phantoms::voronoi_polycrystal(20, 8, 11);
+  const auto volume = phantoms::voronoi_polycrystal(40, 24, 11);
   TetImprovementParameters p;
   p.threads = 1;
   const auto a = improve(volume, {}, p);
+  ASSERT_GT(a.mesh.n_cells(), 100000u); // several blocks of every colour
+  for (const unsigned int threads : {2u, 3u}) {
+    p.threads = threads;
+    const auto b = improve(volume, {}, p);
+    EXPECT_EQ(a.mesh.cells, b.mesh.cells) << threads << " threads";
+    EXPECT_EQ(a.mesh.vertices, b.mesh.vertices) << threads << " threads";
+    EXPECT_EQ(a.mesh.interface_facets, b.mesh.interface_facets) << threads << " threads";
+    EXPECT_EQ(a.report.after.p01_dihedral, b.report.after.p01_dihedral) << threads << " threads";
+  }
+}
+
+// After the first measurement the improvement reads its figures from the cells' cached values,
+// which every step keeps current: they must be the figures of the mesh it hands back.
+TEST(TetImprovement, ReportedFiguresAreThoseOfTheResult) {
+  const auto volume = phantoms::voronoi_polycrystal(24, 10, 5);
+  TetImprovementParameters p;
   p.threads = 2;
-  const auto b = improve(volume, {}, p);
-  EXPECT_EQ(a.mesh.cells, b.mesh.cells);
-  EXPECT_EQ(a.mesh.vertices, b.mesh.vertices);
-  EXPECT_EQ(a.mesh.interface_facets, b.mesh.interface_facets);
-  EXPECT_EQ(a.report.after.p01_dihedral, b.report.after.p01_dihedral);
+  p.max_rounds = 3;
+  p.target_min_dihedral = 40; // out of reach: every step and round runs
+  const auto r = improve(volume, {}, p);
+  ASSERT_GE(r.report.steps.size(), 4u);
+  const QualitySnapshot fresh = measure_quality(r.mesh, nullptr, p, {}, r.report.length_scale);
+  EXPECT_EQ(r.report.after.cells, fresh.cells);
+  EXPECT_EQ(r.report.after.inverted, fresh.inverted);
+  EXPECT_EQ(r.report.after.below_dihedral_target, fresh.below_dihedral_target);
+  EXPECT_EQ(r.report.after.above_edge_ratio_threshold, fresh.above_edge_ratio_threshold);
+  // The cache holds floats.
+  EXPECT_NEAR(r.report.after.min_dihedral, fresh.min_dihedral, 1e-4);
+  EXPECT_NEAR(r.report.after.p01_dihedral, fresh.p01_dihedral, 1e-4);
+  EXPECT_NEAR(r.report.after.min_liu_joe, fresh.min_liu_joe, 1e-6);
+  EXPECT_NEAR(r.report.after.p01_liu_joe, fresh.p01_liu_joe, 1e-6);
+  EXPECT_DOUBLE_EQ(r.report.after.max_edge_ratio, fresh.max_edge_ratio);
+}
+
+// The schedule's promise: every listed vertex moves once, and no two vertices that move at once
+// (blocks of one colour) share a cell.
+TEST(MoveSchedule, BlocksOfOneColourShareNoCell) {
+  auto mesh = mesh_tetrahedra(phantoms::voronoi_polycrystal(40, 24, 3), {});
+  tet::ImprovementMesh m(mesh, 0);
+  std::vector<std::uint32_t> listed;
+  for (std::uint32_t v = 0; v < mesh.n_vertices(); v += 2) // every other vertex
+    listed.push_back(v);
+  const tet::MoveSchedule schedule(m, listed);
+  EXPECT_EQ(schedule.n_colours(), 8u);
+  std::vector<int> times(listed.size(), 0);
+  std::vector<std::size_t> block_of(mesh.n_vertices(), std::size_t(-1));
+  std::size_t largest_colour = 0;
+  for (std::size_t colour = 0; colour < schedule.n_colours(); ++colour) {
+    largest_colour = std::max(largest_colour, schedule.n_blocks(colour));
+    for (std::size_t b = schedule.first_block(colour);
+         b < schedule.first_block(colour) + schedule.n_blocks(colour); ++b)
+      for (auto i = schedule.begin(b); i != schedule.end(b); ++i) {
+        ++times[*i];
+        block_of[listed[*i]] = b;
+      }
+    // Within the colour: a cell's moving vertices all lie in one block.
+    for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+      std::size_t block = std::size_t(-1);
+      for (const auto v : mesh.cells[c])
+        if (block_of[v] != std::size_t(-1)) {
+          EXPECT_TRUE(block == std::size_t(-1) || block == block_of[v]) << "cell " << c;
+          block = block_of[v];
+        }
+    }
+    std::fill(block_of.begin(), block_of.end(), std::size_t(-1));
+  }
+  for (const auto i : schedule.last())
+    ++times[i];
+  EXPECT_EQ(std::count(times.begin(), times.end(), 1), std::ptrdiff_t(listed.size()));
+  EXPECT_GE(largest_colour, 2u);                         // blocks to share between threads
+  EXPECT_LT(schedule.last().size(), listed.size() / 20); // few wait for the end
 }
 
 } // namespace

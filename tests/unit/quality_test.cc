@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -289,4 +291,15 @@ TEST(QualitySummary, ManyCellsQuickly) {
   EXPECT_EQ(s.n_cells, 6u * n * n * n);
   EXPECT_EQ(s.n_inverted, 0u);
   EXPECT_NEAR(s.figure("volume").mean, 1. / 6., 1e-12);
+
+  // Jiggled vertices and one inverted cell: the same summary, to the last digit, on 3 threads
+  // (blocks of a fixed size, merged in order).
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> jiggle(-0.1, 0.1);
+  for (auto& x : m.vertices)
+    x += Point<3>(jiggle(random), jiggle(random), jiggle(random));
+  std::swap(m.cells[12345][0], m.cells[12345][1]);
+  const QualitySummary one = summarize_quality(m, 1), three = summarize_quality(m, 3);
+  EXPECT_GE(one.n_inverted, 1u);
+  EXPECT_EQ(to_json(one), to_json(three));
 }

@@ -208,6 +208,12 @@ namespace {
 
 // The conformity check itself must catch each kind of defect.
 TEST(ConformityCheck, DetectsDefects) {
+  // The check runs vertex ranges on threads: the same report on 1 and 3.
+  const auto check_conformity = [](const TetMesh& mesh) {
+    const auto one = labelmesh::check_conformity(mesh, 1);
+    EXPECT_EQ(one.summary(), labelmesh::check_conformity(mesh, 3).summary());
+    return one;
+  };
   MeshingParameters parameters;
   parameters.mesh_background = true;
   const auto good = mesh_tetrahedra(phantoms::four_materials_along_line(8), parameters);

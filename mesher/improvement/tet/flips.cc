@@ -1,5 +1,7 @@
 #include "mesher/improvement/tet/flips.h"
 
+#include "mesher/core/parallel.h"
+
 #include "mesher/improvement/tet/measures.h"
 #include "mesher/improvement/tet/vertex_optimization.h"
 
@@ -239,23 +241,44 @@ FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& 
   for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
     if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
       candidates.emplace_back(m.cached_dihedral[c], c);
-  FlipPlan plan;
+  const unsigned int threads = std::max(1u, parameters.threads);
+  std::vector<FlipPlan> plans;
+  std::vector<char> found;
   for (unsigned int round = 0; round < parameters.max_flip_rounds && !candidates.empty(); ++round) {
     std::sort(candidates.begin(), candidates.end());
     ++statistics.rounds;
+    // The candidates in windows: first every best flip of a window's candidates that are still
+    // clean, on all threads, then the flips one after the other. A flip changes only cells
+    // around the vertices it marks dirty, so the plan of a candidate still clean at its turn is
+    // the one it would make then: the same flips as one candidate at a time.
+    constexpr std::size_t window = 1024;
+    plans.resize(window);
+    found.resize(window);
     std::vector<std::pair<double, std::uint32_t>> next, failed;
     std::size_t flips = 0;
-    for (const auto& [quality, c] : candidates) {
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      if (i % window == 0)
+        parallel_for_chunks(std::min(window, candidates.size() - i), threads,
+                            [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                              for (std::size_t j = begin; j < end; ++j) {
+                                const auto c = candidates[i + j].second;
+                                found[j] =
+                                    m.cell_alive[c] && clean_cell(m, c) &&
+                                    best_flip(m, c, parameters.edge_ratio_threshold, plans[j]);
+                              }
+                            });
+      const auto [quality, c] = candidates[i];
       if (!m.cell_alive[c])
         continue;
       if (!clean_cell(m, c)) {
         next.emplace_back(quality, c); // its neighbourhood changed this round: try again
         continue;
       }
-      if (!best_flip(m, c, parameters.edge_ratio_threshold, plan)) {
+      if (!found[i % window]) {
         failed.emplace_back(quality, c);
         continue;
       }
+      const FlipPlan& plan = plans[i % window];
       for (const auto r : plan.removed) {
         m.cell_alive[r] = 0;
         for (const auto v : m.mesh.cells[r])

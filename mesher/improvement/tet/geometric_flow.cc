@@ -1,15 +1,18 @@
 #include "mesher/improvement/tet/geometric_flow.h"
 
 #include "mesher/improvement/tet/measures.h"
+#include "mesher/improvement/tet/move_schedule.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace labelmesh::tet {
 
 bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
-              const double feature_cap, const ImprovementMesh::StarSummary* summary) {
+              const double feature_cap, const ImprovementMesh::StarSummary* summary,
+              DriftLog* log) {
   if (!(d.squaredNorm() > 0) || !d.allFinite())
     return false;
   const Point<3> x = m.mesh.vertices[v];
@@ -24,7 +27,7 @@ bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, cons
     if (!m.within_feature_cap(v, y, feature_cap))
       continue;
     if (m.star_within(v, y, bounds, before.worst_cell)) {
-      m.record_move(v, y - x);
+      m.record_move(v, y - x, log);
       m.mesh.vertices[v] = y;
       m.refresh_star(v);
       return true;
@@ -107,41 +110,56 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
   std::vector<double> h(ns, 0), speed(ns, 0);
   std::vector<Point<3>> normal(ns), volume_gradient(ns), offset(ns), displacement(ns);
 
+  // The moving vertices of each kind, scheduled for moves on all threads.
+  const unsigned int threads = std::max(1u, parameters.threads);
+  const MoveSchedule surface_schedule(
+      m, std::vector<std::uint32_t>(surfaces.begin(), surfaces.begin() + n_moving));
+  const MoveSchedule curve_schedule(m, curves), interior_schedule(m, interiors);
+  std::vector<GeometricFlowStatistics> counts(threads);
+  const auto count_move = [&](const bool moved, std::size_t GeometricFlowStatistics::*kind,
+                              const unsigned int t) {
+    ++(counts[t].*(moved ? kind : &GeometricFlowStatistics::refused_moves));
+  };
+
   for (unsigned int step = 0; step < parameters.flow_steps; ++step) {
     // Umbrella offsets, normals and the curvature stand-in h.
-    for (std::size_t i = 0; i < ns; ++i) {
-      const auto v = surfaces[i];
-      Point<3> centroid = Point<3>::Zero();
-      for (std::size_t j = stencil_offsets[i]; j < stencil_offsets[i + 1]; ++j)
-        centroid += x[stencil[j]];
-      centroid /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
-      offset[i] = centroid - x[v];
-      Point<3> n_sum = Point<3>::Zero();
-      for (auto f = m.facets_of.begin(v); f != m.facets_of.end(v); ++f)
-        if (m.facet_alive[*f]) {
-          const auto& t = m.facets[*f];
-          n_sum += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
-        }
-      // The gradient of the volume behind the surface with respect to the vertex.
-      volume_gradient[i] = n_sum / 6.0;
-      const double norm = n_sum.norm();
-      normal[i] = norm > 0 ? Point<3>(n_sum / norm) : Point<3>::Zero();
-      h[i] = offset[i].dot(normal[i]);
-    }
-    // Normal speed -step * umbrella(h), zero flux to neighbours that cannot move normally.
-    for (std::size_t i = 0; i < n_moving; ++i) {
-      speed[i] = 0;
-      if (!m.has_normal_freedom(surfaces[i]))
-        continue;
-      double laplacian = 0;
-      for (std::size_t j = stencil_offsets[i]; j < stencil_offsets[i + 1]; ++j) {
-        const auto k = index_of[stencil[j]];
-        if (k != none && m.has_normal_freedom(stencil[j]))
-          laplacian += h[k] - h[i];
+    parallel_for_chunks(ns, threads, [&](const std::size_t begin, const std::size_t end, unsigned) {
+      for (std::size_t i = begin; i < end; ++i) {
+        const auto v = surfaces[i];
+        Point<3> centroid = Point<3>::Zero();
+        for (std::size_t j = stencil_offsets[i]; j < stencil_offsets[i + 1]; ++j)
+          centroid += x[stencil[j]];
+        centroid /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
+        offset[i] = centroid - x[v];
+        Point<3> n_sum = Point<3>::Zero();
+        for (auto f = m.facets_of.begin(v); f != m.facets_of.end(v); ++f)
+          if (m.facet_alive[*f]) {
+            const auto& t = m.facets[*f];
+            n_sum += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+          }
+        // The gradient of the volume behind the surface with respect to the vertex.
+        volume_gradient[i] = n_sum / 6.0;
+        const double norm = n_sum.norm();
+        normal[i] = norm > 0 ? Point<3>(n_sum / norm) : Point<3>::Zero();
+        h[i] = offset[i].dot(normal[i]);
       }
-      laplacian /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
-      speed[i] = -lambda * laplacian;
-    }
+    });
+    // Normal speed -step * umbrella(h), zero flux to neighbours that cannot move normally.
+    parallel_for_chunks(n_moving, threads, [&](std::size_t begin, std::size_t end, unsigned) {
+      for (std::size_t i = begin; i < end; ++i) {
+        speed[i] = 0;
+        if (!m.has_normal_freedom(surfaces[i]))
+          continue;
+        double laplacian = 0;
+        for (std::size_t j = stencil_offsets[i]; j < stencil_offsets[i + 1]; ++j) {
+          const auto k = index_of[stencil[j]];
+          if (k != none && m.has_normal_freedom(stencil[j]))
+            laplacian += h[k] - h[i];
+        }
+        laplacian /= double(std::max<std::size_t>(stencil_offsets[i + 1] - stencil_offsets[i], 1));
+        speed[i] = -lambda * laplacian;
+      }
+    });
     // Normal plus tangential displacement; then, per interface, the normal offset that makes the
     // first-order volume change of all displacements together vanish.
     std::vector<double> key_flux(m.keys.size(), 0), key_weight(m.keys.size(), 0);
@@ -166,53 +184,61 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     }
     // Moves, each checked against the current positions of its neighbours; what they really
     // displace is recorded in the drift.
-    for (std::size_t i = 0; i < n_moving; ++i) {
-      const auto v = surfaces[i];
-      const auto summary = m.star_summary(v);
-      if (!(displacement[i].norm() > 1e-3 * summary.shortest_edge))
-        continue;
-      const Point<3> d = clamp_to(displacement[i], 0.25 * summary.shortest_edge);
-      if (try_move(m, v, d, floor, cap, &summary))
-        ++statistics.surface_moves;
-      else
-        ++statistics.refused_moves;
-    }
-    for (const auto v : curves) {
-      const auto* p = m.curve_begin(v);
-      if (m.curve_end(v) - p != 2)
-        continue;
-      const Point<3> t = m.curve_tangent(v);
-      const Point<3> mid = 0.5 * (x[p[0]] + x[p[1]]);
-      const Point<3> d = m.keep_on_box_faces(v, mu * (mid - x[v]).dot(t) * t);
-      const auto summary = m.star_summary(v);
-      if (try_move(m, v, clamp_to(d, 0.25 * summary.shortest_edge), floor, cap, &summary))
-        ++statistics.curve_moves;
-      else
-        ++statistics.refused_moves;
-    }
+    move_independently(m, surface_schedule, threads,
+                       [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
+                         const auto v = surfaces[i];
+                         const auto summary = m.star_summary(v);
+                         if (!(displacement[i].norm() > 1e-3 * summary.shortest_edge))
+                           return;
+                         const Point<3> d = clamp_to(displacement[i], 0.25 * summary.shortest_edge);
+                         count_move(try_move(m, v, d, floor, cap, &summary, &log),
+                                    &GeometricFlowStatistics::surface_moves, t);
+                       });
+    move_independently(m, curve_schedule, threads,
+                       [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
+                         const auto v = curves[i];
+                         const auto* p = m.curve_begin(v);
+                         if (m.curve_end(v) - p != 2)
+                           return;
+                         const Point<3> tangent = m.curve_tangent(v);
+                         const Point<3> mid = 0.5 * (x[p[0]] + x[p[1]]);
+                         const Point<3> d =
+                             m.keep_on_box_faces(v, mu * (mid - x[v]).dot(tangent) * tangent);
+                         const auto summary = m.star_summary(v);
+                         count_move(try_move(m, v, clamp_to(d, 0.25 * summary.shortest_edge), floor,
+                                             cap, &summary, &log),
+                                    &GeometricFlowStatistics::curve_moves, t);
+                       });
     if (!parameters.interior_smoothing)
       continue;
-    for (const auto v : interiors) {
-      const auto shape = m.cached_star_shape(v);
-      if (shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral)
-        continue;
-      Point<3> weighted = Point<3>::Zero();
-      double total = 0;
-      for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c) {
-        if (!m.cell_alive[*c])
-          continue;
-        const auto& t = m.mesh.cells[*c];
-        const double volume = signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-        weighted += volume * 0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]);
-        total += volume;
-      }
-      if (!(total > 0))
-        continue;
-      if (try_move(m, v, weighted / total - x[v], floor, cap))
-        ++statistics.interior_moves;
-      else
-        ++statistics.refused_moves;
-    }
+    move_independently(
+        m, interior_schedule, threads,
+        [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
+          const auto v = interiors[i];
+          const auto shape = m.cached_star_shape(v);
+          if (shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral)
+            return;
+          Point<3> weighted = Point<3>::Zero();
+          double total = 0;
+          for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c) {
+            if (!m.cell_alive[*c])
+              continue;
+            const auto& t = m.mesh.cells[*c];
+            const double volume = signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+            weighted += volume * 0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]);
+            total += volume;
+          }
+          if (!(total > 0))
+            return;
+          count_move(try_move(m, v, weighted / total - x[v], floor, cap, nullptr, &log),
+                     &GeometricFlowStatistics::interior_moves, t);
+        });
+  }
+  for (const auto& c : counts) {
+    statistics.surface_moves += c.surface_moves;
+    statistics.curve_moves += c.curve_moves;
+    statistics.interior_moves += c.interior_moves;
+    statistics.refused_moves += c.refused_moves;
   }
   restore_volumes(m, parameters);
   return statistics;
@@ -227,18 +253,23 @@ void restore_volumes(ImprovementMesh& m, const TetImprovementParameters& paramet
     if (m.vertex_alive[v] && m.has_normal_freedom(v))
       movable.push_back(v);
   std::vector<Point<3>> gradient(movable.size());
+  const unsigned int threads = std::max(1u, parameters.threads);
+  std::optional<MoveSchedule> schedule; // made when the first pass has something to give back
   for (int pass = 0; pass < 3; ++pass) {
+    parallel_for_chunks(movable.size(), threads, [&](std::size_t begin, std::size_t end, unsigned) {
+      for (std::size_t i = begin; i < end; ++i) {
+        Point<3> n_sum = Point<3>::Zero();
+        for (auto f = m.facets_of.begin(movable[i]); f != m.facets_of.end(movable[i]); ++f)
+          if (m.facet_alive[*f]) {
+            const auto& t = m.facets[*f];
+            n_sum += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+          }
+        gradient[i] = n_sum / 6.0;
+      }
+    });
     std::vector<double> weight(m.keys.size(), 0);
-    for (std::size_t i = 0; i < movable.size(); ++i) {
-      Point<3> n_sum = Point<3>::Zero();
-      for (auto f = m.facets_of.begin(movable[i]); f != m.facets_of.end(movable[i]); ++f)
-        if (m.facet_alive[*f]) {
-          const auto& t = m.facets[*f];
-          n_sum += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
-        }
-      gradient[i] = n_sum / 6.0;
+    for (std::size_t i = 0; i < movable.size(); ++i)
       weight[m.surface_key[movable[i]]] += gradient[i].norm();
-    }
     // Uniform normal offsets per key that undo the drift to first order.
     std::vector<double> offset(m.keys.size(), 0);
     bool any = false;
@@ -250,12 +281,15 @@ void restore_volumes(ImprovementMesh& m, const TetImprovementParameters& paramet
       }
     if (!any)
       break;
-    for (std::size_t i = 0; i < movable.size(); ++i) {
+    if (!schedule)
+      schedule.emplace(m, movable);
+    move_independently(m, *schedule, threads, [&](const std::uint32_t i, DriftLog& log, unsigned) {
       const double o = offset[m.surface_key[movable[i]]];
       const double norm = gradient[i].norm();
       if (o != 0 && norm > 0)
-        try_move(m, movable[i], o / norm * gradient[i], floor, parameters.max_feature_displacement);
-    }
+        try_move(m, movable[i], o / norm * gradient[i], floor, parameters.max_feature_displacement,
+                 nullptr, &log);
+    });
   }
 }
 

@@ -38,9 +38,11 @@ struct ShapeFloor {
 };
 
 // A guarded move of v by d: tries d, d/2, d/4; returns whether one was made.
-// A summary of v's star, if at hand, saves a pass over it.
+// A summary of v's star, if at hand, saves a pass over it. The drift goes to the log if one is
+// given (concurrent moves), else to mesh.volume_drift.
 bool try_move(ImprovementMesh& mesh, std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
-              double feature_cap, const ImprovementMesh::StarSummary* summary = nullptr);
+              double feature_cap, const ImprovementMesh::StarSummary* summary = nullptr,
+              DriftLog* log = nullptr);
 
 // Moves all vertices, or (active given) only those with active[v].
 GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& mesh,

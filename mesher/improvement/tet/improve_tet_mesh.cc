@@ -250,11 +250,17 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
   for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
     if (work.vertex_alive[v])
       ++report.vertex_classes[work.dimension[v]];
+  // Every step keeps the cells' cached figures current, so only the first snapshot computes
+  // them.
+  report.before = measure_quality(mesh, &work.cell_alive, p, input_volumes, work.length_scale,
+                                  &work.cached_liu_joe, &work.cached_dihedral);
   const auto measure = [&] {
-    return measure_quality(mesh, &work.cell_alive, p, input_volumes, work.length_scale,
-                           &work.cached_liu_joe, &work.cached_dihedral);
+    if (work.cached_liu_joe.size() < mesh.n_cells() || work.cached_dihedral.size() < mesh.n_cells())
+      return measure_quality(mesh, &work.cell_alive, p, input_volumes, work.length_scale,
+                             &work.cached_liu_joe, &work.cached_dihedral);
+    return measure_cached_quality(mesh, &work.cell_alive, p, input_volumes, work.length_scale,
+                                  work.cached_liu_joe, work.cached_dihedral);
   };
-  report.before = measure();
   if (log)
     log->note("before: " + brief(report.before));
 

@@ -381,13 +381,17 @@ ImprovementMesh::StarShape ImprovementMesh::star_shape(const std::uint32_t v,
   return s;
 }
 
-void ImprovementMesh::record_move(const std::uint32_t v, const Point<3>& d) {
+void ImprovementMesh::record_move(const std::uint32_t v, const Point<3>& d, DriftLog* log) {
   const auto& x = mesh.vertices;
   for (auto f = facets_of.begin(v); f != facets_of.end(v); ++f)
     if (facet_alive[*f]) {
       const auto& t = facets[*f];
       // The volume swept by moving one corner of a triangle is d . (area normal) / 3.
-      volume_drift[facet_key[*f]] += d.dot((x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]])) / 6.0;
+      const double volume = d.dot((x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]])) / 6.0;
+      if (log)
+        log->emplace_back(facet_key[*f], volume);
+      else
+        volume_drift[facet_key[*f]] += volume;
     }
 }
 

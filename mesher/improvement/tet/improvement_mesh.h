@@ -21,7 +21,7 @@
 
 #include "mesher/elements/simplex_mesh.h"
 #include "mesher/improvement/tet/measures.h"
-#include "mesher/improvement/tet/vertex_star.h"
+#include "mesher/elements/vertex_star.h"
 
 #include <cstdint>
 #include <limits>
@@ -36,6 +36,10 @@ enum FeatureDimension : std::uint8_t { corner = 0, curve = 1, surface = 2, inter
 // Interface (A, B) with A < B: {A, B}. Boundary facet of material A with id i: {A, -1 - i}, which
 // no label value of the second slot can be confused with because the second slot is 64 bits.
 using FeatureKey = std::pair<Label, std::int64_t>;
+
+// Volume drift of moves made concurrently, (key, volume) in the order of the moves, added to the
+// drift afterwards (move_schedule.h).
+using DriftLog = std::vector<std::pair<std::uint32_t, double>>;
 
 class ImprovementMesh {
 public:
@@ -63,9 +67,10 @@ public:
   }
 
   // Volume moved across each key's facets (first order, positive along the facet normals) by
-  // the moves of feature vertices; the geometric flow gives it back.
+  // the moves of feature vertices; the geometric flow gives it back. Concurrent moves log their
+  // drift instead of adding it.
   std::vector<double> volume_drift;
-  void record_move(std::uint32_t v, const Point<3>& displacement);
+  void record_move(std::uint32_t v, const Point<3>& displacement, DriftLog* log = nullptr);
 
   // Alive facets per key and alive cells per material: no contraction may remove the last one.
   std::vector<std::size_t> facets_per_key;

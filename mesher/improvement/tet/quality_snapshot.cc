@@ -47,15 +47,15 @@ std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<
   return volumes;
 }
 
-QualitySnapshot measure_quality(const TetMesh& mesh, const std::vector<char>* alive,
-                                const TetImprovementParameters& parameters,
-                                const std::map<Label, double>& input_volumes,
-                                const double length_scale, std::vector<float>* cell_liu_joe,
-                                std::vector<float>* cell_dihedral) {
-  if (cell_liu_joe)
-    cell_liu_joe->assign(mesh.n_cells(), -1);
-  if (cell_dihedral)
-    cell_dihedral->assign(mesh.n_cells(), -1);
+namespace {
+
+// The snapshot over the alive cells; shape(c) gives a cell's mean ratio and smallest dihedral
+// angle (both -1 for inverted or flat cells).
+template <typename Shape>
+QualitySnapshot snapshot(const TetMesh& mesh, const std::vector<char>* alive,
+                         const TetImprovementParameters& parameters,
+                         const std::map<Label, double>& input_volumes, const double length_scale,
+                         const Shape& shape) {
   std::vector<std::uint32_t> cells;
   cells.reserve(mesh.n_cells());
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
@@ -77,15 +77,10 @@ QualitySnapshot measure_quality(const TetMesh& mesh, const std::vector<char>* al
     const auto& x = mesh.vertices;
     for (std::size_t i = begin; i < end; ++i) {
       const auto& t = mesh.cells[cells[i]];
-      // Inverted and flat cells count with both figures -1.
-      const auto q = tet::tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+      const tet::TetShape q = shape(cells[i]);
       const double ratio = tet::edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
       dihedral[i] = static_cast<float>(q.min_dihedral);
       liu_joe[i] = static_cast<float>(q.liu_joe);
-      if (cell_liu_joe)
-        (*cell_liu_joe)[cells[i]] = liu_joe[i];
-      if (cell_dihedral)
-        (*cell_dihedral)[cells[i]] = dihedral[i];
       e.inverted += !(q.liu_joe > 0);
       e.low_dihedral += q.min_dihedral < parameters.target_min_dihedral;
       e.low_liu_joe += q.liu_joe < parameters.target_min_liu_joe;
@@ -122,6 +117,41 @@ QualitySnapshot measure_quality(const TetMesh& mesh, const std::vector<char>* al
     s.max_volume_change = std::max(s.max_volume_change, std::abs(volume / input - 1));
   }
   return s;
+}
+
+} // namespace
+
+QualitySnapshot measure_quality(const TetMesh& mesh, const std::vector<char>* alive,
+                                const TetImprovementParameters& parameters,
+                                const std::map<Label, double>& input_volumes,
+                                const double length_scale, std::vector<float>* cell_liu_joe,
+                                std::vector<float>* cell_dihedral) {
+  if (cell_liu_joe)
+    cell_liu_joe->assign(mesh.n_cells(), -1);
+  if (cell_dihedral)
+    cell_dihedral->assign(mesh.n_cells(), -1);
+  const auto& x = mesh.vertices;
+  return snapshot(mesh, alive, parameters, input_volumes, length_scale, [&](const std::size_t c) {
+    const auto& t = mesh.cells[c];
+    // Inverted and flat cells count with both figures -1.
+    const auto q = tet::tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+    if (cell_liu_joe)
+      (*cell_liu_joe)[c] = static_cast<float>(q.liu_joe);
+    if (cell_dihedral)
+      (*cell_dihedral)[c] = static_cast<float>(q.min_dihedral);
+    return q;
+  });
+}
+
+QualitySnapshot measure_cached_quality(const TetMesh& mesh, const std::vector<char>* alive,
+                                       const TetImprovementParameters& parameters,
+                                       const std::map<Label, double>& input_volumes,
+                                       const double length_scale,
+                                       const std::vector<float>& cell_liu_joe,
+                                       const std::vector<float>& cell_dihedral) {
+  return snapshot(mesh, alive, parameters, input_volumes, length_scale, [&](const std::size_t c) {
+    return tet::TetShape{cell_liu_joe[c], cell_dihedral[c]};
+  });
 }
 
 } // namespace labelmesh

@@ -34,4 +34,12 @@ QualitySnapshot measure_quality(const TetMesh& mesh, const std::vector<char>* al
                                 std::vector<float>* cell_liu_joe = nullptr,
                                 std::vector<float>* cell_dihedral = nullptr);
 
+// The same figures from per-cell mean ratios and smallest dihedral angles kept current by the
+// caller (as the improvement steps keep ImprovementMesh's caches): no angles computed again.
+QualitySnapshot measure_cached_quality(const TetMesh& mesh, const std::vector<char>* alive,
+                                       const TetImprovementParameters& parameters,
+                                       const std::map<Label, double>& input_volumes,
+                                       double length_scale, const std::vector<float>& cell_liu_joe,
+                                       const std::vector<float>& cell_dihedral);
+
 } // namespace labelmesh

@@ -58,7 +58,7 @@ struct TetImprovementParameters {
   double target_p01_dihedral = 25; // degrees, 1st percentile
   double target_min_liu_joe = 0.1;
 
-  unsigned int threads = 1; // for quality measurements only; the result does not depend on it
+  unsigned int threads = 1; // vertex moves and measurements; the result does not depend on it
 };
 
 } // namespace labelmesh

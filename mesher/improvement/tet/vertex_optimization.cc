@@ -1,10 +1,12 @@
 #include "mesher/improvement/tet/vertex_optimization.h"
 
 #include "mesher/improvement/tet/measures.h"
+#include "mesher/improvement/tet/move_schedule.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 namespace labelmesh::tet {
 
@@ -46,7 +48,7 @@ bool is_sliver_candidate(const ImprovementMesh& m, const std::uint32_t c,
 }
 
 bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double feature_cap,
-                     const double edge_ratio_threshold, const double corner_cap) {
+                     const double edge_ratio_threshold, const double corner_cap, DriftLog* log) {
   const bool is_corner = m.dimension[v] == corner;
   if (is_corner && !(corner_cap > 0))
     return false;
@@ -139,7 +141,7 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
     moved = true;
   }
   if (moved) {
-    m.record_move(v, x[v] - initial);
+    m.record_move(v, x[v] - initial, log);
     m.refresh_star(v);
   }
   return moved;
@@ -158,19 +160,25 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
     if (candidate[v] && m.vertex_alive[v] && m.dimension[v] != corner)
       vertices.push_back(v);
   statistics.candidates = vertices.size();
+  const unsigned int threads = std::max(1u, parameters.threads);
+  std::vector<std::size_t> moves(threads);
+  const MoveSchedule schedule(m, vertices);
   for (unsigned int sweep = 0; sweep < parameters.optimization_sweeps; ++sweep) {
-    std::size_t moves = 0;
-    for (const auto v : vertices) {
-      const auto shape = m.cached_star_shape(v);
-      if (shape.min_dihedral >= parameters.sliver_dihedral_threshold &&
-          shape.min_liu_joe >= parameters.sliver_quality_threshold)
-        continue;
-      if (optimize_vertex(m, v, parameters.max_feature_displacement,
-                          parameters.edge_ratio_threshold))
-        ++moves;
-    }
-    statistics.moves += moves;
-    if (moves == 0)
+    std::fill(moves.begin(), moves.end(), 0);
+    move_independently(m, schedule, threads,
+                       [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
+                         const auto v = vertices[i];
+                         const auto shape = m.cached_star_shape(v);
+                         if (shape.min_dihedral >= parameters.sliver_dihedral_threshold &&
+                             shape.min_liu_joe >= parameters.sliver_quality_threshold)
+                           return;
+                         if (optimize_vertex(m, v, parameters.max_feature_displacement,
+                                             parameters.edge_ratio_threshold, 0, &log))
+                           ++moves[t];
+                       });
+    const std::size_t sweep_moves = std::accumulate(moves.begin(), moves.end(), std::size_t(0));
+    statistics.moves += sweep_moves;
+    if (sweep_moves == 0)
       break;
   }
   // Tets still below the floors whose other vertices could not help (all on curves or corners,
@@ -195,11 +203,19 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
         for (const auto v : m.mesh.cells[c])
           if (m.dimension[v] == corner && m.vertex_alive[v])
             corner_candidate[v] = 1;
+    std::vector<std::uint32_t> corners;
     for (std::uint32_t v = 0; v < corner_candidate.size(); ++v)
-      if (corner_candidate[v] &&
-          optimize_vertex(m, v, parameters.max_feature_displacement,
-                          parameters.edge_ratio_threshold, parameters.corner_displacement))
-        ++statistics.corner_moves;
+      if (corner_candidate[v])
+        corners.push_back(v);
+    std::fill(moves.begin(), moves.end(), 0);
+    move_independently(m, MoveSchedule(m, corners), threads,
+                       [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
+                         if (optimize_vertex(m, corners[i], parameters.max_feature_displacement,
+                                             parameters.edge_ratio_threshold,
+                                             parameters.corner_displacement, &log))
+                           ++moves[t];
+                       });
+    statistics.corner_moves = std::accumulate(moves.begin(), moves.end(), std::size_t(0));
   }
   return statistics;
 }

@@ -25,9 +25,10 @@ bool is_sliver_candidate(const ImprovementMesh& mesh, std::uint32_t cell,
 // Moves v to a better position; returns whether it moved. The largest incident edge ratio may
 // grow to max(before, edge_ratio_threshold), no further.
 // A corner moves only with corner_cap > 0, in any direction (in its box-face planes), at most
-// corner_cap from its input position (in the units of feature_cap).
+// corner_cap from its input position (in the units of feature_cap). The volume drift goes to
+// the log if one is given (concurrent moves).
 bool optimize_vertex(ImprovementMesh& mesh, std::uint32_t v, double feature_cap,
-                     double edge_ratio_threshold, double corner_cap = 0);
+                     double edge_ratio_threshold, double corner_cap = 0, DriftLog* log = nullptr);
 
 struct VertexOptimizationStatistics {
   std::size_t candidates = 0; // vertices of bad tets

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace labelmesh::tet {
+namespace labelmesh {
 
 class VertexStar {
 public:
@@ -40,4 +40,4 @@ private:
   std::vector<std::uint32_t> items_;
 };
 
-} // namespace labelmesh::tet
+} // namespace labelmesh

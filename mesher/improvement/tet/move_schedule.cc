@@ -1,0 +1,81 @@
+#include "mesher/improvement/tet/move_schedule.h"
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace labelmesh::tet {
+
+MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint32_t>& vertices) {
+  const auto& x = m.mesh.vertices;
+  // Blocks of about 2048 listed vertices: boundaries stay a small part of a block, and two
+  // threads still find many blocks of each colour.
+  Point<3> lo = Point<3>::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto v : vertices) {
+    lo = lo.cwiseMin(x[v]);
+    hi = hi.cwiseMax(x[v]);
+  }
+  const double blocks = std::clamp(std::cbrt(double(vertices.size()) / 2048), 1.0, 64.0);
+  const double width = std::max((hi - lo).maxCoeff() / blocks, 1e-300);
+  std::array<std::size_t, 3> n{};
+  for (int d = 0; d < 3; ++d)
+    n[d] = vertices.empty() ? 1 : std::size_t((hi[d] - lo[d]) / width) + 1;
+  const auto block_of_point = [&](const Point<3>& p) {
+    std::array<std::size_t, 3> i;
+    for (int d = 0; d < 3; ++d)
+      i[d] = std::min(n[d] - 1, std::size_t(std::max(0.0, (p[d] - lo[d]) / width)));
+    return i;
+  };
+  // Blocks numbered colour by colour, inside a colour lexicographically.
+  std::array<std::array<std::size_t, 2>, 3> per_parity; // blocks of each parity along each axis
+  for (int d = 0; d < 3; ++d)
+    per_parity[d] = {(n[d] + 1) / 2, n[d] / 2};
+  std::vector<std::size_t> colour_start(9, 0);
+  for (int c = 0; c < 8; ++c)
+    colour_start[c + 1] = colour_start[c] + per_parity[0][c & 1] * per_parity[1][(c >> 1) & 1] *
+                                                per_parity[2][(c >> 2) & 1];
+  const auto number = [&](const std::array<std::size_t, 3>& i) {
+    const int c = int(i[0] % 2) | int(i[1] % 2) << 1 | int(i[2] % 2) << 2;
+    const std::size_t a = i[0] / 2, b = i[1] / 2, k = i[2] / 2;
+    return colour_start[c] + (k * per_parity[1][(c >> 1) & 1] + b) * per_parity[0][c & 1] + a;
+  };
+  constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> block_of(m.mesh.n_vertices(), none);
+  std::vector<std::array<std::size_t, 3>> grid_index(vertices.size());
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    grid_index[i] = block_of_point(x[vertices[i]]);
+    block_of[vertices[i]] = static_cast<std::uint32_t>(number(grid_index[i]));
+  }
+  const auto colour_of = [&](const std::size_t block) {
+    return std::size_t(std::upper_bound(colour_start.begin(), colour_start.end(), block) -
+                       colour_start.begin() - 1);
+  };
+  // A vertex is late if a listed neighbour is in another block of its colour.
+  std::vector<std::size_t> sizes(colour_start.back(), 0);
+  std::vector<char> late(vertices.size(), 0);
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    const auto v = vertices[i];
+    const std::uint32_t b = block_of[v];
+    const std::size_t colour = colour_of(b);
+    for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v) && !late[i]; ++c)
+      if (m.cell_alive[*c])
+        for (const auto w : m.mesh.cells[*c])
+          if (block_of[w] != none && block_of[w] != b && colour_of(block_of[w]) == colour)
+            late[i] = 1;
+    if (late[i])
+      last_.push_back(static_cast<std::uint32_t>(i));
+    else
+      ++sizes[b];
+  }
+  block_offsets_.assign(sizes.size() + 1, 0);
+  for (std::size_t b = 0; b < sizes.size(); ++b)
+    block_offsets_[b + 1] = block_offsets_[b] + sizes[b];
+  positions_.resize(block_offsets_.back());
+  std::vector<std::size_t> fill(block_offsets_.begin(), block_offsets_.end() - 1);
+  for (std::size_t i = 0; i < vertices.size(); ++i)
+    if (!late[i])
+      positions_[fill[block_of[vertices[i]]]++] = static_cast<std::uint32_t>(i);
+  colour_offsets_.assign(colour_start.begin(), colour_start.end());
+}
+
+} // namespace labelmesh::tet

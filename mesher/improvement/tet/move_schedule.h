@@ -1,0 +1,72 @@
+// Vertex moves on many threads with the result of one.
+//
+// A move of v reads the positions of v's star and writes only v's position and the cached figures
+// of v's star cells. Two listed vertices that share no cell therefore never see each other's
+// moves. The schedule cuts space into a grid of blocks and colours the blocks by the parities of
+// their three grid indices: two blocks of one colour are at least a block apart. The colours
+// take turns; within a colour the blocks move concurrently, each block's vertices in list order.
+// A vertex with a listed neighbour in another block of its own colour (an edge longer than a
+// block: rare) waits for the end and moves then, on one thread, in list order. The blocks are
+// fixed by the vertices' positions, not by the number of threads. What a move adds to the shared
+// volume drift is logged per block and added in schedule order, so the sums too are the same on
+// any number of threads.
+#pragma once
+
+#include "mesher/core/parallel.h"
+#include "mesher/improvement/tet/improvement_mesh.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace labelmesh::tet {
+
+class MoveSchedule {
+public:
+  // The positions 0..vertices.size()-1 of a list of distinct vertices.
+  MoveSchedule(const ImprovementMesh& mesh, const std::vector<std::uint32_t>& vertices);
+
+  // Colours in turn; blocks of one colour at once.
+  std::size_t n_colours() const { return colour_offsets_.size() - 1; }
+  std::size_t first_block(const std::size_t colour) const { return colour_offsets_[colour]; }
+  std::size_t n_blocks(const std::size_t colour) const {
+    return colour_offsets_[colour + 1] - colour_offsets_[colour];
+  }
+  std::size_t n_blocks() const { return colour_offsets_.back(); }
+  // The positions of block b (over all colours), increasing.
+  const std::uint32_t* begin(const std::size_t b) const {
+    return positions_.data() + block_offsets_[b];
+  }
+  const std::uint32_t* end(const std::size_t b) const {
+    return positions_.data() + block_offsets_[b + 1];
+  }
+  // The positions that move last, on one thread, increasing.
+  const std::vector<std::uint32_t>& last() const { return last_; }
+
+private:
+  std::vector<std::size_t> colour_offsets_, block_offsets_;
+  std::vector<std::uint32_t> positions_, last_;
+};
+
+// Calls move(position, log, thread) for every listed position; log is the DriftLog of the
+// position's block, for ImprovementMesh::record_move.
+template <typename Move>
+void move_independently(ImprovementMesh& mesh, const MoveSchedule& schedule, unsigned int threads,
+                        const Move& move) {
+  mesh.cached_liu_joe.resize(std::max(mesh.cached_liu_joe.size(), mesh.mesh.n_cells()), -1);
+  mesh.cached_dihedral.resize(std::max(mesh.cached_dihedral.size(), mesh.mesh.n_cells()), -1);
+  std::vector<DriftLog> logs(schedule.n_blocks() + 1);
+  for (std::size_t colour = 0; colour < schedule.n_colours(); ++colour)
+    parallel_for_tasks(schedule.n_blocks(colour), threads,
+                       [&](const std::size_t task, const unsigned int t) {
+                         const std::size_t b = schedule.first_block(colour) + task;
+                         for (auto i = schedule.begin(b); i != schedule.end(b); ++i)
+                           move(*i, logs[b], t);
+                       });
+  for (const auto i : schedule.last())
+    move(i, logs.back(), 0u);
+  for (const auto& log : logs)
+    for (const auto& [key, volume] : log)
+      mesh.volume_drift[key] += volume;
+}
+
+} // namespace labelmesh::tet
