@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -71,15 +72,16 @@ Unit<dim> make_unit(const LeafLattice<dim>& lattice, std::size_t p, int slot) {
 
 // The facets of a unit's base (the minimizers' segment or quad) for a diagonal choice, ordered so
 // that (facet, high apex) is a positively oriented simplex.
+// (An array, not a vector: this runs for every unit, and a heap allocation each time shows.)
 template <int dim>
-std::vector<std::array<std::size_t, dim>> base_facets(const Unit<dim>& unit, int diagonal) {
+std::array<std::array<std::size_t, dim>, dim - 1> base_facets(const Unit<dim>& unit, int diagonal) {
   const auto& m = unit.cells;
   if constexpr (dim == 2)
     return {{m[0], m[1]}};
   else {
     if (diagonal == 0)
-      return {{m[0], m[1], m[2]}, {m[0], m[2], m[3]}};
-    return {{m[0], m[1], m[3]}, {m[1], m[2], m[3]}};
+      return {{{m[0], m[1], m[2]}, {m[0], m[2], m[3]}}};
+    return {{{m[0], m[1], m[3]}, {m[1], m[2], m[3]}}};
   }
 }
 
@@ -112,17 +114,22 @@ public:
     statistics_.n_leaf_points = lattice_.total_points;
 
     log_.begin("hermite data");
-    HermiteData<dim> hermite(volume_, octree_, parameters_.indicator_smoothing_passes,
-                             !parameters_.smoothed_interface_positions, parameters_.threads);
-    statistics_.n_material_change_edges = hermite.edges().size();
-    labels_ = &hermite.point_labels();
+    std::optional<HermiteData<dim>> hermite;
+    hermite.emplace(volume_, octree_, parameters_.indicator_smoothing_passes,
+                    !parameters_.smoothed_interface_positions, parameters_.threads);
+    statistics_.n_material_change_edges = hermite->edges().size();
+    labels_ = &hermite->point_labels();
     meshed_.assign(labels_->size(), 0);
     for (std::size_t p = 0; p < labels_->size(); ++p)
       meshed_[p] = std::binary_search(meshed_labels.begin(), meshed_labels.end(), (*labels_)[p]);
 
     log_.begin("minimizers");
-    LeafMinimizers<dim> minimizers(volume_, octree_, lattice_, hermite, parameters_);
+    LeafMinimizers<dim> minimizers(volume_, octree_, lattice_, *hermite, parameters_);
     minimizers_ = &minimizers;
+    // The elements need the point labels and the minimizers, no more of the Hermite data.
+    point_labels_ = hermite->take_point_labels();
+    labels_ = &point_labels_;
+    hermite.reset();
     statistics_.n_boundary_cells = minimizers.n_boundary_cells();
 
     log_.begin("elements");
@@ -299,60 +306,102 @@ private:
     const std::size_t n_provisional = lattice_.total_points + lattice_.total_cells;
     if (n_provisional >= std::numeric_limits<std::uint32_t>::max())
       throw Error("the leaf lattice is too large for 32-bit vertex numbers; use a larger --size");
-    std::vector<std::array<std::uint32_t, dim + 1>> cells;
-    std::vector<Label> materials;
-    std::vector<std::array<std::uint32_t, dim>> boundary;
-    std::vector<BoundaryId> boundary_ids;
-    std::vector<std::array<std::uint32_t, dim>> interfaces;
-    std::vector<std::array<Label, 2>> interface_materials;
+    auto& cells = mesh.cells;
+    auto& materials = mesh.materials;
+    auto& boundary = mesh.boundary_facets;
+    auto& boundary_ids = mesh.boundary_ids;
+    auto& interfaces = mesh.interface_facets;
+    auto& interface_materials = mesh.interface_materials;
     const auto cell_vertex = [&](std::size_t s) {
       return static_cast<std::uint32_t>(lattice_.total_points + s);
     };
 
-    for (std::size_t p = 0; p < lattice_.total_points; ++p)
-      for (int slot = 0; slot < 2 * dim; ++slot) {
-        if (!unit_exists(p, slot) || !touches_meshed(p, slot))
-          continue;
-        const Unit<dim> unit = make_unit(lattice_, p, slot);
-        const int diagonal = diagonal_[p * 2 * dim + slot];
-        for_each_simplex(unit, diagonal,
-                         [&](const std::array<std::size_t, dim>& facet, std::int64_t apex, bool) {
-                           std::array<std::uint32_t, dim + 1> cell;
-                           for (int k = 0; k < dim; ++k)
-                             cell[k] = cell_vertex(facet[k]);
-                           cell[dim] = static_cast<std::uint32_t>(apex);
-                           cells.push_back(cell);
-                           materials.push_back((*labels_)[static_cast<std::size_t>(apex)]);
-                         });
-        const bool low = is_meshed(unit.low_apex), high = is_meshed(unit.high_apex);
-        for (const auto& facet : base_facets(unit, diagonal)) {
-          // Facets are oriented by their right-hand normal ((b-a) x (c-a) in 3D, (b-a) turned
-          // clockwise in 2D); `up` has it along +axis.
-          std::array<std::uint32_t, dim> up;
-          for (int k = 0; k < dim; ++k)
-            up[k] = cell_vertex(facet[k]);
-          if (dim == 2)
-            std::swap(up[0], up[1]);
-          auto down = up;
-          std::swap(down[0], down[1]);
-          if (unit.low_apex < 0 || unit.high_apex < 0) {
-            // Half edge: the base lies on a box face; outward is away from the apex.
-            boundary.push_back(unit.backward ? down : up);
-            boundary_ids.push_back(
-                static_cast<BoundaryId>(2 * unit.axis + (unit.backward ? 0 : 1)));
-          } else if (low != high) {
-            boundary.push_back(low ? up : down);
-            boundary_ids.push_back(label_surface_boundary_id);
-          } else if (low && high) {
-            const Label a = (*labels_)[static_cast<std::size_t>(unit.low_apex)];
-            const Label b = (*labels_)[static_cast<std::size_t>(unit.high_apex)];
-            if (a != b) {
-              interfaces.push_back(a < b ? up : down);
-              interface_materials.push_back({std::min(a, b), std::max(a, b)});
+    // Twice over the points in the same ranges: the first pass counts what each range makes, the
+    // second writes it at the range's offsets. The lists come out in point order, as on one
+    // thread, and at their exact sizes.
+    struct Counts {
+      std::size_t cells = 0, boundary = 0, interfaces = 0;
+    };
+    const unsigned int threads = std::max(1u, parameters_.threads);
+    std::vector<Counts> offsets(threads + 1);
+    const auto visit_units = [&](const std::size_t begin, const std::size_t end, Counts& at,
+                                 const bool write) {
+      for (std::size_t p = begin; p < end; ++p)
+        for (int slot = 0; slot < 2 * dim; ++slot) {
+          if (!unit_exists(p, slot) || !touches_meshed(p, slot))
+            continue;
+          const Unit<dim> unit = make_unit(lattice_, p, slot);
+          const int diagonal = diagonal_[p * 2 * dim + slot];
+          for_each_simplex(unit, diagonal,
+                           [&](const std::array<std::size_t, dim>& facet, std::int64_t apex, bool) {
+                             if (write) {
+                               auto& cell = cells[at.cells];
+                               for (int k = 0; k < dim; ++k)
+                                 cell[k] = cell_vertex(facet[k]);
+                               cell[dim] = static_cast<std::uint32_t>(apex);
+                               materials[at.cells] = (*labels_)[static_cast<std::size_t>(apex)];
+                             }
+                             ++at.cells;
+                           });
+          const bool low = is_meshed(unit.low_apex), high = is_meshed(unit.high_apex);
+          for (const auto& facet : base_facets(unit, diagonal)) {
+            // Facets are oriented by their right-hand normal ((b-a) x (c-a) in 3D, (b-a) turned
+            // clockwise in 2D); `up` has it along +axis.
+            std::array<std::uint32_t, dim> up;
+            for (int k = 0; k < dim; ++k)
+              up[k] = cell_vertex(facet[k]);
+            if (dim == 2)
+              std::swap(up[0], up[1]);
+            auto down = up;
+            std::swap(down[0], down[1]);
+            if (unit.low_apex < 0 || unit.high_apex < 0) {
+              // Half edge: the base lies on a box face; outward is away from the apex.
+              if (write) {
+                boundary[at.boundary] = unit.backward ? down : up;
+                boundary_ids[at.boundary] =
+                    static_cast<BoundaryId>(2 * unit.axis + (unit.backward ? 0 : 1));
+              }
+              ++at.boundary;
+            } else if (low != high) {
+              if (write) {
+                boundary[at.boundary] = low ? up : down;
+                boundary_ids[at.boundary] = label_surface_boundary_id;
+              }
+              ++at.boundary;
+            } else if (low && high) {
+              const Label a = (*labels_)[static_cast<std::size_t>(unit.low_apex)];
+              const Label b = (*labels_)[static_cast<std::size_t>(unit.high_apex)];
+              if (a != b) {
+                if (write) {
+                  interfaces[at.interfaces] = a < b ? up : down;
+                  interface_materials[at.interfaces] = {std::min(a, b), std::max(a, b)};
+                }
+                ++at.interfaces;
+              }
             }
           }
         }
-      }
+    };
+    parallel_for_chunks(lattice_.total_points, threads,
+                        [&](std::size_t begin, std::size_t end, unsigned int t) {
+                          visit_units(begin, end, offsets[t + 1], false);
+                        });
+    for (unsigned int t = 0; t < threads; ++t) {
+      offsets[t + 1].cells += offsets[t].cells;
+      offsets[t + 1].boundary += offsets[t].boundary;
+      offsets[t + 1].interfaces += offsets[t].interfaces;
+    }
+    cells.resize(offsets[threads].cells);
+    materials.resize(offsets[threads].cells);
+    boundary.resize(offsets[threads].boundary);
+    boundary_ids.resize(offsets[threads].boundary);
+    interfaces.resize(offsets[threads].interfaces);
+    interface_materials.resize(offsets[threads].interfaces);
+    parallel_for_chunks(lattice_.total_points, threads,
+                        [&](std::size_t begin, std::size_t end, unsigned int t) {
+                          Counts at = offsets[t];
+                          visit_units(begin, end, at, true);
+                        });
 
     // Number the used vertices in provisional order.
     std::vector<std::uint32_t> number(n_provisional, std::numeric_limits<std::uint32_t>::max());
@@ -365,32 +414,30 @@ private:
         number[v] = next++;
     mesh.vertices.resize(next);
     const Matrix<dim>& direction = volume_.direction;
-    for (std::size_t v = 0; v < n_provisional; ++v)
-      if (number[v] != std::numeric_limits<std::uint32_t>::max()) {
-        const Point<dim> aligned = v < lattice_.total_points
-                                       ? point_position(static_cast<std::int64_t>(v))
-                                       : position(v - lattice_.total_points);
-        mesh.vertices[number[v]] = volume_.origin + direction * aligned;
-      }
+    parallel_for_chunks(n_provisional, threads, [&](std::size_t begin, std::size_t end, unsigned) {
+      for (std::size_t v = begin; v < end; ++v)
+        if (number[v] != std::numeric_limits<std::uint32_t>::max()) {
+          const Point<dim> aligned = v < lattice_.total_points
+                                         ? point_position(static_cast<std::int64_t>(v))
+                                         : position(v - lattice_.total_points);
+          mesh.vertices[number[v]] = volume_.origin + direction * aligned;
+        }
+    });
     // A mirroring direction matrix (common in NIfTI) flips orientation: swap two vertices back.
     const bool mirrored = direction.determinant() < 0;
     const auto renumber = [&](auto& list) {
-      for (auto& item : list) {
-        for (auto& v : item)
-          v = number[v];
-        if (mirrored)
-          std::swap(item[0], item[1]);
-      }
+      parallel_for_chunks(list.size(), threads, [&](std::size_t begin, std::size_t end, unsigned) {
+        for (std::size_t i = begin; i < end; ++i) {
+          for (auto& v : list[i])
+            v = number[v];
+          if (mirrored)
+            std::swap(list[i][0], list[i][1]);
+        }
+      });
     };
     renumber(cells);
     renumber(boundary);
     renumber(interfaces);
-    mesh.cells = std::move(cells);
-    mesh.materials = std::move(materials);
-    mesh.boundary_facets = std::move(boundary);
-    mesh.boundary_ids = std::move(boundary_ids);
-    mesh.interface_facets = std::move(interfaces);
-    mesh.interface_materials = std::move(interface_materials);
     return mesh;
   }
 
@@ -400,6 +447,7 @@ private:
   SimplexBuildStatistics& statistics_;
   Octree<dim> octree_;
   LeafLattice<dim> lattice_;
+  std::vector<Label> point_labels_;
   const std::vector<Label>* labels_ = nullptr;
   std::vector<char> meshed_;
   LeafMinimizers<dim>* minimizers_ = nullptr;

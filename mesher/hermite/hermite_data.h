@@ -22,6 +22,8 @@ public:
               const PointLabelAdjustment& adjust_point_labels = {});
 
   const std::vector<Label>& point_labels() const { return point_labels_; }
+  // Hands the point labels over (leaving none), for a caller that frees the rest.
+  std::vector<Label> take_point_labels() { return std::move(point_labels_); }
   const std::vector<MaterialChangeEdge<dim>>& edges() const { return edges_; }
 
   // The material change edge from `point` along `axis`, or nullptr for an interior edge.

@@ -1,8 +1,8 @@
-// The octree (quadtree in 2D) over the grid of voxel centres.
+// The uniform octree (quadtree in 2D) over the grid of voxel centres: all leaves at one level.
 //
-// A cell of level l spans 2^l voxel spacings. Leaves are kept as a linear octree: (level, anchor)
-// keys, sorted in Morton order, so leaves of different levels can coexist (adaptivity refines and
-// coarsens them). The mesh's grid points are the corners of the leaves.
+// A cell of level l spans 2^l voxel spacings. The leaves are implicit, the cells between the
+// leaf-level grid points (a list of them would take 32 bytes a voxel at the voxel size); trees of
+// several levels are adaptive_octree.h's. The mesh's grid points are the corners of the leaves.
 //
 // Around the image the octree has one layer of ghost cells: a ghost cell reaches from the outermost
 // grid points to the image box face, and its minimizer is pinned to that face. That is how the box
@@ -23,13 +23,6 @@ class Octree {
 public:
   using GridIndex = std::array<std::ptrdiff_t, dim>;
 
-  struct CellKey {
-    unsigned int level;
-    GridIndex anchor; // in units of level-0 cells (voxel spacings) relative to grid point 0
-
-    bool operator==(const CellKey& o) const { return level == o.level && anchor == o.anchor; }
-  };
-
   // A uniform octree whose leaves all have the given level, over a voxel grid of the given size.
   // Grid points of the leaf level are voxel centres offset[d] + i * 2^level. The offset centres
   // the leaf lattice in the image, so that the ghost cells at both ends are about half a leaf
@@ -45,31 +38,10 @@ public:
       offset_[d] = (n - 1 - (points - 1) * stride) / 2;
       voxels_[d] = voxels[d];
     }
-    // Real (non-ghost) leaves: cell c spans grid points c and c+1.
-    std::size_t n_leaves = 1;
-    for (int d = 0; d < dim; ++d)
-      n_leaves *= n_points_[d] - 1;
-    leaves_.reserve(n_leaves);
-    for (std::size_t l = 0; l < n_leaves; ++l) {
-      CellKey key{level_, {}};
-      std::size_t rest = l;
-      for (int d = 0; d < dim; ++d) {
-        key.anchor[d] = static_cast<std::ptrdiff_t>(rest % (n_points_[d] - 1)) * stride;
-        rest /= n_points_[d] - 1;
-      }
-      leaves_.push_back(key);
-    }
-    sort_leaves();
   }
 
   unsigned int leaf_level() const { return level_; }
   std::ptrdiff_t stride() const { return std::ptrdiff_t(1) << level_; }
-  bool is_uniform() const {
-    return std::all_of(leaves_.begin(), leaves_.end(),
-                       [&](const CellKey& k) { return k.level == level_; });
-  }
-  const std::vector<CellKey>& leaves() const { return leaves_; }
-
   // Leaf-level grid points per axis, and the voxel index of grid point 0.
   const std::array<std::size_t, dim>& n_points() const { return n_points_; }
   const GridIndex& offset() const { return offset_; }
@@ -88,31 +60,10 @@ public:
   }
 
 private:
-  // Morton order without interleaving bits: the axis whose coordinates differ in the highest
-  // bit decides.
-  static bool morton_less(const CellKey& a, const CellKey& b) {
-    const auto less_msb = [](std::uint64_t x, std::uint64_t y) { return x < y && x < (x ^ y); };
-    int decisive = dim - 1;
-    std::uint64_t highest = 0;
-    for (int d = dim - 1; d >= 0; --d) {
-      const std::uint64_t x =
-          static_cast<std::uint64_t>(a.anchor[d]) ^ static_cast<std::uint64_t>(b.anchor[d]);
-      if (less_msb(highest, x)) {
-        highest = x;
-        decisive = d;
-      }
-    }
-    if (highest == 0)
-      return a.level > b.level;
-    return a.anchor[decisive] < b.anchor[decisive];
-  }
-  void sort_leaves() { std::sort(leaves_.begin(), leaves_.end(), morton_less); }
-
   unsigned int level_;
   std::array<std::size_t, dim> n_points_{};
   std::array<std::size_t, dim> voxels_{};
   GridIndex offset_{};
-  std::vector<CellKey> leaves_;
 };
 
 } // namespace labelmesh

@@ -178,8 +178,12 @@ std::string to_json(const MeshReport<dim>& r) {
       total += phase.seconds;
       first = false;
     }
+  const double peak_bytes = peak_memory_mib() * 1024 * 1024;
   o << "\n  ],\n  \"total_seconds\": " << number(total)
-    << ",\n  \"peak_memory_mib\": " << number(peak_memory_mib()) << "\n}\n";
+    << ",\n  \"peak_memory_mib\": " << number(peak_memory_mib())
+    << ",\n  \"peak_bytes_per_element\": " << number(peak_bytes / double(counts_of(r).cells))
+    << ",\n  \"peak_bytes_per_voxel\": " << number(peak_bytes / double(r.volume->n_points()))
+    << "\n}\n";
   return o.str();
 }
 
@@ -248,6 +252,11 @@ std::string to_text(const MeshReport<dim>& r) {
   if (r.conformity())
     o << "  conformity: " << (r.conformity()->ok() ? "ok" : "FAILED: " + r.conformity()->summary())
       << "\n";
+  // The process's peak resident memory, libraries included.
+  const double peak = peak_memory_mib();
+  o << "  peak memory " << peak << " MiB: " << std::lround(peak * 1024 * 1024 / double(m.cells))
+    << " bytes per element, " << std::lround(peak * 1024 * 1024 / double(r.volume->n_points()))
+    << " per voxel\n";
   return o.str();
 }
 

@@ -4,6 +4,12 @@
 // uint16 NIfTI-1 files with 1 mm voxels. Standalone (no labelmesh, no ITK):
 //
 //   c++ -O2 -std=c++17 hard_label_maps.cc -o hard_label_maps && ./hard_label_maps 96 OUT_DIR
+//
+// For the speed and memory benchmarks (speed_memory.sh, run_benchmarks.sh) it also writes the
+// nested spheres of the convergence studies at any size, OUT_DIR/spheres_N.nii (label 2 inside
+// radius 0.25 of the box, 1 inside 0.4, 0 outside):
+//
+//   ./hard_label_maps spheres N OUT_DIR
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -36,7 +42,23 @@ static void write_nifti(const std::string& path, int n, const std::vector<uint16
   std::fclose(f);
 }
 
+static int write_spheres(const int n, const std::string& dir) {
+  std::vector<uint16_t> v(std::size_t(n) * n * n);
+  std::size_t i = 0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int x = 0; x < n; ++x) {
+        const double a = (x + 0.5) / n - 0.5, b = (j + 0.5) / n - 0.5, c = (k + 0.5) / n - 0.5;
+        const double r2 = a * a + b * b + c * c;
+        v[i++] = r2 < 0.0625 ? 2 : r2 < 0.16 ? 1 : 0;
+      }
+  write_nifti(dir + "/spheres_" + std::to_string(n) + ".nii", n, v);
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "spheres")
+    return write_spheres(argc > 2 ? std::atoi(argv[2]) : 128, argc > 3 ? argv[3] : ".");
   const int n = argc > 1 ? std::atoi(argv[1]) : 96;
   const std::string dir = argc > 2 ? argv[2] : ".";
   std::mt19937 rng(7);

@@ -36,6 +36,7 @@ all_cases=(
   "mni152-1.47|$data/mni152_pveseg/mni152_pveseg.nii.gz|1.47|2 voxels"
   "frog-1.5|$data/frogtissue/frogtissue.mhd|1.5|1 voxel in z, 1.5 in x and y"
   "frog-3|$data/frogtissue/frogtissue.mhd|3|2 voxels in z, 3 in x and y"
+  "spheres-128|spheres:128|2|nested spheres of hard_label_maps.cc, 128^3, 2 voxels"
 )
 
 selected=""
@@ -124,6 +125,12 @@ cgal_input() {
 
 for c in "${cases[@]}"; do
   IFS='|' read -r name image size note <<<"$c"
+  if [[ $image == spheres:* ]]; then # a phantom, written here
+    n=${image#spheres:}
+    c++ -O2 -std=c++17 "$here/hard_label_maps.cc" -o "$out/hard_label_maps"
+    "$out/hard_label_maps" spheres "$n" "$out"
+    image=$out/spheres_$n.nii
+  fi
   IFS=',' read -ra tlist <<<"$threads"
   for t in "${tlist[@]}"; do
     log "$name: labelmesh --size $size --threads $t"

@@ -278,6 +278,7 @@ TEST(TetMeasures, GradientsMatchFiniteDifferences) {
 
 TEST(FeatureClassification, FourMaterialsInTheBox) {
   TetMesh mesh = mesh_tetrahedra(phantoms::four_materials_along_line(16), with_background());
+  const TetMesh input = mesh; // the facet lists move into the ImprovementMesh
   const ImprovementMesh m(mesh, 0);
   std::array<std::size_t, 4> count{};
   for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
@@ -290,9 +291,11 @@ TEST(FeatureClassification, FourMaterialsInTheBox) {
   EXPECT_GT(count[tet::interior], 1000u);
   // Box-face vertices know their faces; a vertex on three faces is a corner, on two a curve
   // vertex (box edge) or a corner.
-  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
-    for (const auto v : mesh.boundary_facets[f])
-      EXPECT_TRUE(m.box_faces[v] & (1u << mesh.boundary_ids[f]));
+  ASSERT_FALSE(input.boundary_facets.empty());
+  EXPECT_TRUE(mesh.boundary_facets.empty());
+  for (std::size_t f = 0; f < input.boundary_facets.size(); ++f)
+    for (const auto v : input.boundary_facets[f])
+      EXPECT_TRUE(m.box_faces[v] & (1u << input.boundary_ids[f]));
   for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
     const int faces = __builtin_popcount(m.box_faces[v]);
     if (faces == 3)

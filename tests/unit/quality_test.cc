@@ -303,3 +303,34 @@ TEST(QualitySummary, ManyCellsQuickly) {
   EXPECT_GE(one.n_inverted, 1u);
   EXPECT_EQ(to_json(one), to_json(three));
 }
+
+#include "mesher/quality/order_statistics.h"
+
+namespace labelmesh {
+namespace {
+
+// Radix selection against sorting: negative values, ties, a mask, the ends, any thread count.
+TEST(OrderStatistics, MatchSortingExactly) {
+  std::mt19937 random(3);
+  std::uniform_real_distribution<float> uniform(-2, 180);
+  std::vector<float> values(50000);
+  for (auto& x : values)
+    x = random() % 7 == 0 ? -1.0f : random() % 11 == 0 ? 25.0f : uniform(random);
+  const auto use = [&](const std::size_t i) { return i % 3 != 1; };
+  std::vector<float> used;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (use(i))
+      used.push_back(values[i]);
+  std::sort(used.begin(), used.end());
+  for (const std::size_t k : {std::size_t(0), std::size_t(1), used.size() / 100, used.size() / 2,
+                              used.size() - 2, used.size() - 1})
+    for (const unsigned int threads : {1u, 3u}) {
+      const auto [kth, next] = order_statistics(
+          values.size(), k, use, [&](const std::size_t i) { return values[i]; }, threads);
+      EXPECT_EQ(kth, used[k]) << "k " << k;
+      EXPECT_EQ(next, used[std::min(k + 1, used.size() - 1)]) << "k " << k;
+    }
+}
+
+} // namespace
+} // namespace labelmesh

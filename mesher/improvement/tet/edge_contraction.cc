@@ -385,9 +385,12 @@ contract_edges(ImprovementMesh& m, const TetImprovementParameters& parameters, c
   EdgeContractionStatistics statistics;
   const auto& x = m.mesh.vertices;
   const double threshold = parameters.edge_ratio_threshold;
+  bool stale = false; // stars and classes behind the last changes
   for (unsigned int round = 0; round < parameters.max_contraction_rounds; ++round) {
-    if (round > 0)
+    if (stale) {
       m.rebuild();
+      stale = false;
+    }
     // Needles worst first, then slivers and caps worst first (ties by number).
     std::vector<std::tuple<int, double, std::uint32_t>> bad;
     for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c) {
@@ -451,10 +454,12 @@ contract_edges(ImprovementMesh& m, const TetImprovementParameters& parameters, c
           break;
         }
     }
+    stale = changes > 0;
     if (changes == 0)
       break;
   }
-  m.rebuild();
+  if (stale)
+    m.rebuild();
   return statistics;
 }
 

@@ -245,7 +245,9 @@ FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& 
   std::vector<FlipPlan> plans;
   std::vector<char> found;
   for (unsigned int round = 0; round < parameters.max_flip_rounds && !candidates.empty(); ++round) {
+    // (A cell number may come twice: flips give removed cells' numbers to new cells.)
     std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
     ++statistics.rounds;
     // The candidates in windows: first every best flip of a window's candidates that are still
     // clean, on all threads, then the flips one after the other. A flip changes only cells
@@ -284,12 +286,13 @@ FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& 
         for (const auto v : m.mesh.cells[r])
           m.dirty[v] = 1;
       }
+      // The new cells take the removed ones' numbers first: an edge removal of n cells makes
+      // 2 (n - 2), so the cell arrays grow by far less than the flips make.
+      std::size_t reused = 0;
       for (const auto& tet : plan.added) {
-        const auto added = static_cast<std::uint32_t>(m.mesh.cells.size());
-        m.mesh.cells.push_back(tet);
-        m.mesh.materials.push_back(plan.material);
-        m.cell_alive.push_back(1);
-        m.refresh_cell(added);
+        const auto added = reused < plan.removed.size()
+                               ? m.replace_cell(plan.removed[reused++], tet, plan.material)
+                               : m.add_cell(tet, plan.material);
         if (is_sliver_candidate(m, added, parameters))
           next.emplace_back(m.cached_dihedral[added], added);
       }

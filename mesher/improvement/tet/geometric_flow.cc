@@ -108,13 +108,39 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
   }
   const std::size_t ns = surfaces.size();
   std::vector<double> h(ns, 0), speed(ns, 0);
-  std::vector<Point<3>> normal(ns), volume_gradient(ns), offset(ns), displacement(ns);
+  std::vector<Point<3>> volume_gradient(ns), offset(ns);
+  // A vertex's displacement is made from its own offset only, after every h: it takes the
+  // offset's place.
+  std::vector<Point<3>>& displacement = offset;
+  // The unit normal is the volume gradient's direction (not stored: meshes of millions).
+  const auto normal = [&](const std::size_t i) {
+    const double norm = volume_gradient[i].norm();
+    return norm > 0 ? Point<3>(volume_gradient[i] / norm) : Point<3>::Zero();
+  };
 
   // The moving vertices of each kind, scheduled for moves on all threads.
   const unsigned int threads = std::max(1u, parameters.threads);
   const MoveSchedule surface_schedule(
       m, std::vector<std::uint32_t>(surfaces.begin(), surfaces.begin() + n_moving));
-  const MoveSchedule curve_schedule(m, curves), interior_schedule(m, interiors);
+  const MoveSchedule curve_schedule(m, curves);
+  // Interior vertices move only while their star is not all good: those, found at each step.
+  const auto is_good = [&](const std::uint32_t v) {
+    const auto shape = m.cached_star_shape(v);
+    return shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral;
+  };
+  const auto rough_interiors = [&] {
+    std::vector<std::vector<std::uint32_t>> found(threads);
+    parallel_for_chunks(interiors.size(), threads,
+                        [&](std::size_t begin, std::size_t end, unsigned int t) {
+                          for (std::size_t i = begin; i < end; ++i)
+                            if (!is_good(interiors[i]))
+                              found[t].push_back(interiors[i]);
+                        });
+    std::vector<std::uint32_t> rough;
+    for (const auto& f : found)
+      rough.insert(rough.end(), f.begin(), f.end());
+    return rough;
+  };
   std::vector<GeometricFlowStatistics> counts(threads);
   const auto count_move = [&](const bool moved, std::size_t GeometricFlowStatistics::*kind,
                               const unsigned int t) {
@@ -140,8 +166,7 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
         // The gradient of the volume behind the surface with respect to the vertex.
         volume_gradient[i] = n_sum / 6.0;
         const double norm = n_sum.norm();
-        normal[i] = norm > 0 ? Point<3>(n_sum / norm) : Point<3>::Zero();
-        h[i] = offset[i].dot(normal[i]);
+        h[i] = norm > 0 ? offset[i].dot(n_sum) / norm : 0.0;
       }
     });
     // Normal speed -step * umbrella(h), zero flux to neighbours that cannot move normally.
@@ -165,9 +190,10 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     std::vector<double> key_flux(m.keys.size(), 0), key_weight(m.keys.size(), 0);
     for (std::size_t i = 0; i < n_moving; ++i) {
       const auto v = surfaces[i];
-      Point<3> d = mu * (offset[i] - offset[i].dot(normal[i]) * normal[i]);
+      const Point<3> n_i = normal(i);
+      Point<3> d = mu * (offset[i] - offset[i].dot(n_i) * n_i);
       if (m.has_normal_freedom(v))
-        d += speed[i] * normal[i];
+        d += speed[i] * n_i;
       displacement[i] = m.keep_on_box_faces(v, d);
       key_flux[m.surface_key[v]] += displacement[i].dot(volume_gradient[i]);
       if (m.has_normal_freedom(v))
@@ -180,7 +206,7 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     for (std::size_t i = 0; i < n_moving; ++i) {
       const auto k = m.surface_key[surfaces[i]];
       if (m.has_normal_freedom(surfaces[i]) && key_weight[k] > 0)
-        displacement[i] -= key_flux[k] / key_weight[k] * normal[i];
+        displacement[i] -= key_flux[k] / key_weight[k] * normal(i);
     }
     // Moves, each checked against the current positions of its neighbours; what they really
     // displace is recorded in the drift.
@@ -211,28 +237,28 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
                        });
     if (!parameters.interior_smoothing)
       continue;
-    move_independently(
-        m, interior_schedule, threads,
-        [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
-          const auto v = interiors[i];
-          const auto shape = m.cached_star_shape(v);
-          if (shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral)
-            return;
-          Point<3> weighted = Point<3>::Zero();
-          double total = 0;
-          for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c) {
-            if (!m.cell_alive[*c])
-              continue;
-            const auto& t = m.mesh.cells[*c];
-            const double volume = signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-            weighted += volume * 0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]);
-            total += volume;
-          }
-          if (!(total > 0))
-            return;
-          count_move(try_move(m, v, weighted / total - x[v], floor, cap, nullptr, &log),
-                     &GeometricFlowStatistics::interior_moves, t);
-        });
+    const std::vector<std::uint32_t> rough = rough_interiors();
+    move_independently(m, MoveSchedule(m, rough), threads,
+                       [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
+                         const auto v = rough[i];
+                         if (is_good(v)) // its neighbours' moves made it good
+                           return;
+                         Point<3> weighted = Point<3>::Zero();
+                         double total = 0;
+                         for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c) {
+                           if (!m.cell_alive[*c])
+                             continue;
+                           const auto& t = m.mesh.cells[*c];
+                           const double volume = signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+                           weighted += volume * 0.25 * (x[t[0]] + x[t[1]] + x[t[2]] + x[t[3]]);
+                           total += volume;
+                         }
+                         if (!(total > 0))
+                           return;
+                         count_move(
+                             try_move(m, v, weighted / total - x[v], floor, cap, nullptr, &log),
+                             &GeometricFlowStatistics::interior_moves, t);
+                       });
   }
   for (const auto& c : counts) {
     statistics.surface_moves += c.surface_moves;

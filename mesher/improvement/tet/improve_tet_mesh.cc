@@ -245,7 +245,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
 
   if (log)
     log->begin("improvement: classification");
-  ImprovementMesh work(mesh, p.length_scale, p.local_feature_scale);
+  ImprovementMesh work(mesh, p.length_scale, p.local_feature_scale, p.threads);
   report.length_scale = work.length_scale;
   for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
     if (work.vertex_alive[v])

@@ -1,5 +1,6 @@
 #include "mesher/improvement/tet/improvement_mesh.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/improvement/tet/measures.h"
 
 #include <algorithm>
@@ -10,11 +11,20 @@
 
 namespace labelmesh::tet {
 
-ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool local_feature_scale)
-    : mesh(m) {
+ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool local_feature_scale,
+                                 const unsigned int thread_count)
+    : mesh(m), threads(std::max(1u, thread_count)) {
+  // Room for the cells flips add (a few percent), made now, while the mesh is all there is: a
+  // reallocation later would hold two copies of the cells beside everything below.
+  const std::size_t room = mesh.n_cells() + mesh.n_cells() / 32 + 1024;
+  mesh.cells.reserve(room);
+  mesh.materials.reserve(room);
+  cell_alive.reserve(room);
+  cached_liu_joe.reserve(room);
+  cached_dihedral.reserve(room);
   const std::size_t n_vertices = mesh.n_vertices();
   cell_alive.assign(mesh.n_cells(), 1);
-  cells_of.build(n_vertices, mesh.cells, cell_alive);
+  cells_of.build(n_vertices, mesh.cells, cell_alive, threads);
 
   std::map<FeatureKey, std::uint32_t> key_number;
   const auto intern = [&](const FeatureKey& key) {
@@ -52,7 +62,11 @@ ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool loca
   for (const auto& t : mesh.cells)
     for (const auto v : t)
       vertex_alive[v] = 1;
-  original_position = mesh.vertices;
+  if (n_vertices > 0)
+    original_origin = mesh.vertices[0];
+  original_position.resize(n_vertices);
+  for (std::size_t v = 0; v < n_vertices; ++v)
+    original_position[v] = (mesh.vertices[v] - original_origin).cast<float>();
 
   length_scale = scale;
   if (!(length_scale > 0)) {
@@ -121,21 +135,26 @@ ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool loca
     if (offset_count[i])
       box_offset[i] = offset_sum[i] / double(offset_count[i]);
 
+  // The facet lists live here until compact() writes them back: no second copy meanwhile.
+  mesh.boundary_facets = {};
+  mesh.boundary_ids = {};
+  mesh.interface_facets = {};
+  mesh.interface_materials = {};
   // The cell stars are current already.
-  facets_of.build(mesh.n_vertices(), facets, facet_alive);
+  facets_of.build(mesh.n_vertices(), facets, facet_alive, threads);
   classify();
   dirty.assign(mesh.n_vertices(), 0);
 }
 
 void ImprovementMesh::rebuild() {
-  cells_of.build(mesh.n_vertices(), mesh.cells, cell_alive);
-  facets_of.build(mesh.n_vertices(), facets, facet_alive);
+  cells_of.build(mesh.n_vertices(), mesh.cells, cell_alive, threads);
+  facets_of.build(mesh.n_vertices(), facets, facet_alive, threads);
   classify();
   dirty.assign(mesh.n_vertices(), 0);
 }
 
 void ImprovementMesh::rebuild_cell_stars() {
-  cells_of.build(mesh.n_vertices(), mesh.cells, cell_alive);
+  cells_of.build(mesh.n_vertices(), mesh.cells, cell_alive, threads);
   dirty.assign(mesh.n_vertices(), 0);
 }
 
@@ -146,7 +165,29 @@ void ImprovementMesh::classify() {
   surface_key.assign(n, std::numeric_limits<std::uint32_t>::max());
   curve_offsets.assign(n + 1, 0);
   curve_neighbours.clear();
+  // Vertex ranges on threads; each range lists its curve neighbours, then the lists are joined
+  // in range order.
+  const unsigned int t_count = std::max(1u, n < 65536 ? 1u : threads);
+  std::vector<std::vector<std::uint32_t>> neighbours(t_count);
+  std::vector<std::size_t> range_begin(t_count + 1, n);
+  parallel_for_chunks(n, t_count, [&](std::size_t begin, std::size_t end, unsigned int t) {
+    range_begin[t] = begin;
+    classify_range(begin, end, neighbours[t]);
+  });
+  std::size_t start = 0;
+  for (unsigned int t = 0; t < t_count; ++t) {
+    for (std::size_t v = range_begin[t]; v < range_begin[t + 1]; ++v)
+      curve_offsets[v] += start;
+    start += neighbours[t].size();
+  }
+  curve_offsets[n] = start;
+  curve_neighbours.reserve(start);
+  for (const auto& list : neighbours)
+    curve_neighbours.insert(curve_neighbours.end(), list.begin(), list.end());
+}
 
+void ImprovementMesh::classify_range(const std::size_t first, const std::size_t last,
+                                     std::vector<std::uint32_t>& curve_list) {
   struct Incidence {
     std::uint32_t neighbour, key, facet;
     bool operator<(const Incidence& o) const {
@@ -157,8 +198,8 @@ void ImprovementMesh::classify() {
   std::vector<std::uint32_t> local_keys, parent;
   std::vector<std::pair<std::size_t, std::size_t>> curve_groups; // ranges in `around`
 
-  for (std::uint32_t v = 0; v < n; ++v) {
-    curve_offsets[v] = curve_neighbours.size();
+  for (std::uint32_t v = static_cast<std::uint32_t>(first); v < last; ++v) {
+    curve_offsets[v] = curve_list.size(); // in the range's list; classify adds the range's start
     if (facets_of.size(v) == 0 || !vertex_alive[v])
       continue;
     around.clear();
@@ -188,7 +229,7 @@ void ImprovementMesh::classify() {
       if (!surface_edge) {
         surface_edges_only = false;
         curve_groups.emplace_back(i, j);
-        curve_neighbours.push_back(around[i].neighbour);
+        curve_list.push_back(around[i].neighbour);
       }
       i = j;
     }
@@ -245,7 +286,6 @@ void ImprovementMesh::classify() {
     }
     dimension[v] = on_one_curve ? curve : corner;
   }
-  curve_offsets[n] = curve_neighbours.size();
 }
 
 void ImprovementMesh::compact() {
@@ -255,27 +295,38 @@ void ImprovementMesh::compact() {
     if (cell_alive[c])
       for (const auto v : mesh.cells[c])
         number[v] = 0;
+  // In place, front to back (each item moves to a lower or equal index): no second copy of a
+  // mesh of tens of millions of cells.
   std::uint32_t next = 0;
-  std::vector<Point<3>> vertices;
   for (std::size_t v = 0; v < number.size(); ++v)
     if (number[v] == 0) {
-      number[v] = next++;
-      vertices.push_back(mesh.vertices[v]);
+      number[v] = next;
+      mesh.vertices[next++] = mesh.vertices[v];
     }
-  std::vector<std::array<std::uint32_t, 4>> cells;
-  std::vector<Label> materials;
+  mesh.vertices.resize(next);
+  std::size_t kept = 0;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
     if (cell_alive[c]) {
       auto t = mesh.cells[c];
       for (auto& v : t)
         v = number[v];
-      cells.push_back(t);
-      materials.push_back(mesh.materials[c]);
+      mesh.cells[kept] = t;
+      mesh.materials[kept++] = mesh.materials[c];
     }
+  mesh.cells.resize(kept);
+  mesh.materials.resize(kept);
   mesh.boundary_facets.clear();
   mesh.boundary_ids.clear();
   mesh.interface_facets.clear();
   mesh.interface_materials.clear();
+  std::size_t n_boundary = 0, n_interface = 0;
+  for (std::size_t f = 0; f < facets.size(); ++f)
+    if (facet_alive[f])
+      ++(key_is_boundary(facet_key[f]) ? n_boundary : n_interface);
+  mesh.boundary_facets.reserve(n_boundary);
+  mesh.boundary_ids.reserve(n_boundary);
+  mesh.interface_facets.reserve(n_interface);
+  mesh.interface_materials.reserve(n_interface);
   for (std::size_t f = 0; f < facets.size(); ++f) {
     if (!facet_alive[f])
       continue;
@@ -291,9 +342,6 @@ void ImprovementMesh::compact() {
       mesh.interface_materials.push_back({keys[k].first, static_cast<Label>(keys[k].second)});
     }
   }
-  mesh.vertices = std::move(vertices);
-  mesh.cells = std::move(cells);
-  mesh.materials = std::move(materials);
 }
 
 Point<3> ImprovementMesh::surface_normal(const std::uint32_t v) const {
@@ -344,7 +392,7 @@ bool ImprovementMesh::within_feature_cap(const std::uint32_t v, const Point<3>& 
                                          const double cap) const {
   if (dimension[v] == interior)
     return true;
-  return (x - original_position[v]).norm() <=
+  return (x - original_origin - original_position[v].cast<double>()).norm() <=
          cap * (feature_scale.empty() ? length_scale : feature_scale[v]);
 }
 
@@ -388,10 +436,17 @@ void ImprovementMesh::record_move(const std::uint32_t v, const Point<3>& d, Drif
       const auto& t = facets[*f];
       // The volume swept by moving one corner of a triangle is d . (area normal) / 3.
       const double volume = d.dot((x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]])) / 6.0;
-      if (log)
-        log->emplace_back(facet_key[*f], volume);
-      else
+      if (!log)
         volume_drift[facet_key[*f]] += volume;
+      else {
+        // A block's moves touch few keys: one sum per key.
+        const auto entry = std::find_if(log->begin(), log->end(),
+                                        [&](const auto& e) { return e.first == facet_key[*f]; });
+        if (entry != log->end())
+          entry->second += volume;
+        else
+          log->emplace_back(facet_key[*f], volume);
+      }
     }
 }
 
@@ -463,6 +518,37 @@ void ImprovementMesh::refresh_cell(const std::uint32_t c) {
   const TetShape shape = tet_shape(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
   cached_liu_joe[c] = static_cast<float>(shape.liu_joe);
   cached_dihedral[c] = static_cast<float>(shape.min_dihedral);
+}
+
+std::uint32_t ImprovementMesh::add_cell(const std::array<std::uint32_t, 4>& cell,
+                                        const Label material) {
+  const std::size_t n = mesh.cells.size();
+  const auto grow = [n](auto& items) {
+    if (items.capacity() <= n)
+      items.reserve(n + n / 32 + 1024);
+  };
+  grow(mesh.cells);
+  grow(mesh.materials);
+  grow(cell_alive);
+  grow(cached_liu_joe);
+  grow(cached_dihedral);
+  mesh.cells.push_back(cell);
+  mesh.materials.push_back(material);
+  cell_alive.push_back(1);
+  cached_liu_joe.resize(n + 1, -1);
+  cached_dihedral.resize(n + 1, -1);
+  refresh_cell(static_cast<std::uint32_t>(n));
+  return static_cast<std::uint32_t>(n);
+}
+
+std::uint32_t ImprovementMesh::replace_cell(const std::uint32_t c,
+                                            const std::array<std::uint32_t, 4>& cell,
+                                            const Label material) {
+  mesh.cells[c] = cell;
+  mesh.materials[c] = material;
+  cell_alive[c] = 1;
+  refresh_cell(c);
+  return c;
 }
 
 void ImprovementMesh::refresh_star(const std::uint32_t v) {

@@ -15,13 +15,15 @@
 //
 // Cells and feature facets keep their numbers while contraction and flips kill some and append
 // others; compact() writes the result back into the TetMesh with dead cells and facets and
-// unused vertices removed. Topological steps work in rounds: a change marks the vertices it
-// touches dirty (their stars are stale) and rebuild() renews stars and classification.
+// unused vertices removed. Meanwhile the feature facets live here only: the TetMesh's facet
+// lists are empty from construction to compact(). Topological steps work in rounds: a change marks
+// the vertices it touches dirty (their stars are stale) and rebuild() renews stars and
+// classification.
 #pragma once
 
 #include "mesher/elements/simplex_mesh.h"
-#include "mesher/improvement/tet/measures.h"
 #include "mesher/elements/vertex_star.h"
+#include "mesher/improvement/tet/measures.h"
 
 #include <cstdint>
 #include <limits>
@@ -37,15 +39,17 @@ enum FeatureDimension : std::uint8_t { corner = 0, curve = 1, surface = 2, inter
 // no label value of the second slot can be confused with because the second slot is 64 bits.
 using FeatureKey = std::pair<Label, std::int64_t>;
 
-// Volume drift of moves made concurrently, (key, volume) in the order of the moves, added to the
-// drift afterwards (move_schedule.h).
+// Volume drift of moves made concurrently: per key the sum over one block's moves, in the order
+// of the moves, added to the drift afterwards (move_schedule.h).
 using DriftLog = std::vector<std::pair<std::uint32_t, double>>;
 
 class ImprovementMesh {
 public:
   // length_scale 0: estimated as the leaf width of a dual contouring mesh, (12 mean |V|)^(1/3).
   // local_feature_scale: the feature cap of each vertex scales with its own mean edge length.
-  ImprovementMesh(TetMesh& mesh, double length_scale, bool local_feature_scale = false);
+  // threads: for the stars and the classification (the same result on any number).
+  ImprovementMesh(TetMesh& mesh, double length_scale, bool local_feature_scale = false,
+                  unsigned int threads = 1);
 
   // Stars (vertex -> alive cells, vertex -> alive feature facets) and classification.
   void rebuild();
@@ -55,6 +59,7 @@ public:
   void compact();
 
   TetMesh& mesh;
+  unsigned int threads = 1;
   std::vector<char> cell_alive;
 
   std::vector<std::array<std::uint32_t, 3>> facets; // oriented as in the input lists
@@ -77,7 +82,11 @@ public:
   std::map<Label, std::size_t> cells_per_material;
 
   std::vector<char> vertex_alive;
-  std::vector<Point<3>> original_position;
+  // Input positions, for the feature caps only: floats relative to the first vertex (their
+  // error is 1e-7 of the mesh's extent, the caps are a fraction of a leaf) halve a mesh-sized
+  // array.
+  std::vector<Eigen::Vector3f> original_position;
+  Point<3> original_origin = Point<3>::Zero();
   double length_scale = 1;
   std::vector<double> feature_scale; // per vertex, with local_feature_scale; else length_scale
 
@@ -151,6 +160,14 @@ public:
   // measure_quality and kept current by every step that moves vertices or makes cells.
   std::vector<float> cached_liu_joe, cached_dihedral;
   void refresh_cell(std::uint32_t c);
+  // Appends an alive cell with current cached figures; returns its number. The cell arrays grow
+  // by a few percent at a time, not twofold: a mesh of tens of millions of cells has no room to
+  // double.
+  std::uint32_t add_cell(const std::array<std::uint32_t, 4>& cell, Label material);
+  // Puts an alive cell in place of the dead cell c (whose stars are stale until the next
+  // rebuild); returns c.
+  std::uint32_t replace_cell(std::uint32_t c, const std::array<std::uint32_t, 4>& cell,
+                             Label material);
   void refresh_star(std::uint32_t v);
   StarShape cached_star_shape(std::uint32_t v) const;
   bool contains(const std::uint32_t c, const std::uint32_t v) const {
@@ -162,6 +179,9 @@ public:
 
 private:
   void classify();
+  // Classifies vertices first..last-1; their curve neighbours go to curve_list in vertex order,
+  // each vertex's first position in curve_list to curve_offsets.
+  void classify_range(std::size_t first, std::size_t last, std::vector<std::uint32_t>& curve_list);
 };
 
 } // namespace labelmesh::tet

@@ -41,11 +41,8 @@ MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint
   };
   constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
   std::vector<std::uint32_t> block_of(m.mesh.n_vertices(), none);
-  std::vector<std::array<std::size_t, 3>> grid_index(vertices.size());
-  for (std::size_t i = 0; i < vertices.size(); ++i) {
-    grid_index[i] = block_of_point(x[vertices[i]]);
-    block_of[vertices[i]] = static_cast<std::uint32_t>(number(grid_index[i]));
-  }
+  for (const auto v : vertices)
+    block_of[v] = static_cast<std::uint32_t>(number(block_of_point(x[v])));
   const auto colour_of = [&](const std::size_t block) {
     return std::size_t(std::upper_bound(colour_start.begin(), colour_start.end(), block) -
                        colour_start.begin() - 1);

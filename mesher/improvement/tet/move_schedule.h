@@ -8,8 +8,8 @@
 // A vertex with a listed neighbour in another block of its own colour (an edge longer than a
 // block: rare) waits for the end and moves then, on one thread, in list order. The blocks are
 // fixed by the vertices' positions, not by the number of threads. What a move adds to the shared
-// volume drift is logged per block and added in schedule order, so the sums too are the same on
-// any number of threads.
+// volume drift is summed per block (in the block's order) and the blocks' sums are added in
+// schedule order, so the drift too is the same on any number of threads.
 #pragma once
 
 #include "mesher/core/parallel.h"

@@ -2,6 +2,7 @@
 
 #include "mesher/improvement/tet/measures.h"
 #include "mesher/improvement/tet/move_schedule.h"
+#include "mesher/quality/order_statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -185,17 +186,14 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
   // where many labels meet): their corners, in cell order.
   if (parameters.corner_displacement > 0) {
     // While the 1st percentile is below its target, the corners of the tets below it too.
-    std::vector<float> alive;
-    for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
-      if (m.cell_alive[c])
-        alive.push_back(m.cached_dihedral[c]);
+    const std::size_t n_alive = m.n_alive_cells();
     double floor = parameters.target_min_dihedral;
-    if (!alive.empty()) {
-      const auto k = alive.begin() + std::ptrdiff_t(alive.size() / 100);
-      std::nth_element(alive.begin(), k, alive.end());
-      if (*k < parameters.target_p01_dihedral)
-        floor = parameters.target_p01_dihedral;
-    }
+    if (n_alive > 0 &&
+        order_statistics(
+            m.mesh.n_cells(), n_alive / 100, [&](const std::size_t c) { return m.cell_alive[c]; },
+            [&](const std::size_t c) { return m.cached_dihedral[c]; }, threads)
+                .first < parameters.target_p01_dihedral)
+      floor = parameters.target_p01_dihedral;
     std::vector<char> corner_candidate(m.mesh.n_vertices(), 0);
     for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
       if (m.cell_alive[c] &&

@@ -1,0 +1,146 @@
+#!/usr/bin/env bash
+# Speed and memory of the mesher itself (tests/benchmarks/README.md, "Speed, memory and threads"):
+# every phase's time on 1 and 2 threads and its speed-up, the peak memory per element and per
+# voxel, and the growth with the number of voxels (nested spheres from 64^3 to 512^3 at 2
+# voxels). Not part of the ctest run; CGAL Mesh_3 beside labelmesh is run_benchmarks.sh.
+#
+#   tests/benchmarks/speed_memory.sh [options]
+#
+#   --labelmesh PATH   the binary (default: build-bench/labelmesh, built in Release if missing)
+#   --out DIR          meshes, reports, logs (default: /tmp/labelmesh-speed)
+#   --cases LIST       brodmann-2, brodmann-1, spheres-128, mni152-0.737 (default: all but mni152)
+#   --growth LIST      sphere sizes for the growth table (default: 64,128,256,512; none: skip)
+#   --threads LIST     thread counts (default: 1,2)
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+root=$(cd "$here/../.." && pwd)
+data=$root/examples/data
+labelmesh=$root/build-bench/labelmesh
+out=/tmp/labelmesh-speed
+cases=brodmann-2,brodmann-1,spheres-128
+growth=64,128,256,512
+threads=1,2
+command_line="$0 $*"
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --labelmesh) labelmesh=$2; shift ;;
+    --out) out=$2; shift ;;
+    --cases) cases=$2; shift ;;
+    --growth) growth=$2; shift ;;
+    --threads) threads=$2; shift ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "${BASH_SOURCE[0]}"; exit 0 ;;
+    *) echo "speed_memory.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+mkdir -p "$out"
+out=$(realpath "$out")
+log() { echo "[$(date +%H:%M:%S)] $*" >&2; }
+
+if [[ ! -x $labelmesh ]]; then
+  log "building labelmesh (Release) in $root/build-bench"
+  cmake -S "$root" -B "$root/build-bench" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$out/build.log" 2>&1 &&
+    ninja -C "$root/build-bench" labelmesh >>"$out/build.log" 2>&1 ||
+    { echo "labelmesh build failed, see $out/build.log" >&2; exit 1; }
+fi
+c++ -O2 -std=c++17 "$here/hard_label_maps.cc" -o "$out/hard_label_maps"
+
+image_of() {
+  case $1 in
+    brodmann-*) echo "$data/brodmann/brodmann.nii.gz" ;;
+    mni152-*) echo "$data/mni152_pveseg/mni152_pveseg.nii.gz" ;;
+    spheres-*) local n=${1#spheres-}
+      [[ -f $out/spheres_$n.nii ]] || "$out/hard_label_maps" spheres "$n" "$out"
+      echo "$out/spheres_$n.nii" ;;
+    *) echo "speed_memory.sh: unknown case $1" >&2; exit 2 ;;
+  esac
+}
+size_of() {
+  case $1 in
+    brodmann-*|mni152-*) echo "${1#*-}" ;;
+    spheres-*) echo 2 ;;
+  esac
+}
+
+run() { # name image size threads
+  local name=$1 image=$2 size=$3 t=$4
+  log "$name: --size $size --threads $t"
+  rm -f "$out/$name-t$t.json"
+  /usr/bin/time -o "$out/$name-t$t.time" -f "%U %S %e %M" "$labelmesh" mesh "$image" \
+    -o "$out/$name.vtu" --size "$size" --threads "$t" --report "$out/$name-t$t.json" \
+    >"$out/$name-t$t.log" 2>&1 || log "$name: labelmesh failed, see $out/$name-t$t.log"
+  rm -f "$out/$name.vtu"
+}
+
+echo "$(date '+%Y-%m-%d %H:%M'), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg); $command_line" >"$out/run-info.txt"
+IFS=',' read -ra case_list <<<"$cases"
+IFS=',' read -ra thread_list <<<"$threads"
+for c in "${case_list[@]}"; do
+  for t in "${thread_list[@]}"; do
+    run "$c" "$(image_of "$c")" "$(size_of "$c")" "$t"
+  done
+done
+growth_list=()
+[[ $growth == none ]] || IFS=',' read -ra growth_list <<<"$growth"
+for n in "${growth_list[@]}"; do
+  run "growth-$n" "$(image_of "spheres-$n")" 2 "${thread_list[-1]}"
+done
+
+python3 - "$out" "$cases" "$threads" "${growth_list[*]:-}" "${thread_list[-1]}" <<'PY'
+import json, sys
+out, cases, threads, growth, last = sys.argv[1], sys.argv[2].split(","), sys.argv[3].split(","), sys.argv[4].split(), sys.argv[5]
+
+def load(name):
+    try:
+        return json.load(open(f"{out}/{name}.json"))
+    except (OSError, ValueError):
+        return None
+
+def wall(name):  # end to end, process start to exit
+    try:
+        return float(open(f"{out}/{name}.time").read().split()[2])
+    except (OSError, ValueError, IndexError):
+        return None
+
+print(open(f"{out}/run-info.txt").read())
+print("End to end (process wall time) and peak memory:\n")
+print("| case | threads | tets | wall s | phases s | peak MiB | bytes per tet | bytes per voxel |")
+print("|---|---|---|---|---|---|---|---|")
+for c in cases:
+    for t in threads:
+        r = load(f"{c}-t{t}")
+        if not r:
+            print(f"| {c} | {t} | failed | | | | | |")
+            continue
+        print(f"| {c} | {t} | {r['mesh']['cells']:,} | {wall(f'{c}-t{t}'):.2f} | {r['total_seconds']:.2f} | "
+              f"{r['peak_memory_mib']:.0f} | {r['peak_bytes_per_element']:.0f} | {r['peak_bytes_per_voxel']:.0f} |")
+if len(threads) > 1:
+    a, b = threads[0], threads[-1]
+    for c in cases:
+        ra, rb = load(f"{c}-t{a}"), load(f"{c}-t{b}")
+        if not ra or not rb:
+            continue
+        print(f"\n{c}: seconds per phase on {a} and {b} threads:\n")
+        print(f"| phase | {a} thr | {b} thr | speed-up |")
+        print("|---|---|---|---|")
+        pb = {p["name"]: p["seconds"] for p in rb["phases"]}
+        for p in ra["phases"]:
+            s = pb.get(p["name"])
+            if s is not None:
+                print(f"| {p['name']} | {p['seconds']:.3f} | {s:.3f} | {p['seconds'] / s:.2f} |")
+        print(f"| all phases | {ra['total_seconds']:.2f} | {rb['total_seconds']:.2f} | "
+              f"{ra['total_seconds'] / rb['total_seconds']:.2f} |")
+if growth:
+    print(f"\nGrowth with voxels: nested spheres at 2 voxels, {last} threads:\n")
+    print("| voxels | tets | wall s | microseconds per tet | peak MiB | bytes per tet |")
+    print("|---|---|---|---|---|---|")
+    for n in growth:
+        r = load(f"growth-{n}-t{last}")
+        if not r:
+            print(f"| {n}^3 | failed | | | | |")
+            continue
+        w, cells = wall(f"growth-{n}-t{last}"), r["mesh"]["cells"]
+        print(f"| {n}^3 | {cells:,} | {w:.2f} | {1e6 * w / cells:.2f} | {r['peak_memory_mib']:.0f} | "
+              f"{r['peak_bytes_per_element']:.0f} |")
+PY
