@@ -13,8 +13,9 @@ namespace labelmesh {
 namespace {
 
 // Peak memory of meshing and improving, from the leaf lattice and the share of meshed voxels.
-// Measured on Brodmann at 2 and 4 mm (2.0 M and 0.25 M tets): about 12 tets per meshed leaf
-// grid point and 190 bytes per tet through improvement, quality and writing; hexes: about 1.5
+// Measured on Brodmann (16 M tets at 1 mm, 2.0 M at 2 mm): about 12 tets per meshed leaf grid
+// point and 70 bytes per tet through improvement, quality and writing besides the libraries
+// (90 here, for margin); hexes: about 1.5
 // cells per meshed point after pillowing and 520 bytes each (MNI152 at the voxel size: 8.1 M
 // hexes in 4.1 GiB). The labels are already in memory when this is asked.
 template <int dim>
@@ -24,7 +25,7 @@ std::uint64_t meshing_bytes(const LabelVolume<dim>& volume, double meshed_share,
   for (int d = 0; d < dim; ++d)
     points *= double((volume.size[d] + (std::size_t(1) << level) - 1) >> level) + 1;
   const double per_point =
-      dim == 3 ? (cubes ? 1.5 * 520 : 12 * 190) : (cubes ? 1.5 * 200 : 4 * 120);
+      dim == 3 ? (cubes ? 1.5 * 520 : 12 * 90) : (cubes ? 1.5 * 200 : 4 * 120);
   return static_cast<std::uint64_t>(points * meshed_share * per_point + 64.0 * (1 << 20));
 }
 
