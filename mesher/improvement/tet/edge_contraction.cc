@@ -1,5 +1,7 @@
 #include "mesher/improvement/tet/edge_contraction.h"
 
+#include "mesher/core/parallel.h"
+
 #include "mesher/improvement/tet/measures.h"
 
 #include <algorithm>
@@ -391,19 +393,28 @@ contract_edges(ImprovementMesh& m, const TetImprovementParameters& parameters, c
       m.rebuild();
       stale = false;
     }
-    // Needles worst first, then slivers and caps worst first (ties by number).
-    std::vector<std::tuple<int, double, std::uint32_t>> bad;
-    for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c) {
-      if (!m.cell_alive[c])
-        continue;
-      const auto& t = m.mesh.cells[c];
-      const double ratio = edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-      if (ratio > threshold)
-        bad.emplace_back(0, -ratio, c);
-      else if (slivers && (m.cached_dihedral[c] < parameters.target_min_dihedral ||
-                           m.cached_liu_joe[c] < parameters.target_min_liu_joe))
-        bad.emplace_back(1, m.cached_dihedral[c], c);
-    }
+    // Needles worst first, then slivers and caps worst first (ties by number); found in cell
+    // ranges on all threads.
+    using Candidate = std::tuple<int, double, std::uint32_t>;
+    std::vector<std::vector<Candidate>> found(std::max(1u, m.threads));
+    parallel_for_chunks(
+        m.mesh.n_cells(), m.threads, [&](std::size_t begin, std::size_t end, unsigned int thread) {
+          for (std::size_t c = begin; c < end; ++c) {
+            if (!m.cell_alive[c])
+              continue;
+            const auto& t = m.mesh.cells[c];
+            const double ratio = edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+            const auto cell = static_cast<std::uint32_t>(c);
+            if (ratio > threshold)
+              found[thread].emplace_back(0, -ratio, cell);
+            else if (slivers && (m.cached_dihedral[c] < parameters.target_min_dihedral ||
+                                 m.cached_liu_joe[c] < parameters.target_min_liu_joe))
+              found[thread].emplace_back(1, m.cached_dihedral[c], cell);
+          }
+        });
+    std::vector<Candidate> bad;
+    for (const auto& f : found)
+      bad.insert(bad.end(), f.begin(), f.end());
     if (bad.empty())
       break;
     std::sort(bad.begin(), bad.end());

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace labelmesh::tet {
 
@@ -165,33 +166,37 @@ inline bool tet_within(const Point<3>& a, const Point<3>& b, const Point<3>& c, 
 // (2,3) of a positive tet p, and the gradient of the one at edge e with respect to vertex m.
 inline constexpr int tet_edges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
 
-inline std::array<double, 6> dihedral_radians(const std::array<Point<3>, 4>& p) {
+// The faces opposite the two vertices not on edge e: the faces that meet at e.
+inline std::pair<int, int> faces_at_edge(const int e) {
+  int k = 0;
+  while (k == tet_edges[e][0] || k == tet_edges[e][1])
+    ++k;
+  int l = k + 1;
+  while (l == tet_edges[e][0] || l == tet_edges[e][1])
+    ++l;
+  return {k, l};
+}
+
+// Normals of the faces opposite vertices 0..3, inward for a positive tet, scaled alike.
+inline std::array<Point<3>, 4> face_normals(const std::array<Point<3>, 4>& p) {
   const Point<3> ab = p[1] - p[0], ac = p[2] - p[0], ad = p[3] - p[0];
   const Point<3> n1 = ac.cross(ad), n2 = ad.cross(ab), n3 = ab.cross(ac);
-  const Point<3> n0 = -(n1 + n2 + n3);
-  const std::array<const Point<3>*, 4> n = {&n0, &n1, &n2, &n3};
+  return {-(n1 + n2 + n3), n1, n2, n3};
+}
+
+inline std::array<double, 6> dihedral_radians(const std::array<Point<3>, 4>& p) {
+  const auto n = face_normals(p);
   std::array<double, 6> angles;
   for (int e = 0; e < 6; ++e) {
-    // The edge (i, j) is shared by the faces opposite the two other vertices.
-    int k = 0;
-    while (k == tet_edges[e][0] || k == tet_edges[e][1])
-      ++k;
-    int l = k + 1;
-    while (l == tet_edges[e][0] || l == tet_edges[e][1])
-      ++l;
-    angles[e] = std::atan2(n[k]->cross(*n[l]).norm(), -n[k]->dot(*n[l]));
+    const auto [k, l] = faces_at_edge(e);
+    angles[e] = std::atan2(n[k].cross(n[l]).norm(), -n[k].dot(n[l]));
   }
   return angles;
 }
 
 inline Point<3> dihedral_gradient(const std::array<Point<3>, 4>& p, const int e, const int m) {
   const int i = tet_edges[e][0], j = tet_edges[e][1];
-  int k = 0;
-  while (k == i || k == j)
-    ++k;
-  int l = k + 1;
-  while (l == i || l == j)
-    ++l;
+  const auto [k, l] = faces_at_edge(e);
   const Point<3> edge = p[j] - p[i];
   const double length2 = edge.squaredNorm();
   // Moving an apex along the outward normal of its face (i, j, apex) opens the angle at the

@@ -70,7 +70,7 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
   // Stop once the worst incident angle is this good (radians).
   constexpr double good_enough = 40 * M_PI / 180, active_band = 2 * M_PI / 180;
   struct Angle {
-    double value;
+    double cosine; // of the interior dihedral angle: the smaller the angle, the larger
     std::uint32_t cell;
     int edge, slot;
   };
@@ -81,8 +81,10 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
   std::vector<Point<3>> active;
   bool moved = false;
   for (int iteration = 0; iteration < 12; ++iteration) {
+    // Cosines pick the worst angle and the nearly worst ones; only the worst is measured (one
+    // atan2 instead of six per cell).
     angles.clear();
-    double worst = std::numeric_limits<double>::infinity();
+    double largest = -2, worst = 0;
     for (const auto c : star) {
       const auto& t = m.mesh.cells[c];
       std::array<Point<3>, 4> p;
@@ -92,10 +94,18 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
         if (t[k] == v)
           slot = k;
       }
-      const auto a = dihedral_radians(p);
+      const auto n = face_normals(p);
+      std::array<double, 4> inverse;
+      for (int k = 0; k < 4; ++k)
+        inverse[k] = 1 / n[k].norm();
       for (int e = 0; e < 6; ++e) {
-        angles.push_back({a[e], c, e, slot});
-        worst = std::min(worst, a[e]);
+        const auto [k, l] = faces_at_edge(e);
+        const double cosine = -n[k].dot(n[l]) * inverse[k] * inverse[l];
+        angles.push_back({cosine, c, e, slot});
+        if (cosine > largest) {
+          largest = cosine;
+          worst = std::atan2(n[k].cross(n[l]).norm(), -n[k].dot(n[l]));
+        }
       }
     }
     if (worst >= good_enough)
@@ -103,9 +113,10 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
     const auto before = m.star_shape(v);
     if (!(before.min_dihedral > 0))
       break;
+    const double band_cosine = std::cos(std::min(worst + active_band, M_PI));
     active.clear();
     for (const auto& a : angles)
-      if (a.value < worst + active_band) {
+      if (a.cosine > band_cosine) {
         const auto& t = m.mesh.cells[a.cell];
         const std::array<Point<3>, 4> p = {x[t[0]], x[t[1]], x[t[2]], x[t[3]]};
         const Point<3> g =
