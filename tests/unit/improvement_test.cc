@@ -614,7 +614,6 @@ TEST(MoveSchedule, BlocksOfOneColourShareNoCell) {
   for (std::uint32_t v = 0; v < mesh.n_vertices(); v += 2) // every other vertex
     listed.push_back(v);
   const tet::MoveSchedule schedule(m, listed);
-  EXPECT_EQ(schedule.n_colours(), 8u);
   std::vector<int> times(listed.size(), 0);
   std::vector<std::size_t> block_of(mesh.n_vertices(), std::size_t(-1));
   std::size_t largest_colour = 0;

@@ -84,7 +84,8 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
     // Cosines pick the worst angle and the nearly worst ones; only the worst is measured (one
     // atan2 instead of six per cell).
     angles.clear();
-    double largest = -2, worst = 0;
+    double largest = -2;
+    Point<3> worst_m = Point<3>::Zero(), worst_n = Point<3>::Zero(); // its faces' normals
     for (const auto c : star) {
       const auto& t = m.mesh.cells[c];
       std::array<Point<3>, 4> p;
@@ -104,10 +105,12 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
         angles.push_back({cosine, c, e, slot});
         if (cosine > largest) {
           largest = cosine;
-          worst = std::atan2(n[k].cross(n[l]).norm(), -n[k].dot(n[l]));
+          worst_m = n[k];
+          worst_n = n[l];
         }
       }
     }
+    const double worst = std::atan2(worst_m.cross(worst_n).norm(), -worst_m.dot(worst_n));
     if (worst >= good_enough)
       break;
     const auto before = m.star_shape(v);
