@@ -88,16 +88,27 @@ std::array<std::array<std::size_t, dim>, dim - 1> base_facets(const Unit<dim>& u
 template <int dim>
 class SimplexBuilder {
 public:
+  // With a slab, the builder works on the slab's layers and its margins only, and makes the
+  // elements the slab owns (lattice_slab.h).
   SimplexBuilder(const LabelVolume<dim>& volume, const MeshingParameters& parameters, PhaseLog& log,
-                 SimplexBuildStatistics& statistics)
+                 SimplexBuildStatistics& statistics, const LatticeSlab* slab = nullptr)
       : volume_(volume), parameters_(parameters), log_(log), statistics_(statistics),
-        octree_(volume.size, leaf_level_for_size(volume, parameters.size)), lattice_(octree_) {}
+        whole_(volume.size, leaf_level_for_size(volume, parameters.size)),
+        view_first_(slab && slab->begin > slab->margin ? slab->begin - slab->margin : 0),
+        octree_(slab ? whole_.slab(view_first_, std::min(slab->end + slab->margin,
+                                                         whole_.n_points()[dim - 1]) -
+                                                    view_first_)
+                     : whole_),
+        lattice_(octree_), slab_(slab) {}
 
-  SimplexMesh<dim> run() {
+  SimplexMesh<dim> run(std::vector<std::uint64_t>* vertex_ids = nullptr) {
     const auto meshed_labels = select_meshed_labels(volume_, parameters_);
     statistics_.meshed_labels = meshed_labels;
+    if (slab_ && (slab_->n_layers != whole_.n_points()[dim - 1] || slab_->begin >= slab_->end ||
+                  slab_->end > slab_->n_layers))
+      throw Error("the slab's layers are not those of the leaf lattice at this size");
     for (int d = 0; d < dim; ++d)
-      if (lattice_.n_points[d] < 2) {
+      if (whole_.n_points()[d] < 2) {
         std::ostringstream message;
         message << "the image (" << volume_.size[0];
         for (int e = 1; e < dim; ++e)
@@ -134,7 +145,7 @@ public:
 
     log_.begin("elements");
     choose_diagonals_and_repair();
-    SimplexMesh<dim> mesh = emit();
+    SimplexMesh<dim> mesh = emit(vertex_ids);
     log_.end();
     return mesh;
   }
@@ -158,6 +169,14 @@ private:
   }
 
   bool is_meshed(std::int64_t p) const { return p >= 0 && meshed_[static_cast<std::size_t>(p)]; }
+
+  // Whether the unit of grid point p is the slab's (its layer is one of the owned ones).
+  bool owns(std::size_t p) const {
+    if (!slab_)
+      return true;
+    const std::size_t layer = p / lattice_.point_stride[dim - 1] + view_first_;
+    return layer >= slab_->begin && layer < slab_->end;
+  }
 
   std::size_t n_units() const { return lattice_.total_points * 2 * dim; }
 
@@ -300,7 +319,7 @@ private:
       }
   }
 
-  SimplexMesh<dim> emit() {
+  SimplexMesh<dim> emit(std::vector<std::uint64_t>* vertex_ids) {
     SimplexMesh<dim> mesh;
     // Provisional vertex numbers: grid point p is p, cell s is total_points + s.
     const std::size_t n_provisional = lattice_.total_points + lattice_.total_cells;
@@ -328,7 +347,7 @@ private:
                                  const bool write) {
       for (std::size_t p = begin; p < end; ++p)
         for (int slot = 0; slot < 2 * dim; ++slot) {
-          if (!unit_exists(p, slot) || !touches_meshed(p, slot))
+          if (!unit_exists(p, slot) || !owns(p) || !touches_meshed(p, slot))
             continue;
           const Unit<dim> unit = make_unit(lattice_, p, slot);
           const int diagonal = diagonal_[p * 2 * dim + slot];
@@ -413,10 +432,21 @@ private:
       if (number[v] == 0)
         number[v] = next++;
     mesh.vertices.resize(next);
+    if (vertex_ids)
+      vertex_ids->resize(next);
+    // Provisional numbers in the whole lattice: the view's layers start at view_first_.
+    std::size_t whole_points = 1;
+    for (int d = 0; d < dim; ++d)
+      whole_points *= whole_.n_points()[d];
+    const std::uint64_t point_shift = view_first_ * lattice_.point_stride[dim - 1];
+    const std::uint64_t cell_shift = whole_points - lattice_.total_points +
+                                     view_first_ * lattice_.cell_stride[dim - 1];
     const Matrix<dim>& direction = volume_.direction;
     parallel_for_chunks(n_provisional, threads, [&](std::size_t begin, std::size_t end, unsigned) {
       for (std::size_t v = begin; v < end; ++v)
         if (number[v] != std::numeric_limits<std::uint32_t>::max()) {
+          if (vertex_ids)
+            (*vertex_ids)[number[v]] = v + (v < lattice_.total_points ? point_shift : cell_shift);
           const Point<dim> aligned = v < lattice_.total_points
                                          ? point_position(static_cast<std::int64_t>(v))
                                          : position(v - lattice_.total_points);
@@ -445,8 +475,11 @@ private:
   const MeshingParameters& parameters_;
   PhaseLog& log_;
   SimplexBuildStatistics& statistics_;
-  Octree<dim> octree_;
+  Octree<dim> whole_;       // the leaf level over the whole image
+  std::size_t view_first_;  // the first layer of whole_ that octree_ has
+  Octree<dim> octree_;      // whole_, or a slab's layers with their margins
   LeafLattice<dim> lattice_;
+  const LatticeSlab* slab_; // null: the whole lattice
   std::vector<Label> point_labels_;
   const std::vector<Label>* labels_ = nullptr;
   std::vector<char> meshed_;
@@ -529,6 +562,28 @@ SimplexMesh<dim> mesh_simplices(const LabelVolume<dim>& volume, const MeshingPar
   return builder.run();
 }
 
+template <int dim>
+SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
+                                       const MeshingParameters& parameters, const LatticeSlab& slab,
+                                       PhaseLog* log, SimplexBuildStatistics* statistics) {
+  if (parameters.adaptivity.enabled)
+    throw Error("meshing in slabs needs uniform leaves (no adaptive octree yet)");
+  PhaseLog quiet;
+  SimplexBuildStatistics own;
+  SimplexBuildStatistics& s = statistics ? *statistics : own;
+  SimplexBuilder<dim> builder(volume, parameters, log ? *log : quiet, s, &slab);
+  SimplexSlabMesh<dim> result;
+  result.mesh = builder.run(&result.vertex_ids);
+  result.repair_rounds = s.repair_rounds;
+  return result;
+}
+
+template SimplexSlabMesh<2> mesh_simplex_slab<2>(const LabelVolume<2>&, const MeshingParameters&,
+                                                 const LatticeSlab&, PhaseLog*,
+                                                 SimplexBuildStatistics*);
+template SimplexSlabMesh<3> mesh_simplex_slab<3>(const LabelVolume<3>&, const MeshingParameters&,
+                                                 const LatticeSlab&, PhaseLog*,
+                                                 SimplexBuildStatistics*);
 template SimplexMesh<2> mesh_simplices<2>(const LabelVolume<2>&, const MeshingParameters&,
                                           PhaseLog*, SimplexBuildStatistics*);
 template SimplexMesh<3> mesh_simplices<3>(const LabelVolume<3>&, const MeshingParameters&,

@@ -13,6 +13,7 @@
 #pragma once
 
 #include "mesher/core/meshing_parameters.h"
+#include "mesher/elements/lattice_slab.h"
 #include "mesher/elements/match_label_volumes.h"
 #include "mesher/elements/simplex_mesh.h"
 #include "mesher/report/phase_log.h"
@@ -64,6 +65,14 @@ inline TriMesh mesh_triangles(const LabelVolume<2>& volume, const MeshingParamet
                               SimplexBuildStatistics* statistics = nullptr) {
   return mesh_simplices<2>(volume, parameters, log, statistics);
 }
+
+// The elements one slab of the uniform leaf lattice owns (lattice_slab.h): those of
+// mesh_simplices on the whole image, with their numbers in the whole lattice.
+template <int dim>
+SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
+                                       const MeshingParameters& parameters, const LatticeSlab& slab,
+                                       PhaseLog* log = nullptr,
+                                       SimplexBuildStatistics* statistics = nullptr);
 
 // The labels the parameters select from those present in the volume (sorted); throws Error if a
 // requested label is absent or nothing is left to mesh.

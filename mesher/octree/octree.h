@@ -50,6 +50,16 @@ public:
   // Voxel index of a leaf grid point.
   std::ptrdiff_t voxel_of(int d, std::ptrdiff_t i) const { return offset_[d] + i * stride(); }
 
+  // The grid points first .. first + count - 1 along the last axis, a slab of this tree (per-rank
+  // meshing, lattice_slab.h): the same voxels, so everything computed on them is bit for bit
+  // the whole tree's. Its ghost cells at the slab's ends are not the tree's.
+  Octree slab(std::size_t first, std::size_t count) const {
+    Octree part = *this;
+    part.n_points_[dim - 1] = count;
+    part.offset_[dim - 1] = offset_[dim - 1] + std::ptrdiff_t(first) * stride();
+    return part;
+  }
+
   // Number of leaf cells per axis, ghosts included: cell c (from -1 to n-1) spans grid points c
   // and c+1, where points -1 and n are the box faces.
   std::array<std::size_t, dim> n_cells_with_ghosts() const {

@@ -1,0 +1,68 @@
+#include "mesher/elements/lattice_slab.h"
+
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/octree/octree.h"
+
+#include <algorithm>
+#include <string>
+
+namespace labelmesh {
+
+template <int dim>
+std::vector<LatticeSlab> partition_into_slabs(const LabelVolume<dim>& volume,
+                                              const MeshingParameters& parameters,
+                                              const std::size_t n_slabs, const std::size_t margin) {
+  if (parameters.adaptivity.enabled)
+    throw Error("meshing in slabs needs uniform leaves (no adaptive octree yet)");
+  const Octree<dim> octree(volume.size, leaf_level_for_size(volume, parameters.size));
+  const std::size_t n_layers = octree.n_points()[dim - 1];
+  if (n_slabs == 0 || n_slabs > n_layers)
+    throw Error("cannot cut " + std::to_string(n_layers) + " grid-point layers into " +
+                std::to_string(n_slabs) + " slabs; use a smaller --size or fewer ranks");
+  const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
+
+  // Meshed voxels per slice of the last axis; a layer has the slices nearest to it.
+  const std::size_t n_slices = volume.size[dim - 1];
+  const std::size_t slice = volume.n_points() / n_slices;
+  std::vector<double> per_slice(n_slices, 0);
+  for (std::size_t k = 0; k < n_slices; ++k)
+    for (std::size_t v = k * slice; v < (k + 1) * slice; ++v)
+      per_slice[k] += std::binary_search(meshed.begin(), meshed.end(), volume.labels[v]);
+  std::vector<double> per_layer(n_layers, 0);
+  const std::ptrdiff_t half = octree.stride() / 2;
+  for (std::size_t k = 0; k < n_slices; ++k) {
+    const std::ptrdiff_t nearest = (std::ptrdiff_t(k) - octree.offset()[dim - 1] + half) /
+                                   std::max<std::ptrdiff_t>(1, octree.stride());
+    per_layer[std::size_t(std::clamp<std::ptrdiff_t>(nearest, 0, std::ptrdiff_t(n_layers) - 1))] +=
+        per_slice[k];
+  }
+  double total = 0;
+  for (const double w : per_layer)
+    total += w + 1; // + 1: layers without meshed voxels still cost a little
+  std::vector<LatticeSlab> slabs(n_slabs);
+  std::size_t layer = 0;
+  double sum = 0;
+  for (std::size_t s = 0; s < n_slabs; ++s) {
+    slabs[s].begin = layer;
+    slabs[s].n_layers = n_layers;
+    slabs[s].margin = margin;
+    const double goal = total * double(s + 1) / double(n_slabs);
+    // At least one layer each, and one left for every later slab.
+    do
+      sum += per_layer[layer++] + 1;
+    while (layer + (n_slabs - s - 1) < n_layers && sum < goal);
+    if (s + 1 == n_slabs)
+      layer = n_layers;
+    slabs[s].end = layer;
+  }
+  return slabs;
+}
+
+template std::vector<LatticeSlab> partition_into_slabs<2>(const LabelVolume<2>&,
+                                                          const MeshingParameters&, std::size_t,
+                                                          std::size_t);
+template std::vector<LatticeSlab> partition_into_slabs<3>(const LabelVolume<3>&,
+                                                          const MeshingParameters&, std::size_t,
+                                                          std::size_t);
+
+} // namespace labelmesh

@@ -1,0 +1,132 @@
+// Meshing in slabs (per-rank meshing's first stage): the slabs' elements, put together, are the
+// whole image's elements, vertex for vertex and bit for bit.
+#include "mesher/elements/lattice_slab.h"
+#include "mesher/elements/simplex_builder.h"
+#include "mesher/elements/simplex_measure.h"
+#include "mesher/volume/phantoms.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+namespace labelmesh {
+namespace {
+
+template <int dim, std::size_t n>
+std::array<std::uint64_t, n> ids_of(const std::array<std::uint32_t, n>& local,
+                                    const std::vector<std::uint64_t>& ids) {
+  std::array<std::uint64_t, n> out;
+  for (std::size_t k = 0; k < n; ++k)
+    out[k] = ids[local[k]];
+  return out;
+}
+
+// The whole lattice's mesh in whole-lattice vertex numbers.
+template <int dim>
+struct NumberedMesh {
+  std::vector<std::array<std::uint64_t, dim + 1>> cells;
+  std::vector<Label> materials;
+  std::vector<std::array<std::uint64_t, dim>> boundary, interfaces;
+  std::vector<BoundaryId> boundary_ids;
+  std::map<std::uint64_t, Point<dim>> positions;
+};
+
+template <int dim>
+void append(const SimplexSlabMesh<dim>& slab, NumberedMesh<dim>& out) {
+  const auto& m = slab.mesh;
+  for (std::size_t c = 0; c < m.n_cells(); ++c) {
+    out.cells.push_back(ids_of<dim>(m.cells[c], slab.vertex_ids));
+    out.materials.push_back(m.materials[c]);
+  }
+  for (std::size_t f = 0; f < m.boundary_facets.size(); ++f) {
+    out.boundary.push_back(ids_of<dim>(m.boundary_facets[f], slab.vertex_ids));
+    out.boundary_ids.push_back(m.boundary_ids[f]);
+  }
+  for (const auto& f : m.interface_facets)
+    out.interfaces.push_back(ids_of<dim>(f, slab.vertex_ids));
+  for (std::size_t v = 0; v < m.n_vertices(); ++v) {
+    const auto [it, inserted] = out.positions.emplace(slab.vertex_ids[v], m.vertices[v]);
+    // A vertex in two slabs sits at the same place in both, to the bit.
+    if (!inserted)
+      EXPECT_TRUE(it->second == m.vertices[v]) << "vertex " << slab.vertex_ids[v];
+  }
+}
+
+template <int dim>
+void expect_slabs_make_the_whole_mesh(const LabelVolume<dim>& volume,
+                                      const MeshingParameters& parameters, std::size_t n_slabs,
+                                      unsigned int min_repair_rounds = 0) {
+  // One slab of all layers is mesh_simplices itself, and gives its vertex numbers.
+  const SimplexMesh<dim> serial = mesh_simplices<dim>(volume, parameters);
+  const auto one = partition_into_slabs(volume, parameters, 1);
+  ASSERT_EQ(one.size(), 1u);
+  const SimplexSlabMesh<dim> whole = mesh_simplex_slab(volume, parameters, one[0]);
+  ASSERT_EQ(whole.mesh.cells, serial.cells);
+  ASSERT_TRUE(whole.mesh.vertices == serial.vertices);
+  EXPECT_GE(whole.repair_rounds, min_repair_rounds) << "the repair is not exercised";
+  NumberedMesh<dim> reference;
+  append(whole, reference);
+
+  const auto slabs = partition_into_slabs(volume, parameters, n_slabs);
+  ASSERT_EQ(slabs.size(), n_slabs);
+  NumberedMesh<dim> pieces;
+  for (std::size_t s = 0; s < slabs.size(); ++s) {
+    EXPECT_LT(slabs[s].begin, slabs[s].end);
+    EXPECT_EQ(slabs[s].begin, s == 0 ? 0 : slabs[s - 1].end);
+    const SimplexSlabMesh<dim> slab = mesh_simplex_slab(volume, parameters, slabs[s]);
+    ASSERT_TRUE(margin_suffices(slabs[s], slab.repair_rounds)) << slab.repair_rounds;
+    EXPECT_GT(slab.mesh.n_cells(), 0u);
+    // Each slab's elements are positive on their own (its cut faces are open: no facets there).
+    for (const auto& cell : slab.mesh.cells) {
+      std::array<Point<dim>, dim + 1> x;
+      for (int k = 0; k <= dim; ++k)
+        x[k] = slab.mesh.vertices[cell[k]];
+      ASSERT_GT(simplex_measure<dim>(x), 0);
+    }
+    append(slab, pieces);
+  }
+  EXPECT_EQ(pieces.cells, reference.cells);
+  EXPECT_EQ(pieces.materials, reference.materials);
+  EXPECT_EQ(pieces.boundary, reference.boundary);
+  EXPECT_EQ(pieces.boundary_ids, reference.boundary_ids);
+  EXPECT_EQ(pieces.interfaces, reference.interfaces);
+  ASSERT_EQ(pieces.positions.size(), reference.positions.size());
+  for (const auto& [id, x] : reference.positions)
+    EXPECT_TRUE(pieces.positions.at(id) == x) << "vertex " << id;
+}
+
+TEST(LatticeSlabs, MakeTheWholeMeshOfJunctions) {
+  const auto volume = phantoms::sector_junctions(40, 7);
+  expect_slabs_make_the_whole_mesh<3>(volume, {}, 2, 1);
+  expect_slabs_make_the_whole_mesh<3>(volume, {}, 5, 1);
+}
+
+TEST(LatticeSlabs, MakeTheWholeMeshOfCoarseLeavesAndNoise) {
+  MeshingParameters coarse;
+  coarse.size = 2.0 / 48; // two-voxel leaves
+  expect_slabs_make_the_whole_mesh<3>(phantoms::voronoi_polycrystal(48, 12, 3), coarse, 3);
+  MeshingParameters noise;
+  noise.mesh_background = true;
+  expect_slabs_make_the_whole_mesh<3>(phantoms::random_noise<3>(16, 3, 5), noise, 4, 1);
+}
+
+TEST(LatticeSlabs, MakeTheWholeMeshInTwoDimensions) {
+  expect_slabs_make_the_whole_mesh<2>(phantoms::nested_spheres<2>(64), {}, 3);
+}
+
+TEST(LatticeSlabs, PartitionBalancesMeshedVoxels) {
+  // The spheres' meshed voxels gather at the middle layers: equal shares make the middle slabs
+  // thin.
+  const auto volume = phantoms::nested_spheres<3>(64);
+  const auto slabs = partition_into_slabs<3>(volume, {}, 4);
+  ASSERT_EQ(slabs.size(), 4u);
+  EXPECT_EQ(slabs.front().begin, 0u);
+  EXPECT_EQ(slabs.back().end, slabs.back().n_layers);
+  EXPECT_GT(slabs[0].end - slabs[0].begin, slabs[1].end - slabs[1].begin);
+  EXPECT_GT(slabs[3].end - slabs[3].begin, slabs[2].end - slabs[2].begin);
+  EXPECT_THROW(partition_into_slabs<3>(volume, {}, 65), Error);
+  EXPECT_THROW(partition_into_slabs<3>(volume, {}, 0), Error);
+}
+
+} // namespace
+} // namespace labelmesh
