@@ -9,16 +9,19 @@
 namespace labelmesh {
 
 template <int dim>
-std::vector<LatticeSlab> partition_into_slabs(const LabelVolume<dim>& volume,
-                                              const MeshingParameters& parameters,
-                                              const std::size_t n_slabs, const std::size_t margin) {
+std::vector<LatticeSlab>
+partition_into_slabs(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                     const std::size_t n_slabs, const std::size_t min_layers,
+                     const std::size_t margin) {
   if (parameters.adaptivity.enabled)
     throw Error("meshing in slabs needs uniform leaves (no adaptive octree yet)");
   const Octree<dim> octree(volume.size, leaf_level_for_size(volume, parameters.size));
   const std::size_t n_layers = octree.n_points()[dim - 1];
-  if (n_slabs == 0 || n_slabs > n_layers)
+  const std::size_t least = std::max<std::size_t>(1, min_layers);
+  if (n_slabs == 0 || n_slabs * least > n_layers)
     throw Error("cannot cut " + std::to_string(n_layers) + " grid-point layers into " +
-                std::to_string(n_slabs) + " slabs; use a smaller --size or fewer ranks");
+                std::to_string(n_slabs) + " slabs of at least " + std::to_string(least) +
+                " layers; use a smaller size or fewer ranks");
   const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
 
   // Meshed voxels per slice of the last axis; a layer has the slices nearest to it.
@@ -47,10 +50,11 @@ std::vector<LatticeSlab> partition_into_slabs(const LabelVolume<dim>& volume,
     slabs[s].n_layers = n_layers;
     slabs[s].margin = margin;
     const double goal = total * double(s + 1) / double(n_slabs);
-    // At least one layer each, and one left for every later slab.
+    // At least `least` layers each, and as many left for every later slab.
+    const std::size_t first = layer;
     do
       sum += per_layer[layer++] + 1;
-    while (layer + (n_slabs - s - 1) < n_layers && sum < goal);
+    while (layer + least * (n_slabs - s - 1) < n_layers && (layer - first < least || sum < goal));
     if (s + 1 == n_slabs)
       layer = n_layers;
     slabs[s].end = layer;
@@ -60,9 +64,9 @@ std::vector<LatticeSlab> partition_into_slabs(const LabelVolume<dim>& volume,
 
 template std::vector<LatticeSlab> partition_into_slabs<2>(const LabelVolume<2>&,
                                                           const MeshingParameters&, std::size_t,
-                                                          std::size_t);
+                                                          std::size_t, std::size_t);
 template std::vector<LatticeSlab> partition_into_slabs<3>(const LabelVolume<3>&,
                                                           const MeshingParameters&, std::size_t,
-                                                          std::size_t);
+                                                          std::size_t, std::size_t);
 
 } // namespace labelmesh

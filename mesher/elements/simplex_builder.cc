@@ -95,17 +95,18 @@ public:
       : volume_(volume), parameters_(parameters), log_(log), statistics_(statistics),
         whole_(volume.size, leaf_level_for_size(volume, parameters.size)),
         view_first_(slab && slab->begin > slab->margin ? slab->begin - slab->margin : 0),
-        octree_(slab ? whole_.slab(view_first_, std::min(slab->end + slab->margin,
-                                                         whole_.n_points()[dim - 1]) -
-                                                    view_first_)
+        octree_(slab ? whole_.slab(view_first_,
+                                   std::min(slab->end + slab->margin, whole_.n_points()[dim - 1]) -
+                                       view_first_)
                      : whole_),
         lattice_(octree_), slab_(slab) {}
 
-  SimplexMesh<dim> run(std::vector<std::uint64_t>* vertex_ids = nullptr) {
+  SimplexMesh<dim> run(std::vector<std::uint64_t>* vertex_ids = nullptr,
+                       std::array<IndexRange, 3>* owned = nullptr) {
     const auto meshed_labels = select_meshed_labels(volume_, parameters_);
     statistics_.meshed_labels = meshed_labels;
     if (slab_ && (slab_->n_layers != whole_.n_points()[dim - 1] || slab_->begin >= slab_->end ||
-                  slab_->end > slab_->n_layers))
+                  slab_->end > slab_->n_layers || slab_->ghost_layers > slab_->margin))
       throw Error("the slab's layers are not those of the leaf lattice at this size");
     for (int d = 0; d < dim; ++d)
       if (whole_.n_points()[d] < 2) {
@@ -145,7 +146,7 @@ public:
 
     log_.begin("elements");
     choose_diagonals_and_repair();
-    SimplexMesh<dim> mesh = emit(vertex_ids);
+    SimplexMesh<dim> mesh = emit(vertex_ids, owned);
     log_.end();
     return mesh;
   }
@@ -170,12 +171,17 @@ private:
 
   bool is_meshed(std::int64_t p) const { return p >= 0 && meshed_[static_cast<std::size_t>(p)]; }
 
-  // Whether the unit of grid point p is the slab's (its layer is one of the owned ones).
-  bool owns(std::size_t p) const {
+  // Where the unit of grid point p goes: 0 below the slab's owned layers (a ghost), 1 owned,
+  // 2 above them (a ghost), 3 not made.
+  int part_of(std::size_t p) const {
     if (!slab_)
-      return true;
+      return 1;
     const std::size_t layer = p / lattice_.point_stride[dim - 1] + view_first_;
-    return layer >= slab_->begin && layer < slab_->end;
+    if (layer < slab_->begin)
+      return layer + slab_->ghost_layers >= slab_->begin ? 0 : 3;
+    if (layer < slab_->end)
+      return 1;
+    return layer < slab_->end + slab_->ghost_layers ? 2 : 3;
   }
 
   std::size_t n_units() const { return lattice_.total_points * 2 * dim; }
@@ -319,7 +325,8 @@ private:
       }
   }
 
-  SimplexMesh<dim> emit(std::vector<std::uint64_t>* vertex_ids) {
+  SimplexMesh<dim> emit(std::vector<std::uint64_t>* vertex_ids,
+                        std::array<IndexRange, 3>* owned = nullptr) {
     SimplexMesh<dim> mesh;
     // Provisional vertex numbers: grid point p is p, cell s is total_points + s.
     const std::size_t n_provisional = lattice_.total_points + lattice_.total_cells;
@@ -340,6 +347,8 @@ private:
     // thread, and at their exact sizes.
     struct Counts {
       std::size_t cells = 0, boundary = 0, interfaces = 0;
+      // Of them, those of the units below and above a slab's owned layers.
+      std::array<std::size_t, 3> below{}, above{};
     };
     const unsigned int threads = std::max(1u, parameters_.threads);
     std::vector<Counts> offsets(threads + 1);
@@ -347,8 +356,10 @@ private:
                                  const bool write) {
       for (std::size_t p = begin; p < end; ++p)
         for (int slot = 0; slot < 2 * dim; ++slot) {
-          if (!unit_exists(p, slot) || !owns(p) || !touches_meshed(p, slot))
+          const int part = part_of(p);
+          if (part == 3 || !unit_exists(p, slot) || !touches_meshed(p, slot))
             continue;
+          const Counts start = at;
           const Unit<dim> unit = make_unit(lattice_, p, slot);
           const int diagonal = diagonal_[p * 2 * dim + slot];
           for_each_simplex(unit, diagonal,
@@ -399,16 +410,33 @@ private:
               }
             }
           }
+          if (part != 1 && !write) {
+            auto& counts = part == 0 ? at.below : at.above;
+            counts[0] += at.cells - start.cells;
+            counts[1] += at.boundary - start.boundary;
+            counts[2] += at.interfaces - start.interfaces;
+          }
         }
     };
     parallel_for_chunks(lattice_.total_points, threads,
                         [&](std::size_t begin, std::size_t end, unsigned int t) {
                           visit_units(begin, end, offsets[t + 1], false);
                         });
+    std::array<std::size_t, 3> below{}, above{};
     for (unsigned int t = 0; t < threads; ++t) {
+      for (int k = 0; k < 3; ++k) {
+        below[k] += offsets[t + 1].below[k];
+        above[k] += offsets[t + 1].above[k];
+      }
       offsets[t + 1].cells += offsets[t].cells;
       offsets[t + 1].boundary += offsets[t].boundary;
       offsets[t + 1].interfaces += offsets[t].interfaces;
+    }
+    if (owned) {
+      const std::array<std::size_t, 3> total = {offsets[threads].cells, offsets[threads].boundary,
+                                                offsets[threads].interfaces};
+      for (int k = 0; k < 3; ++k)
+        (*owned)[k] = {below[k], total[k] - above[k]};
     }
     cells.resize(offsets[threads].cells);
     materials.resize(offsets[threads].cells);
@@ -439,8 +467,8 @@ private:
     for (int d = 0; d < dim; ++d)
       whole_points *= whole_.n_points()[d];
     const std::uint64_t point_shift = view_first_ * lattice_.point_stride[dim - 1];
-    const std::uint64_t cell_shift = whole_points - lattice_.total_points +
-                                     view_first_ * lattice_.cell_stride[dim - 1];
+    const std::uint64_t cell_shift =
+        whole_points - lattice_.total_points + view_first_ * lattice_.cell_stride[dim - 1];
     const Matrix<dim>& direction = volume_.direction;
     parallel_for_chunks(n_provisional, threads, [&](std::size_t begin, std::size_t end, unsigned) {
       for (std::size_t v = begin; v < end; ++v)
@@ -475,9 +503,9 @@ private:
   const MeshingParameters& parameters_;
   PhaseLog& log_;
   SimplexBuildStatistics& statistics_;
-  Octree<dim> whole_;       // the leaf level over the whole image
-  std::size_t view_first_;  // the first layer of whole_ that octree_ has
-  Octree<dim> octree_;      // whole_, or a slab's layers with their margins
+  Octree<dim> whole_;      // the leaf level over the whole image
+  std::size_t view_first_; // the first layer of whole_ that octree_ has
+  Octree<dim> octree_;     // whole_, or a slab's layers with their margins
   LeafLattice<dim> lattice_;
   const LatticeSlab* slab_; // null: the whole lattice
   std::vector<Label> point_labels_;
@@ -573,7 +601,11 @@ SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
   SimplexBuildStatistics& s = statistics ? *statistics : own;
   SimplexBuilder<dim> builder(volume, parameters, log ? *log : quiet, s, &slab);
   SimplexSlabMesh<dim> result;
-  result.mesh = builder.run(&result.vertex_ids);
+  std::array<IndexRange, 3> owned;
+  result.mesh = builder.run(&result.vertex_ids, &owned);
+  result.cells_owned = owned[0];
+  result.boundary_owned = owned[1];
+  result.interfaces_owned = owned[2];
   result.repair_rounds = s.repair_rounds;
   return result;
 }

@@ -5,6 +5,9 @@
 #include "fem/mesh.h"
 #include "fem/nested_spheres.h"
 #include "fem/poisson.h"
+#include "mesher/dealii/mesh_per_rank.h"
+#include "mesher/dealii/to_dealii.h"
+#include "mesher/volume/phantoms.h"
 #include "tests/fem/fem_test_meshes.h"
 #include "tests/fem/kellogg_loop.h"
 
@@ -18,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 using namespace labelmesh;
 using namespace labelmesh::fem;
@@ -187,4 +191,116 @@ TEST(TwoRanks, RemeshingLoopGivesTheSerialMeshesAndErrors) {
     EXPECT_EQ(parallel.octree.tree.leaves()[l].anchor, serial.octree.tree.leaves()[l].anchor);
     EXPECT_EQ(parallel.octree.tree.leaves()[l].level, serial.octree.tree.leaves()[l].level);
   }
+}
+
+namespace {
+
+// Every cell a rank has (owned and ghost) is the whole mesh's cell of its coarse id, to the bit:
+// vertices in order, material, and the boundary ids of its faces.
+void expect_cells_of_the_whole_mesh(const dealii::Triangulation<3>& tria, const TetMesh& whole) {
+  std::map<std::array<std::uint32_t, 3>, BoundaryId> boundary;
+  for (std::size_t f = 0; f < whole.boundary_facets.size(); ++f) {
+    auto key = whole.boundary_facets[f];
+    std::sort(key.begin(), key.end());
+    boundary[key] = whole.boundary_ids[f];
+  }
+  std::size_t owned = 0, ghosts = 0, boundary_faces = 0;
+  for (const auto& cell : tria.active_cell_iterators()) {
+    ASSERT_FALSE(cell->is_artificial());
+    (cell->is_locally_owned() ? owned : ghosts) += 1;
+    const std::size_t c = cell->id().get_coarse_cell_id();
+    ASSERT_LT(c, whole.n_cells());
+    EXPECT_EQ(cell->material_id(), dealii::types::material_id(whole.materials[c]));
+    for (unsigned int k = 0; k < 4; ++k)
+      for (int d = 0; d < 3; ++d)
+        ASSERT_EQ(cell->vertex(k)[d], whole.vertices[whole.cells[c][k]][d]) << "cell " << c;
+    if (!cell->is_locally_owned())
+      continue;
+    for (const unsigned int f : cell->face_indices()) {
+      if (!cell->face(f)->at_boundary())
+        continue;
+      std::array<std::uint32_t, 3> key;
+      for (unsigned int k = 0; k < 3; ++k)
+        key[k] = whole.cells[c][cell->reference_cell().face_to_cell_vertices(f, k, 1)];
+      std::sort(key.begin(), key.end());
+      const auto it = boundary.find(key);
+      ASSERT_NE(it, boundary.end()) << "cell " << c << " face " << f;
+      EXPECT_EQ(cell->face(f)->boundary_id(), it->second);
+      ++boundary_faces;
+    }
+  }
+  EXPECT_GT(owned, 0u);
+  EXPECT_GT(ghosts, 0u);
+  EXPECT_EQ(dealii::Utilities::MPI::sum(owned, world), whole.n_cells());
+  EXPECT_EQ(dealii::Utilities::MPI::sum(boundary_faces, world), whole.boundary_facets.size());
+}
+
+} // namespace
+
+TEST(TwoRanks, MeshPerRankIsTheWholeMesh) {
+  // Many labels meeting at lines and points, and coarser leaves on a polycrystal: each rank
+  // meshes its slab, and the ranks' cells are the serial mesh's.
+  MeshingParameters coarse;
+  coarse.size = 2.0 / 40;
+  for (const auto& [volume, parameters] :
+       {std::pair{phantoms::sector_junctions(32, 7), MeshingParameters()},
+        std::pair{phantoms::voronoi_polycrystal(40, 10, 3), coarse}}) {
+    dealii::parallel::fullydistributed::Triangulation<3> tria(world);
+    const PerRankMeshReport report = mesh_per_rank(volume, parameters, tria);
+    const TetMesh whole = mesh_tetrahedra(volume, parameters);
+    EXPECT_EQ(report.global_cells, whole.n_cells());
+    EXPECT_LT(report.owned_cells, whole.n_cells());
+    expect_cells_of_the_whole_mesh(tria, whole);
+  }
+}
+
+TEST(TwoRanks, PoissonOnAMeshPerRankIsTheSerialSolution) {
+  // The soft spheres meshed per rank (raw elements) and serially: the same P1 solution.
+  NestedSpheres problem;
+  problem.k_shell = 10;
+  const LabelVolume<3> volume = phantoms::nested_spheres<3>(24, 0.25, 0.40, true);
+  dealii::parallel::fullydistributed::Triangulation<3> tria(world);
+  mesh_per_rank(volume, MeshingParameters(), tria);
+  PoissonSettings<3> settings;
+  settings.conductivity =
+      MaterialTable("Conductivity", {{1, problem.k_core}, {2, problem.k_shell}});
+  settings.source = std::make_shared<dealii::Functions::ConstantFunction<3>>(1.0);
+  settings.dirichlet[6] = std::make_shared<dealii::ScalarFunctionFromFunctionObject<3>>(
+      [problem](const dealii::Point<3>& x) { return problem.value(x.norm(), 2); });
+  settings.solver = solver(SolverKind::cg_amg, 1e-13);
+  Poisson<3> parallel(tria, settings);
+  parallel.run();
+  const ErrorNorms parallel_error = parallel.error(problem.exact());
+  const auto values = parallel.gather_nodal_values();
+  if (root()) {
+    dealii::Triangulation<3> serial_tria;
+    to_dealii(mesh_tetrahedra(volume, MeshingParameters()), serial_tria);
+    Poisson<3> serial(serial_tria, settings);
+    serial.run();
+    const ErrorNorms serial_error = serial.error(problem.exact());
+    EXPECT_LE(relative_difference(values, serial.gather_nodal_values()), 1e-10);
+    EXPECT_NEAR(parallel_error.h1_seminorm, serial_error.h1_seminorm,
+                1e-10 * serial_error.h1_seminorm);
+  }
+}
+
+TEST(TwoRanks, MeshPerRankErrorsReachEveryRank) {
+  // One grid-point layer for two ranks, and an image of background only: every rank throws
+  // the same Error, and none waits for the other.
+  const auto expect_error = [](const LabelVolume<3>& volume, const MeshingParameters& parameters,
+                               const std::string& part) {
+    dealii::parallel::fullydistributed::Triangulation<3> tria(world);
+    try {
+      mesh_per_rank(volume, parameters, tria);
+      ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+  };
+  MeshingParameters one_layer;
+  one_layer.size = 1.0; // four-voxel leaves on a 4^3 image
+  expect_error(phantoms::nested_spheres<3>(4), one_layer, "cannot cut 1 grid-point layers");
+  LabelVolume<3> empty = phantoms::nested_spheres<3>(8);
+  std::fill(empty.labels.begin(), empty.labels.end(), 0);
+  expect_error(empty, MeshingParameters(), "nothing to mesh");
 }

@@ -31,19 +31,25 @@ struct NumberedMesh {
   std::map<std::uint64_t, Point<dim>> positions;
 };
 
+// Appends the slab's owned elements and facets; ghosts (if given) receives its ghost cells.
 template <int dim>
-void append(const SimplexSlabMesh<dim>& slab, NumberedMesh<dim>& out) {
+void append(const SimplexSlabMesh<dim>& slab, NumberedMesh<dim>& out,
+            NumberedMesh<dim>* ghosts = nullptr) {
   const auto& m = slab.mesh;
   for (std::size_t c = 0; c < m.n_cells(); ++c) {
-    out.cells.push_back(ids_of<dim>(m.cells[c], slab.vertex_ids));
-    out.materials.push_back(m.materials[c]);
+    const bool owned = c >= slab.cells_owned.begin && c < slab.cells_owned.end;
+    NumberedMesh<dim>* to = owned ? &out : ghosts;
+    if (!to)
+      continue;
+    to->cells.push_back(ids_of<dim>(m.cells[c], slab.vertex_ids));
+    to->materials.push_back(m.materials[c]);
   }
-  for (std::size_t f = 0; f < m.boundary_facets.size(); ++f) {
+  for (std::size_t f = slab.boundary_owned.begin; f < slab.boundary_owned.end; ++f) {
     out.boundary.push_back(ids_of<dim>(m.boundary_facets[f], slab.vertex_ids));
     out.boundary_ids.push_back(m.boundary_ids[f]);
   }
-  for (const auto& f : m.interface_facets)
-    out.interfaces.push_back(ids_of<dim>(f, slab.vertex_ids));
+  for (std::size_t f = slab.interfaces_owned.begin; f < slab.interfaces_owned.end; ++f)
+    out.interfaces.push_back(ids_of<dim>(m.interface_facets[f], slab.vertex_ids));
   for (std::size_t v = 0; v < m.n_vertices(); ++v) {
     const auto [it, inserted] = out.positions.emplace(slab.vertex_ids[v], m.vertices[v]);
     // A vertex in two slabs sits at the same place in both, to the bit.
@@ -67,14 +73,31 @@ void expect_slabs_make_the_whole_mesh(const LabelVolume<dim>& volume,
   NumberedMesh<dim> reference;
   append(whole, reference);
 
-  const auto slabs = partition_into_slabs(volume, parameters, n_slabs);
+  // Slabs of at least two layers with two ghost layers: a slab's ghosts are the last and the
+  // first elements of its neighbours.
+  auto slabs = partition_into_slabs(volume, parameters, n_slabs, 2, 6);
   ASSERT_EQ(slabs.size(), n_slabs);
   NumberedMesh<dim> pieces;
   for (std::size_t s = 0; s < slabs.size(); ++s) {
-    EXPECT_LT(slabs[s].begin, slabs[s].end);
+    EXPECT_LE(slabs[s].begin + 2, slabs[s].end);
     EXPECT_EQ(slabs[s].begin, s == 0 ? 0 : slabs[s - 1].end);
+    slabs[s].ghost_layers = 2;
     const SimplexSlabMesh<dim> slab = mesh_simplex_slab(volume, parameters, slabs[s]);
     ASSERT_TRUE(margin_suffices(slabs[s], slab.repair_rounds)) << slab.repair_rounds;
+    EXPECT_EQ(slab.cells_owned.begin == 0, s == 0);
+    EXPECT_EQ(slab.cells_owned.end == slab.mesh.n_cells(), s + 1 == slabs.size());
+    const std::size_t first = pieces.cells.size();
+    NumberedMesh<dim> ghosts;
+    append(slab, pieces, &ghosts);
+    const std::size_t below = slab.cells_owned.begin;
+    ASSERT_LE(below, first);
+    ASSERT_LE(first + slab.cells_owned.size() + ghosts.cells.size() - below,
+              reference.cells.size());
+    for (std::size_t g = 0; g < ghosts.cells.size(); ++g) {
+      const std::size_t whole_index =
+          g < below ? first - below + g : first + slab.cells_owned.size() + g - below;
+      EXPECT_EQ(ghosts.cells[g], reference.cells[whole_index]) << "ghost " << g << " of " << s;
+    }
     EXPECT_GT(slab.mesh.n_cells(), 0u);
     // Each slab's elements are positive on their own (its cut faces are open: no facets there).
     for (const auto& cell : slab.mesh.cells) {
@@ -83,7 +106,6 @@ void expect_slabs_make_the_whole_mesh(const LabelVolume<dim>& volume,
         x[k] = slab.mesh.vertices[cell[k]];
       ASSERT_GT(simplex_measure<dim>(x), 0);
     }
-    append(slab, pieces);
   }
   EXPECT_EQ(pieces.cells, reference.cells);
   EXPECT_EQ(pieces.materials, reference.materials);
@@ -98,7 +120,7 @@ void expect_slabs_make_the_whole_mesh(const LabelVolume<dim>& volume,
 TEST(LatticeSlabs, MakeTheWholeMeshOfJunctions) {
   const auto volume = phantoms::sector_junctions(40, 7);
   expect_slabs_make_the_whole_mesh<3>(volume, {}, 2, 1);
-  expect_slabs_make_the_whole_mesh<3>(volume, {}, 5, 1);
+  expect_slabs_make_the_whole_mesh<3>(volume, {}, 7, 1);
 }
 
 TEST(LatticeSlabs, MakeTheWholeMeshOfCoarseLeavesAndNoise) {
@@ -107,7 +129,7 @@ TEST(LatticeSlabs, MakeTheWholeMeshOfCoarseLeavesAndNoise) {
   expect_slabs_make_the_whole_mesh<3>(phantoms::voronoi_polycrystal(48, 12, 3), coarse, 3);
   MeshingParameters noise;
   noise.mesh_background = true;
-  expect_slabs_make_the_whole_mesh<3>(phantoms::random_noise<3>(16, 3, 5), noise, 4, 1);
+  expect_slabs_make_the_whole_mesh<3>(phantoms::random_noise<3>(16, 3, 5), noise, 3, 1);
 }
 
 TEST(LatticeSlabs, MakeTheWholeMeshInTwoDimensions) {
@@ -125,6 +147,9 @@ TEST(LatticeSlabs, PartitionBalancesMeshedVoxels) {
   EXPECT_GT(slabs[0].end - slabs[0].begin, slabs[1].end - slabs[1].begin);
   EXPECT_GT(slabs[3].end - slabs[3].begin, slabs[2].end - slabs[2].begin);
   EXPECT_THROW(partition_into_slabs<3>(volume, {}, 65), Error);
+  EXPECT_THROW(partition_into_slabs<3>(volume, {}, 33, 2), Error);
+  for (const auto& slab : partition_into_slabs<3>(volume, {}, 32, 2))
+    EXPECT_EQ(slab.end - slab.begin, 2u);
   EXPECT_THROW(partition_into_slabs<3>(volume, {}, 0), Error);
 }
 
