@@ -28,8 +28,8 @@
 // and the side faces are free (sigma n = 0). A component written '*' stays free: '0: 0, *, *'
 // would be a roller on the x- face.
 //
-// The pieces are those of examples/poisson (read it first): parameters, a mesh built on rank 0
-// and distributed over the ranks, the problem (fem/elasticity.h: FESystem of FE_SimplexP, one
+// The pieces are those of examples/poisson (read it first): parameters, a mesh distributed over
+// the ranks, the problem (fem/elasticity.h: FESystem of FE_SimplexP, one
 // copy per displacement component, MappingFE, QGaussSimplex), CG + BoomerAMG (or MUMPS) through
 // PETSc, and VTU output with material ids.
 //
@@ -42,7 +42,6 @@
 #include "fem/elasticity.h"
 #include "fem/mesh.h"
 #include "fem/parameters.h"
-#include "mesher/dealii/to_dealii.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -85,9 +84,7 @@ int main(int argc, char** argv) {
     if (root)
       std::cout << "Meshing " << mesh_settings.input << " on "
                 << dealii::Utilities::MPI::n_mpi_processes(comm) << " rank(s)" << std::endl;
-    const auto tria = make_triangulation<3>(comm, [&](dealii::Triangulation<3>& t) {
-      to_dealii(mesh_label_map(mesh_settings, true), t);
-    });
+    const auto tria = label_map_triangulation(comm, mesh_settings, true);
     // Both counts are collective: every rank computes them, rank 0 prints.
     const std::size_t n_cells = n_global_cells(*tria);
     const std::size_t n_materials = material_ids(*tria).size();

@@ -22,10 +22,12 @@
 //    data 'id: expression'), "Solver" (CG + BoomerAMG, or MUMPS) and "Output".
 // 2. The mesh (fem/mesh.h). labelmesh's boundary ids: 0..5 are the image box faces (x-, x+, y-,
 //    y+, z-, z+), 6 is the surface against unmeshed labels (here the background 0 around the
-//    brain). On one MPI rank the mesh goes straight into a deal.II Triangulation; on N ranks,
-//    rank 0 alone reads and meshes the image, METIS partitions the cells, and each rank builds
-//    its part of a parallel::fullydistributed::Triangulation (create_description_from_
-//    triangulation_in_groups): the whole mesh never exists on more than one rank.
+//    brain). On one MPI rank the mesh goes straight into a deal.II Triangulation. On N ranks
+//    each rank builds its part of a parallel::fullydistributed::Triangulation. With the
+//    improvement off (Improve = false), every rank meshes its own slab of the image and no rank
+//    ever holds the whole mesh (mesher/dealii/mesh_per_rank.h). With it on, rank 0 alone meshes
+//    and improves, METIS partitions the cells and the ranks receive theirs
+//    (create_description_from_triangulation_in_groups). The cells are the same either way.
 // 3. The problem (fem/poisson.h): FE_SimplexP with MappingFE(FE_SimplexP(1)) and QGaussSimplex on
 //    tetrahedra. A label of the mesh with no conductivity in the table stops the program with a
 //    one-line error naming the label. The conforming mesh puts every material interface on
@@ -44,7 +46,6 @@
 #include "fem/poisson.h"
 #include "fem/mesh.h"
 #include "fem/parameters.h"
-#include "mesher/dealii/to_dealii.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -81,14 +82,12 @@ int main(int argc, char** argv) {
     const std::string output = prm.get("File");
     prm.leave_subsection();
 
-    // 2. The mesh: built on rank 0, distributed if there are several ranks.
+    // 2. The mesh: on one rank, or distributed over several (per rank, or from rank 0).
     dealii::Timer timer;
     if (root)
       std::cout << "Meshing " << mesh_settings.input << " on "
                 << dealii::Utilities::MPI::n_mpi_processes(comm) << " rank(s)" << std::endl;
-    const auto tria = make_triangulation<3>(comm, [&](dealii::Triangulation<3>& t) {
-      to_dealii(mesh_label_map(mesh_settings, true), t);
-    });
+    const auto tria = label_map_triangulation(comm, mesh_settings, true);
     // Both counts are collective: every rank computes them, rank 0 prints.
     const std::size_t n_cells = n_global_cells(*tria);
     const std::size_t n_materials = material_ids(*tria).size();

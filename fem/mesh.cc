@@ -1,6 +1,7 @@
 #include "fem/mesh.h"
 
 #include "mesher/dealii/declare_parameters.h"
+#include "mesher/dealii/mesh_per_rank.h"
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/volume/crop_volume.h"
@@ -16,6 +17,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <thread>
 #include <unordered_map>
 
@@ -70,11 +72,20 @@ void MeshSettings::resolve_input(const std::string& search_root) {
     input = (std::filesystem::path(search_root) / input).string();
 }
 
-TetMesh mesh_label_map(const MeshSettings& settings, const bool verbose) {
+namespace {
+
+LabelVolume<3> read_cropped(const MeshSettings& settings) {
   LabelVolume<3> volume = read_label_volume<3>(settings.input);
   if (!settings.crop.empty())
     volume = crop_volume<3>(volume, {{settings.crop[0], settings.crop[1], settings.crop[2]}},
                             {{settings.crop[3], settings.crop[4], settings.crop[5]}});
+  return volume;
+}
+
+} // namespace
+
+TetMesh mesh_label_map(const MeshSettings& settings, const bool verbose) {
+  const LabelVolume<3> volume = read_cropped(settings);
   TetMeshParameters parameters;
   parameters.meshing = settings.meshing;
   parameters.improve = settings.improve;
@@ -129,6 +140,37 @@ make_triangulation(const MPI_Comm comm,
     throw Error(error);
   auto tria = std::make_unique<dealii::parallel::fullydistributed::Triangulation<dim>>(comm);
   tria->create_triangulation(description);
+  return tria;
+}
+
+std::unique_ptr<dealii::Triangulation<3>>
+label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const bool verbose) {
+  const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+  if (n_ranks == 1 || settings.improve || settings.meshing.adaptivity.enabled)
+    return make_triangulation<3>(comm, [&](dealii::Triangulation<3>& tria) {
+      to_dealii(mesh_label_map(settings, verbose), tria);
+    });
+  auto tria = std::make_unique<dealii::parallel::fullydistributed::Triangulation<3>>(comm);
+  std::optional<LabelVolume<3>> volume;
+  std::string error;
+  try {
+    volume = read_cropped(settings);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  // The same file on every rank gives the same error on every rank; mesh_per_rank agrees on
+  // its own errors.
+  if (dealii::Utilities::MPI::max(int(!error.empty()), comm))
+    throw Error(error.empty() ? "another rank could not read " + settings.input : error);
+  const PerRankMeshReport report = mesh_per_rank(*volume, settings.meshing, *tria);
+  if (verbose) {
+    const std::size_t most = dealii::Utilities::MPI::max(report.owned_cells, comm);
+    if (dealii::Utilities::MPI::this_mpi_process(comm) == 0)
+      std::cout << "  labelmesh: " << volume->size[0] << " x " << volume->size[1] << " x "
+                << volume->size[2] << " voxels -> " << report.global_cells
+                << " tetrahedra meshed per rank (at most " << most << " on one rank), leaf size "
+                << report.build.leaf_size << std::endl;
+  }
   return tria;
 }
 

@@ -44,6 +44,14 @@ struct MeshSettings {
 // summary).
 TetMesh mesh_label_map(const MeshSettings& settings, bool verbose = false);
 
+// The triangulation of settings' label map on comm's ranks. One rank: mesh_label_map and
+// to_dealii. Several, with Improve off and uniform leaves: every rank meshes its own slab of
+// the image (mesher/dealii/mesh_per_rank.h) and no rank ever holds the whole mesh. Several
+// otherwise: rank 0 meshes and make_triangulation distributes, since the tet improvement and the
+// adaptive octree do not work per rank yet. The cells are the same on any number of ranks.
+std::unique_ptr<dealii::Triangulation<3>>
+label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, bool verbose = false);
+
 // The mesh a problem runs on. With one rank: the serial Triangulation that generate fills. With
 // several: a parallel::fullydistributed::Triangulation; generate runs on rank 0 only (the whole
 // mesh exists on that rank alone, briefly), METIS partitions it, and every rank receives its

@@ -81,3 +81,8 @@ if(TARGET heterogeneous_poisson)
   set_tests_properties(examples.heterogeneous_poisson examples.heterogeneous_poisson.phantom
     PROPERTIES TIMEOUT 300)
 endif()
+
+# Benchmark programs that need the build (not tests; run by tests/benchmarks/*.sh).
+add_executable(benchmark_mesh_per_rank benchmarks/mesh_per_rank.cc)
+target_link_libraries(benchmark_mesh_per_rank labelmesh::dealii labelmesh::io labelmesh::core)
+deal_ii_setup_target(benchmark_mesh_per_rank)

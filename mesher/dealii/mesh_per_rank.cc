@@ -162,7 +162,8 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
   // 1. This rank's slab, meshed again with a wider margin until every rank's repair ended
   //    within it (lattice_slab.h): then the cells are the whole mesh's.
   SimplexSlabMesh<dim> slab;
-  std::size_t margin = 4;
+  // Enough for the two repair rounds label maps usually take (Brodmann at 1 and 2 mm: 2 and 1).
+  std::size_t margin = 6;
   for (;;) {
     ++report.attempts;
     on_every_rank(comm, [&] {
