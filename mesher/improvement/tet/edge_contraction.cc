@@ -236,6 +236,8 @@ ContractionCheck check_contraction(const ImprovementMesh& m, const std::uint32_t
     check.refusal = r;
     return check;
   };
+  if (m.is_frozen(a))
+    return refuse(ContractionRefusal::corner);
   if (m.dimension[a] == corner &&
       (m.dimension[b] != corner ||
        std::find(m.curve_begin(a), m.curve_end(a), b) == m.curve_end(a)))

@@ -13,7 +13,7 @@ namespace labelmesh::tet {
 bool try_move(ImprovementMesh& m, const std::uint32_t v, const Point<3>& d, const ShapeFloor& floor,
               const double feature_cap, const ImprovementMesh::StarSummary* summary,
               DriftLog* log) {
-  if (!(d.squaredNorm() > 0) || !d.allFinite())
+  if (!(d.squaredNorm() > 0) || !d.allFinite() || m.is_frozen(v))
     return false;
   const Point<3> x = m.mesh.vertices[v];
   const auto before = summary ? *summary : m.star_summary(v);

@@ -234,7 +234,7 @@ std::string brief(const QualitySnapshot& s) {
 } // namespace
 
 TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParameters& p,
-                                      PhaseLog* log) {
+                                      PhaseLog* log, const TetImprovementPart* part) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   const double cpu_start = cpu_seconds();
@@ -245,7 +245,8 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
 
   if (log)
     log->begin("improvement: classification");
-  ImprovementMesh work(mesh, p.length_scale, p.local_feature_scale, p.threads);
+  ImprovementMesh work(mesh, p.length_scale, p.local_feature_scale, p.threads,
+                       part ? part->frozen : nullptr);
   report.length_scale = work.length_scale;
   for (std::size_t v = 0; v < mesh.n_vertices(); ++v)
     if (work.vertex_alive[v])
@@ -331,7 +332,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
     log->begin("improvement: report");
   report.after = current;
   analyse_misses(work, p, report);
-  work.compact();
+  work.compact(part ? part->input_vertex : nullptr);
   report.vertices_after = mesh.n_vertices();
   report.seconds = std::chrono::duration<double>(clock::now() - start).count();
   report.cpu_seconds = cpu_seconds() - cpu_start;

@@ -20,7 +20,18 @@
 
 namespace labelmesh {
 
+// A part of a larger mesh (meshing per rank improves slabs and the bands between them): the
+// vertices it shares with the rest stay where they are, and the caller learns where each
+// vertex went.
+struct TetImprovementPart {
+  // One flag per vertex of the mesh: frozen vertices never move and are never contracted away.
+  const std::vector<char>* frozen = nullptr;
+  // Filled: for each vertex of the improved mesh, its number in the mesh given.
+  std::vector<std::uint32_t>* input_vertex = nullptr;
+};
+
 TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParameters& parameters,
-                                      PhaseLog* log = nullptr);
+                                      PhaseLog* log = nullptr,
+                                      const TetImprovementPart* part = nullptr);
 
 } // namespace labelmesh

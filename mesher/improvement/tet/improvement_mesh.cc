@@ -12,8 +12,15 @@
 namespace labelmesh::tet {
 
 ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool local_feature_scale,
-                                 const unsigned int thread_count)
+                                 const unsigned int thread_count,
+                                 const std::vector<char>* frozen_vertices)
     : mesh(m), threads(std::max(1u, thread_count)) {
+  if (frozen_vertices) {
+    if (frozen_vertices->size() != mesh.n_vertices())
+      throw Error("improvement: " + std::to_string(frozen_vertices->size()) + " frozen flags for " +
+                  std::to_string(mesh.n_vertices()) + " vertices");
+    frozen = *frozen_vertices;
+  }
   // Room for the cells flips add (a few percent), made now, while the mesh is all there is: a
   // reallocation later would hold two copies of the cells beside everything below.
   const std::size_t room = mesh.n_cells() + mesh.n_cells() / 32 + 1024;
@@ -184,6 +191,9 @@ void ImprovementMesh::classify() {
   curve_neighbours.reserve(start);
   for (const auto& list : neighbours)
     curve_neighbours.insert(curve_neighbours.end(), list.begin(), list.end());
+  for (std::size_t v = 0; v < frozen.size(); ++v)
+    if (frozen[v])
+      dimension[v] = corner;
 }
 
 void ImprovementMesh::classify_range(const std::size_t first, const std::size_t last,
@@ -288,7 +298,7 @@ void ImprovementMesh::classify_range(const std::size_t first, const std::size_t 
   }
 }
 
-void ImprovementMesh::compact() {
+void ImprovementMesh::compact(std::vector<std::uint32_t>* input_vertex) {
   const std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
   std::vector<std::uint32_t> number(mesh.n_vertices(), none);
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
@@ -298,8 +308,12 @@ void ImprovementMesh::compact() {
   // In place, front to back (each item moves to a lower or equal index): no second copy of a
   // mesh of tens of millions of cells.
   std::uint32_t next = 0;
+  if (input_vertex)
+    input_vertex->clear();
   for (std::size_t v = 0; v < number.size(); ++v)
     if (number[v] == 0) {
+      if (input_vertex)
+        input_vertex->push_back(static_cast<std::uint32_t>(v));
       number[v] = next;
       mesh.vertices[next++] = mesh.vertices[v];
     }

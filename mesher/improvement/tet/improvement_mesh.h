@@ -48,15 +48,18 @@ public:
   // length_scale 0: estimated as the leaf width of a dual contouring mesh, (12 mean |V|)^(1/3).
   // local_feature_scale: the feature cap of each vertex scales with its own mean edge length.
   // threads: for the stars and the classification (the same result on any number).
+  // frozen (if given, one flag per vertex): vertices that stay where they are and stay in the
+  // mesh, as the vertices a part of a mesh shares with the rest (meshing per rank).
   ImprovementMesh(TetMesh& mesh, double length_scale, bool local_feature_scale = false,
-                  unsigned int threads = 1);
+                  unsigned int threads = 1, const std::vector<char>* frozen = nullptr);
 
   // Stars (vertex -> alive cells, vertex -> alive feature facets) and classification.
   void rebuild();
   // Only the vertex -> cell stars (after flips, which leave the features alone).
   void rebuild_cell_stars();
-  // Writes cells, materials, boundary and interface facets back; renumbers the vertices.
-  void compact();
+  // Writes cells, materials, boundary and interface facets back; renumbers the vertices (in
+  // their order). input_vertex, if given, receives each kept vertex's number before.
+  void compact(std::vector<std::uint32_t>* input_vertex = nullptr);
 
   TetMesh& mesh;
   unsigned int threads = 1;
@@ -82,6 +85,10 @@ public:
   std::map<Label, std::size_t> cells_per_material;
 
   std::vector<char> vertex_alive;
+  // Vertices that never move nor go (empty: none); the classification makes them corners, so
+  // that flow and volume restoration leave them, and contraction and corner moves check this.
+  std::vector<char> frozen;
+  bool is_frozen(const std::uint32_t v) const { return !frozen.empty() && frozen[v]; }
   // Input positions, for the feature caps only: floats relative to the first vertex (their
   // error is 1e-7 of the mesh's extent, the caps are a fraction of a leaf) halve a mesh-sized
   // array.

@@ -51,7 +51,7 @@ bool is_sliver_candidate(const ImprovementMesh& m, const std::uint32_t c,
 bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double feature_cap,
                      const double edge_ratio_threshold, const double corner_cap, DriftLog* log) {
   const bool is_corner = m.dimension[v] == corner;
-  if (is_corner && !(corner_cap > 0))
+  if ((is_corner && !(corner_cap > 0)) || m.is_frozen(v))
     return false;
   const double cap = is_corner ? corner_cap : feature_cap;
   auto& x = m.mesh.vertices;

@@ -1,0 +1,36 @@
+// The tet improvement of a mesh cut into slabs, slab by slab, so that each rank of a mesh made
+// per rank improves its own slabs (mesher/dealii/mesh_per_rank.h). The result depends on the
+// slabs, never on who improves them:
+//  1. every slab on its own, the vertices it shares with other slabs frozen
+//     (improve_tet_mesh with TetImprovementPart; the rim stays as meshed);
+//  2. around every cut between slabs s and s + 1, a band: the cells of each of the two slabs
+//     within band_rings rings of cells (through that slab's cells) of the vertices the slabs
+//     share. Each band on its own, its rim frozen; its cells then belong to slab s.
+// The frozen vertices of step 1 lie inside the bands, so no vertex stays as meshed; bands of
+// neighbouring cuts may touch, but not overlap (a slab too thin for two bands is an Error), so
+// that they can be improved at the same time.
+#pragma once
+
+#include "mesher/elements/simplex_mesh.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
+#include "mesher/improvement/tet/tet_improvement_report.h"
+#include "mesher/report/phase_log.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace labelmesh {
+
+struct SlabImprovementReport {
+  std::vector<TetImprovementReport> slabs, bands; // step 1 per slab, step 2 per cut
+  std::vector<std::size_t> band_cells;            // per cut
+};
+
+// slab_of_cell: per cell its slab, 0 .. n_slabs - 1; it follows the cells (band cells go to the
+// lower slab). Unused vertices are removed at the end.
+SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>& slab_of_cell,
+                                       std::uint32_t n_slabs,
+                                       const TetImprovementParameters& parameters,
+                                       unsigned int band_rings = 3, PhaseLog* log = nullptr);
+
+} // namespace labelmesh
