@@ -9,18 +9,36 @@
 // meshes again with a wider one, on all ranks), the ranks' cell counts (coarse cell ids), and
 // errors, so that bad input stops every rank with the same message.
 //
-// Not yet per rank: the tet improvement and the adaptive octree (both need all of the mesh
-// today), so the elements are the raw ones; throws Error for adaptive parameters.
+// With improvement (tetrahedra), the image is cut into `slabs` slabs, each rank taking a
+// contiguous group of them, and improve_in_slabs' two steps run per rank: its slabs, then the
+// bands around its cuts; the band of a cut between two ranks is improved by the lower rank,
+// which receives the upper rank's side of it and keeps the band. The mesh depends on the
+// number of slabs, not on the number of ranks: any number of ranks up to `slabs` gives the same
+// cells (same vertices, materials and boundary ids; numbered differently), and one rank gives
+// improve_in_slabs on the whole mesh.
+//
+// Not per rank yet: the adaptive octree (throws Error for adaptive parameters).
 #pragma once
 
 #include "mesher/core/meshing_parameters.h"
 #include "mesher/elements/simplex_builder.h"
+#include "mesher/improvement/tet/improve_in_slabs.h"
+#include "mesher/improvement/tet/tet_improvement_parameters.h"
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"
 
 #include <deal.II/distributed/fully_distributed_tria.h>
 
 namespace labelmesh {
+
+struct PerRankImprovement {
+  bool improve = false;                // raw elements without
+  TetImprovementParameters parameters; // length_scale 0: the leaf size
+  // Slabs the image is cut into for the improvement; 0: one per rank (then the mesh depends on
+  // the number of ranks). At least the number of ranks.
+  std::size_t slabs = 0;
+  unsigned int band_rings = 3; // improve_in_slabs.h
+};
 
 struct PerRankMeshReport {
   LatticeSlab slab;               // this rank's layers, with the margin finally used
@@ -29,7 +47,10 @@ struct PerRankMeshReport {
   std::size_t global_cells = 0;   // all ranks'
   unsigned int repair_rounds = 0; // the most of any rank
   unsigned int attempts = 0;      // meshings, with wider margins after the first
-  SimplexBuildStatistics build;   // this rank's slab
+  SimplexBuildStatistics build;   // this rank's (first) slab
+  // With improvement: this rank's slabs, and the reports of its slabs and bands.
+  std::size_t first_slab = 0, end_slab = 0;
+  std::vector<TetImprovementReport> improvements;
 };
 
 // tria must be empty; its communicator's ranks all call this with the same volume and
@@ -37,6 +58,7 @@ struct PerRankMeshReport {
 template <int dim>
 PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
                                 dealii::parallel::fullydistributed::Triangulation<dim>& tria,
-                                PhaseLog* log = nullptr);
+                                PhaseLog* log = nullptr,
+                                const PerRankImprovement& improvement = {});
 
 } // namespace labelmesh

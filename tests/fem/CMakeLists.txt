@@ -21,7 +21,8 @@ if(LABELMESH_MPIRUN)
   foreach(name PoissonSoftSpheresP1Amg PoissonSoftSpheresP2Mumps PoissonStaircaseQ1Amg
       ElasticityBarExactAndEqualToSerial MeshingErrorOnRankZeroReachesEveryRank
       RemeshingLoopGivesTheSerialMeshesAndErrors MeshPerRankIsTheWholeMesh
-      PoissonOnAMeshPerRankIsTheSerialSolution MeshPerRankErrorsReachEveryRank)
+      PoissonOnAMeshPerRankIsTheSerialSolution MeshPerRankErrorsReachEveryRank
+      ImprovedMeshPerRankIsTheOneRankMesh)
     add_test(NAME fem.mpi.TwoRanks.${name}
       COMMAND ${LABELMESH_MPIRUN} -np 2 --allow-run-as-root --oversubscribe
         $<TARGET_FILE:fem_mpi_tests> --gtest_filter=TwoRanks.${name})

@@ -7,6 +7,7 @@
 #include "fem/poisson.h"
 #include "mesher/dealii/mesh_per_rank.h"
 #include "mesher/dealii/to_dealii.h"
+#include "mesher/improvement/tet/improve_in_slabs.h"
 #include "mesher/volume/phantoms.h"
 #include "tests/fem/fem_test_meshes.h"
 #include "tests/fem/kellogg_loop.h"
@@ -303,4 +304,91 @@ TEST(TwoRanks, MeshPerRankErrorsReachEveryRank) {
   LabelVolume<3> empty = phantoms::nested_spheres<3>(8);
   std::fill(empty.labels.begin(), empty.labels.end(), 0);
   expect_error(empty, MeshingParameters(), "nothing to mesh");
+}
+
+namespace {
+
+// A cell by its vertices' coordinates (sorted, to the bit) and its material.
+using CellKey = std::array<double, 13>;
+
+std::vector<CellKey> owned_cell_keys(const dealii::Triangulation<3>& tria, double& volume) {
+  std::vector<CellKey> keys;
+  volume = 0;
+  for (const auto& cell : tria.active_cell_iterators()) {
+    if (!cell->is_locally_owned())
+      continue;
+    std::array<std::array<double, 3>, 4> x;
+    for (unsigned int k = 0; k < 4; ++k)
+      for (int d = 0; d < 3; ++d)
+        x[k][d] = cell->vertex(k)[d];
+    std::sort(x.begin(), x.end());
+    CellKey key;
+    for (int k = 0; k < 4; ++k)
+      for (int d = 0; d < 3; ++d)
+        key[3 * k + d] = x[k][d];
+    key[12] = cell->material_id();
+    keys.push_back(key);
+    volume += cell->measure();
+  }
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
+} // namespace
+
+TEST(TwoRanks, ImprovedMeshPerRankIsTheOneRankMesh) {
+  // Improved per rank in 2 and 3 slabs (on 2 ranks: one cut between the ranks, and one inside
+  // rank 1 as well): the cells of one rank alone with the same slabs, and of improve_in_slabs.
+  const auto volume = phantoms::sector_junctions(32, 7);
+  for (const std::size_t slabs : {2, 3}) {
+    PerRankImprovement improvement;
+    improvement.improve = true;
+    improvement.slabs = slabs;
+    improvement.parameters.threads = 1;
+    dealii::parallel::fullydistributed::Triangulation<3> tria(world);
+    const PerRankMeshReport report =
+        mesh_per_rank(volume, MeshingParameters(), tria, nullptr, improvement);
+    dealii::parallel::fullydistributed::Triangulation<3> alone(MPI_COMM_SELF);
+    mesh_per_rank(volume, MeshingParameters(), alone, nullptr, improvement);
+    double volume_here = 0, volume_alone = 0;
+    const auto here = owned_cell_keys(tria, volume_here);
+    const auto reference = owned_cell_keys(alone, volume_alone);
+    EXPECT_GT(report.ghost_cells, 0u);
+    EXPECT_EQ(dealii::Utilities::MPI::sum(here.size(), world), reference.size());
+    std::size_t missing = 0;
+    for (const auto& key : here)
+      missing += !std::binary_search(reference.begin(), reference.end(), key);
+    EXPECT_EQ(missing, 0u) << "slabs " << slabs;
+    EXPECT_NEAR(dealii::Utilities::MPI::sum(volume_here, world), volume_alone,
+                1e-10 * volume_alone); // summed in another order
+
+    // One rank is improve_in_slabs on the whole raw mesh, with the slabs' cells.
+    SimplexBuildStatistics build;
+    TetMesh whole = mesh_simplices<3>(volume, {}, nullptr, &build);
+    std::vector<std::uint32_t> slab_of;
+    const auto all = partition_into_slabs<3>(volume, {}, slabs, 1, 6);
+    for (std::size_t s = 0; s < all.size(); ++s)
+      slab_of.resize(slab_of.size() + mesh_simplex_slab(volume, {}, all[s]).cells_owned.size(),
+                     std::uint32_t(s));
+    TetImprovementParameters parameters = improvement.parameters;
+    parameters.length_scale = build.leaf_size;
+    improve_in_slabs(whole, slab_of, std::uint32_t(slabs), parameters);
+    ASSERT_EQ(whole.n_cells(), reference.size());
+    std::vector<CellKey> serial;
+    for (std::size_t c = 0; c < whole.n_cells(); ++c) {
+      std::array<std::array<double, 3>, 4> x;
+      for (int k = 0; k < 4; ++k)
+        for (int d = 0; d < 3; ++d)
+          x[k][d] = whole.vertices[whole.cells[c][k]][d];
+      std::sort(x.begin(), x.end());
+      CellKey key;
+      for (int k = 0; k < 4; ++k)
+        for (int d = 0; d < 3; ++d)
+          key[3 * k + d] = x[k][d];
+      key[12] = whole.materials[c];
+      serial.push_back(key);
+    }
+    std::sort(serial.begin(), serial.end());
+    EXPECT_TRUE(serial == reference) << "slabs " << slabs;
+  }
 }

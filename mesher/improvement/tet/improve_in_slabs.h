@@ -33,4 +33,22 @@ SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>
                                        const TetImprovementParameters& parameters,
                                        unsigned int band_rings = 3, PhaseLog* log = nullptr);
 
+// The pieces, for meshes whose slabs live on several ranks (mesh_per_rank.h).
+
+// Improves the cells tagged `selected` as one part (mesh_part.h), their vertices on other cells
+// and those flagged in shared_elsewhere (if given: per vertex, on cells this mesh does not have)
+// frozen; puts them back tagged new_tag. Nothing happens without such cells.
+TetImprovementReport improve_tagged_part(TetMesh& mesh, std::vector<std::uint32_t>& tag,
+                                         std::uint32_t selected, std::uint32_t new_tag,
+                                         const TetImprovementParameters& parameters,
+                                         const std::vector<char>* shared_elsewhere = nullptr,
+                                         PhaseLog* log = nullptr);
+
+// One side of a cut's band: sets band_of[c] = cut for the cells tagged `side` within `rings`
+// rings (through such cells) of the vertices flagged in `shared`. Throws Error where a cell is
+// in another cut's band already.
+void mark_band_side(const TetMesh& mesh, const std::vector<std::uint32_t>& tag, std::uint32_t side,
+                    const std::vector<char>& shared, unsigned int rings, std::uint32_t cut,
+                    std::vector<std::uint32_t>& band_of);
+
 } // namespace labelmesh
