@@ -23,11 +23,10 @@
 // 2. The mesh (fem/mesh.h). labelmesh's boundary ids: 0..5 are the image box faces (x-, x+, y-,
 //    y+, z-, z+), 6 is the surface against unmeshed labels (here the background 0 around the
 //    brain). On one MPI rank the mesh goes straight into a deal.II Triangulation. On N ranks
-//    each rank builds its part of a parallel::fullydistributed::Triangulation. With the
-//    improvement off (Improve = false), every rank meshes its own slab of the image and no rank
-//    ever holds the whole mesh (mesher/dealii/mesh_per_rank.h). With it on, rank 0 alone meshes
-//    and improves, METIS partitions the cells and the ranks receive theirs
-//    (create_description_from_triangulation_in_groups). The cells are the same either way.
+//    every rank meshes and improves its own slab of the image and builds its part of a
+//    parallel::fullydistributed::Triangulation: no rank ever holds the whole mesh
+//    (mesher/dealii/mesh_per_rank.h). Set Slabs (subsection Improvement) to get the same cells
+//    on any number of ranks.
 // 3. The problem (fem/poisson.h): FE_SimplexP with MappingFE(FE_SimplexP(1)) and QGaussSimplex on
 //    tetrahedra. A label of the mesh with no conductivity in the table stops the program with a
 //    one-line error naming the label. The conforming mesh puts every material interface on

@@ -63,6 +63,11 @@ void MeshSettings::add_parameters(ParameterTable& table) {
             "Run labelmesh's tetrahedral improvement stage after meshing (as labelmesh mesh does)",
             "improve");
   declare_parameters(table, improvement);
+  table.add("Slabs", slabs,
+            "Slabs the image is cut into to mesh and improve it per MPI rank: the mesh depends on "
+            "them, not on the number of ranks (at least one per rank); 0: one per rank on several "
+            "ranks, the whole image at once on one",
+            "slabs");
   table.leave_subsection();
 }
 
@@ -146,7 +151,7 @@ make_triangulation(const MPI_Comm comm,
 std::unique_ptr<dealii::Triangulation<3>>
 label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const bool verbose) {
   const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
-  if (n_ranks == 1 || settings.improve || settings.meshing.adaptivity.enabled)
+  if ((n_ranks == 1 && settings.slabs == 0) || settings.meshing.adaptivity.enabled)
     return make_triangulation<3>(comm, [&](dealii::Triangulation<3>& tria) {
       to_dealii(mesh_label_map(settings, verbose), tria);
     });
@@ -162,14 +167,28 @@ label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const
   // its own errors.
   if (dealii::Utilities::MPI::max(int(!error.empty()), comm))
     throw Error(error.empty() ? "another rank could not read " + settings.input : error);
-  const PerRankMeshReport report = mesh_per_rank(*volume, settings.meshing, *tria);
+  PerRankImprovement improvement;
+  improvement.improve = settings.improve;
+  improvement.parameters = settings.improvement;
+  improvement.parameters.threads = settings.meshing.threads;
+  improvement.slabs = settings.slabs;
+  const PerRankMeshReport report =
+      mesh_per_rank(*volume, settings.meshing, *tria, nullptr, improvement);
   if (verbose) {
     const std::size_t most = dealii::Utilities::MPI::max(report.owned_cells, comm);
-    if (dealii::Utilities::MPI::this_mpi_process(comm) == 0)
+    const double worst = dealii::Utilities::MPI::min(report.min_dihedral, comm);
+    const double below_25 = double(dealii::Utilities::MPI::sum(report.cells_below_25, comm));
+    if (dealii::Utilities::MPI::this_mpi_process(comm) == 0) {
       std::cout << "  labelmesh: " << volume->size[0] << " x " << volume->size[1] << " x "
                 << volume->size[2] << " voxels -> " << report.global_cells
                 << " tetrahedra meshed per rank (at most " << most << " on one rank), leaf size "
-                << report.build.leaf_size << std::endl;
+                << report.build.leaf_size;
+      if (settings.improve)
+        std::cout << ", improved in " << (settings.slabs ? settings.slabs : n_ranks)
+                  << " slabs (smallest dihedral angle " << worst << " degrees, "
+                  << 100 * below_25 / double(report.global_cells) << "% below 25)";
+      std::cout << std::endl;
+    }
   }
   return tria;
 }

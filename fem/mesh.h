@@ -31,6 +31,10 @@ struct MeshSettings {
   // Run labelmesh's tetrahedral improvement stage after meshing, as the labelmesh CLI does.
   bool improve = true;
   TetImprovementParameters improvement;
+  // Slabs the image is cut into to mesh and improve it per MPI rank (mesh_per_rank.h): the mesh
+  // depends on them, not on the number of ranks (at least one slab per rank). 0: one per rank
+  // on several ranks, the whole image at once on one.
+  unsigned int slabs = 0;
 
   // Declares the entries, bound to this object (which, like table, must outlive the parsing);
   // the current field values are the defaults.
@@ -44,11 +48,12 @@ struct MeshSettings {
 // summary).
 TetMesh mesh_label_map(const MeshSettings& settings, bool verbose = false);
 
-// The triangulation of settings' label map on comm's ranks. One rank: mesh_label_map and
-// to_dealii. Several, with Improve off and uniform leaves: every rank meshes its own slab of
-// the image (mesher/dealii/mesh_per_rank.h) and no rank ever holds the whole mesh. Several
-// otherwise: rank 0 meshes and make_triangulation distributes, since the tet improvement and the
-// adaptive octree do not work per rank yet. The cells are the same on any number of ranks.
+// The triangulation of settings' label map on comm's ranks. With uniform leaves on several
+// ranks, or with Slabs set: every rank meshes and improves its own slabs of the image
+// (mesher/dealii/mesh_per_rank.h), and no rank ever holds the whole mesh; with Slabs set the
+// cells are the same on any number of ranks. One rank without Slabs: mesh_label_map and
+// to_dealii. Adaptive leaves on several ranks: rank 0 meshes and make_triangulation
+// distributes (the adaptive octree is not per rank yet).
 std::unique_ptr<dealii::Triangulation<3>>
 label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, bool verbose = false);
 

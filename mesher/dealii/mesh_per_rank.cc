@@ -2,6 +2,7 @@
 
 #include "mesher/elements/simplex_measure.h"
 #include "mesher/improvement/tet/mesh_part.h"
+#include "mesher/quality/tet_quality.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/grid/cell_id.h>
@@ -11,6 +12,7 @@
 #include <deal.II/grid/tria_iterator.h>
 
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cstring>
 #include <limits>
@@ -588,6 +590,7 @@ dealii::TriangulationDescription::Description<3, 3> describe_improved(
 void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& parameters,
                       dealii::parallel::fullydistributed::Triangulation<3>& tria, PhaseLog* log,
                       const PerRankImprovement& improvement, PerRankMeshReport& report) {
+  const auto start = std::chrono::steady_clock::now();
   const MPI_Comm comm = tria.get_communicator();
   const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(comm);
   const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
@@ -703,6 +706,18 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
     r.shared_upper.swap(kept.shared_upper);
   });
 
+  report.seconds_meshing =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.peak_mib_meshing = peak_memory_mib();
+  for (const auto& t : r.mesh.cells) {
+    const auto& x = r.mesh.vertices;
+    const TetQuality q = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+    report.min_dihedral = std::min(report.min_dihedral, q.min_dihedral);
+    report.min_liu_joe = std::min(report.min_liu_joe, q.liu_joe);
+    report.cells_below_10 += q.min_dihedral < 10;
+    report.cells_below_25 += q.min_dihedral < 25;
+  }
+
   // 5. Both sides of each cut between ranks must name the same vertices, or deal.II would wait
   //    forever for ghost cells: a count and a sum of their numbers, checked by the upper rank.
   {
@@ -782,6 +797,7 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
   const MPI_Comm comm = tria.get_communicator();
   const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(comm);
   const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+  const auto start = std::chrono::steady_clock::now();
   PerRankMeshReport report;
   if (improvement.improve) {
     if constexpr (dim == 3)
@@ -815,6 +831,10 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
       log->note("repair rounds reach beyond the slabs' margins: meshing again with " +
                 std::to_string(margin) + " layers");
   }
+
+  report.seconds_meshing =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.peak_mib_meshing = peak_memory_mib();
 
   // 2. Coarse cell ids: the ranks' owned cells in slab order, as in the whole mesh.
   const std::vector<std::size_t> counts =

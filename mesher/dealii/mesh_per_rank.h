@@ -51,6 +51,14 @@ struct PerRankMeshReport {
   // With improvement: this rank's slabs, and the reports of its slabs and bands.
   std::size_t first_slab = 0, end_slab = 0;
   std::vector<TetImprovementReport> improvements;
+  // This rank's cells in the end (sums and extremes over ranks are the whole mesh's): the
+  // smallest dihedral angle (degrees) and Liu-Joe ratio, and the cells with a dihedral angle
+  // below 10 and 25 degrees (the floors: none below 10, at most 1% below 25).
+  double min_dihedral = 180, min_liu_joe = 1;
+  std::size_t cells_below_10 = 0, cells_below_25 = 0;
+  // Meshing and improvement, up to the description of this rank's part for deal.II (not
+  // counted, nor create_triangulation): seconds and the process's peak memory.
+  double seconds_meshing = 0, peak_mib_meshing = 0;
 };
 
 // tria must be empty; its communicator's ranks all call this with the same volume and

@@ -1,15 +1,23 @@
 // Meshing per MPI rank against meshing on one: time and peak memory per rank.
 //
-//   mpirun -np N build/tests/benchmark_mesh_per_rank IMAGE SIZE [THREADS] [--serial]
+//   mpirun -np N build/tests/benchmark_mesh_per_rank IMAGE SIZE THREADS [MODE]
 //
-// Each rank reads IMAGE and meshes its slab at SIZE (world units) with mesh_per_rank into a
-// parallel::fullydistributed::Triangulation (raw elements: the improvement is not per rank yet).
-// --serial (one rank) is the path without slabs instead: mesh_simplices on the whole image, then
-// to_dealii into a serial Triangulation. Rank 0 prints one line per rank: the slab's layers, the
-// owned and ghost cells, the seconds of the meshing and of deal.II's triangulation, and the
-// peak resident memory after meshing and at the end (getrusage: the process's maximum).
+// MODE:
+//   (none)             every rank meshes its slab with mesh_per_rank (raw elements) into a
+//                      parallel::fullydistributed::Triangulation;
+//   --slabs K          the same, improved in K slabs (0: one per rank);
+//   --serial           one rank, no slabs: mesh_simplices on the whole image, to_dealii into a
+//                      serial Triangulation;
+//   --serial-improved  the same with make_tet_mesh (improved, as the CLI does).
+// Rank 0 prints one line per rank: the slab's layers, the owned and ghost cells, the seconds of
+// the meshing (improvement included) and of deal.II's side (the description and the
+// triangulation), the peak resident memory after meshing and at the end (getrusage: the
+// process's maximum), and for improved meshes the smallest dihedral angle and the share of cells
+// below 25 degrees.
 #include "mesher/dealii/mesh_per_rank.h"
 #include "mesher/dealii/to_dealii.h"
+#include "mesher/pipeline/make_tet_mesh.h"
+#include "mesher/quality/tet_quality.h"
 #include "mesher/volume/read_label_volume.h"
 
 #include <deal.II/base/mpi.h>
@@ -33,26 +41,46 @@ int main(int argc, char** argv) {
   dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   const MPI_Comm comm = MPI_COMM_WORLD;
   const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(comm);
-  if (argc < 3) {
+  if (argc < 4) {
     if (rank == 0)
-      std::cerr << "usage: benchmark_mesh_per_rank IMAGE SIZE [THREADS] [--serial]" << std::endl;
+      std::cerr << "usage: benchmark_mesh_per_rank IMAGE SIZE THREADS [--slabs K | --serial | "
+                   "--serial-improved]"
+                << std::endl;
     return 2;
   }
-  const bool serial = argc > 4 && std::strcmp(argv[4], "--serial") == 0;
+  const std::string mode = argc > 4 ? argv[4] : "";
+  const bool serial = mode == "--serial" || mode == "--serial-improved";
+  const bool improved = mode == "--serial-improved" || mode == "--slabs";
   try {
     const auto start = std::chrono::steady_clock::now();
     const LabelVolume<3> volume = read_label_volume<3>(argv[1]);
     const double read = seconds_since(start);
     MeshingParameters parameters;
     parameters.size = std::stod(argv[2]);
-    parameters.threads = argc > 3 ? unsigned(std::stoul(argv[3])) : 1;
+    parameters.threads = unsigned(std::stoul(argv[3]));
 
-    std::vector<double> row(8, 0); // layers begin, end, owned, ghosts, mesh s, tria s, peaks
+    // layers begin, end, owned, ghosts, mesh s, tria s, peaks, min dihedral, cells below 25
+    std::vector<double> row(10, 0);
     const auto meshing = std::chrono::steady_clock::now();
     if (serial) {
-      const TetMesh mesh = mesh_tetrahedra(volume, parameters);
+      TetMesh mesh;
+      if (improved) {
+        TetMeshParameters pipeline;
+        pipeline.meshing = parameters;
+        pipeline.improvement.threads = parameters.threads;
+        pipeline.check_conformity = false;
+        mesh = make_tet_mesh(volume, pipeline).mesh;
+      } else
+        mesh = mesh_tetrahedra(volume, parameters);
       row[4] = seconds_since(meshing);
       row[6] = peak_memory_mib();
+      row[8] = 180;
+      for (const auto& t : mesh.cells) {
+        const auto& x = mesh.vertices;
+        const double angle = tet_quality(x[t[0]], x[t[1]], x[t[2]], x[t[3]]).min_dihedral;
+        row[8] = std::min(row[8], angle);
+        row[9] += angle < 25;
+      }
       const auto building = std::chrono::steady_clock::now();
       dealii::Triangulation<3> tria;
       to_dealii(mesh, tria);
@@ -60,14 +88,17 @@ int main(int argc, char** argv) {
       row[2] = double(tria.n_active_cells());
     } else {
       dealii::parallel::fullydistributed::Triangulation<3> tria(comm);
-      PhaseLog log;
-      const PerRankMeshReport report = mesh_per_rank(volume, parameters, tria, &log);
-      // The meshing's share: the phases up to the elements; the rest is deal.II's.
-      for (const auto& phase : log.phases()) {
-        row[4] += phase.seconds;
-        row[6] = std::max(row[6], phase.peak_memory_mib);
-      }
+      PerRankImprovement improvement;
+      improvement.improve = improved;
+      improvement.parameters.threads = parameters.threads;
+      improvement.slabs = improved ? std::stoul(argv[5]) : 0;
+      const PerRankMeshReport report =
+          mesh_per_rank(volume, parameters, tria, nullptr, improvement);
+      row[4] = report.seconds_meshing;
+      row[6] = report.peak_mib_meshing;
       row[5] = seconds_since(meshing) - row[4];
+      row[8] = report.min_dihedral;
+      row[9] = double(report.cells_below_25);
       row[0] = double(report.slab.begin);
       row[1] = double(report.slab.end);
       row[2] = double(report.owned_cells);
@@ -81,15 +112,19 @@ int main(int argc, char** argv) {
                 << " thread(s) per rank, read " << std::setprecision(3) << read << " s, "
                 << (serial ? "serial (mesh_simplices + to_dealii)" : "mesh_per_rank") << "\n"
                 << "rank  layers      owned cells  ghost cells  mesh s  tria s  peak MiB after "
-                   "meshing  peak MiB\n";
+                   "meshing  peak MiB"
+                << (improved ? "  min dihedral  % below 25" : "") << "\n";
       for (unsigned int r = 0; r < rows.size(); ++r) {
         const auto& x = rows[r];
         std::cout << std::setw(4) << r << "  " << std::setw(4) << x[0] << "-" << std::setw(4)
                   << x[1] << "  " << std::setw(11) << std::size_t(x[2]) << "  " << std::setw(11)
-                  << std::size_t(x[3]) << "  " << std::fixed << std::setprecision(2)
-                  << std::setw(6) << x[4] << "  " << std::setw(6) << x[5] << "  "
-                  << std::setprecision(0) << std::setw(22) << x[6] << "  " << std::setw(8) << x[7]
-                  << std::defaultfloat << std::setprecision(6) << "\n";
+                  << std::size_t(x[3]) << "  " << std::fixed << std::setprecision(2) << std::setw(6)
+                  << x[4] << "  " << std::setw(6) << x[5] << "  " << std::setprecision(0)
+                  << std::setw(22) << x[6] << "  " << std::setw(8) << x[7];
+        if (improved)
+          std::cout << std::setprecision(2) << "  " << std::setw(12) << x[8] << "  "
+                    << std::setprecision(3) << std::setw(10) << 100 * x[9] / std::max(1.0, x[2]);
+        std::cout << std::defaultfloat << std::setprecision(6) << "\n";
       }
     }
   } catch (const std::exception& e) {
