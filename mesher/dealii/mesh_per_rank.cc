@@ -286,7 +286,7 @@ struct RankMesh {
 };
 
 // The cells of this rank's slabs: those of the whole mesh, in its order.
-RankMesh assemble(const std::vector<SimplexSlabMesh<3>>& slabs, const std::size_t first_slab,
+RankMesh assemble(std::vector<SimplexSlabMesh<3>>& slabs, const std::size_t first_slab,
                   const bool below, const bool above) {
   RankMesh r;
   for (const auto& slab : slabs)
@@ -335,6 +335,7 @@ RankMesh assemble(const std::vector<SimplexSlabMesh<3>>& slabs, const std::size_
       mark(0, slab.cells_owned.begin, r.shared_lower);
     if (k + 1 == slabs.size() && above)
       mark(slab.cells_owned.end, slab.mesh.n_cells(), r.shared_upper);
+    slabs[k] = {}; // in the rank's mesh now
   }
   return r;
 }
@@ -643,10 +644,23 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
   p.length_scale = dealii::Utilities::MPI::max(p.length_scale, comm);
   const std::uint32_t band = std::uint32_t(n_slabs); // cut s's band is tagged band + s
   on_every_rank(comm, [&] {
-    const std::vector<char> elsewhere = r.shared_elsewhere();
-    for (std::size_t s = report.first_slab; s < report.end_slab; ++s)
-      report.improvements.push_back(improve_tagged_part(r.mesh, r.tag, std::uint32_t(s),
-                                                        std::uint32_t(s), p, &elsewhere, log));
+    for (std::size_t s = report.first_slab; s < report.end_slab; ++s) {
+      const std::vector<char> elsewhere = r.shared_elsewhere();
+      std::vector<std::uint32_t> renumbered; // one slab on this rank: improved in place
+      report.improvements.push_back(improve_tagged_part(
+          r.mesh, r.tag, std::uint32_t(s), std::uint32_t(s), p, &elsewhere, log, &renumbered));
+      if (!renumbered.empty()) {
+        RankMesh kept;
+        for (const auto v : renumbered) {
+          kept.id.push_back(r.id[v]);
+          kept.shared_lower.push_back(r.shared_lower[v]);
+          kept.shared_upper.push_back(r.shared_upper[v]);
+        }
+        r.id.swap(kept.id);
+        r.shared_lower.swap(kept.shared_lower);
+        r.shared_upper.swap(kept.shared_upper);
+      }
+    }
   });
 
   // 3. The bands, found on the slabs' result, as improve_in_slabs does.

@@ -16,13 +16,29 @@ constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 TetImprovementReport improve_tagged_part(TetMesh& mesh, std::vector<std::uint32_t>& tag,
                                          const std::uint32_t selected, const std::uint32_t new_tag,
                                          const TetImprovementParameters& parameters,
-                                         const std::vector<char>* shared_elsewhere, PhaseLog* log) {
+                                         const std::vector<char>* shared_elsewhere, PhaseLog* log,
+                                         std::vector<std::uint32_t>* renumbered) {
+  if (renumbered)
+    renumbered->clear();
   std::vector<char> in_part(mesh.n_cells(), 0);
-  bool any = false;
+  std::size_t n_selected = 0;
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)
-    any |= (in_part[c] = tag[c] == selected) != 0;
-  if (!any)
+    n_selected += (in_part[c] = tag[c] == selected) != 0;
+  if (n_selected == 0)
     return TetImprovementReport();
+  if (n_selected == mesh.n_cells() && renumbered) {
+    // All of it: what extract_part would copy is the mesh itself, and its rim.
+    std::vector<char>().swap(in_part);
+    std::vector<char> frozen(mesh.n_vertices(), 0);
+    if (shared_elsewhere)
+      frozen = *shared_elsewhere;
+    add_rim_facets(mesh);
+    const TetImprovementPart options{&frozen, renumbered};
+    TetImprovementReport report = improve_tet_mesh(mesh, parameters, log, &options);
+    remove_rim_facets(mesh);
+    tag.assign(mesh.n_cells(), new_tag);
+    return report;
+  }
   TetMeshPart part = extract_part(mesh, in_part);
   if (shared_elsewhere)
     for (std::size_t v = 0; v < part.whole_vertex.size(); ++v)

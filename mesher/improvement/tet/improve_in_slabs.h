@@ -37,12 +37,15 @@ SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>
 
 // Improves the cells tagged `selected` as one part (mesh_part.h), their vertices on other cells
 // and those flagged in shared_elsewhere (if given: per vertex, on cells this mesh does not have)
-// frozen; puts them back tagged new_tag. Nothing happens without such cells.
+// frozen; puts them back tagged new_tag. Nothing happens without such cells. When every cell is
+// selected the mesh is improved in place (no copy): then its vertices are renumbered, and
+// renumbered (if given) receives each one's number before; else it is left empty.
 TetImprovementReport improve_tagged_part(TetMesh& mesh, std::vector<std::uint32_t>& tag,
                                          std::uint32_t selected, std::uint32_t new_tag,
                                          const TetImprovementParameters& parameters,
                                          const std::vector<char>* shared_elsewhere = nullptr,
-                                         PhaseLog* log = nullptr);
+                                         PhaseLog* log = nullptr,
+                                         std::vector<std::uint32_t>* renumbered = nullptr);
 
 // One side of a cut's band: sets band_of[c] = cut for the cells tagged `side` within `rings`
 // rings (through such cells) of the vertices flagged in `shared`. Throws Error where a cell is

@@ -1,6 +1,7 @@
 #include "mesher/improvement/tet/mesh_part.h"
 
 #include "mesher/elements/facet_buckets.h"
+#include "mesher/elements/vertex_star.h"
 
 #include <algorithm>
 #include <limits>
@@ -49,10 +50,20 @@ TetMeshPart extract_part(const TetMesh& whole, const std::vector<char>& in_part)
       part.mesh.materials.push_back(whole.materials[c]);
     }
   auto& mesh = part.mesh;
-  const FacetBuckets<3> faces = outward_simplex_facets<3>(mesh.n_vertices(), mesh.cells);
+  // Cells at a facet, from the vertex stars (4 numbers a cell, where a list of all facets
+  // would take 64 bytes a cell).
+  VertexStar cells_of;
+  cells_of.build(mesh.n_vertices(), mesh.cells, {});
   const auto cells_at = [&](const Facet& f) {
-    const auto [lo, hi] = faces.find(sorted(f));
-    return std::size_t(hi - lo);
+    std::size_t n = 0;
+    for (auto c = cells_of.begin(f[0]); c != cells_of.end(f[0]); ++c) {
+      const auto& t = mesh.cells[*c];
+      const auto has = [&](const std::uint32_t v) {
+        return t[0] == v || t[1] == v || t[2] == v || t[3] == v;
+      };
+      n += has(f[1]) && has(f[2]);
+    }
+    return n;
   };
   const auto to_local = [&](Facet f) {
     for (auto& v : f) {
@@ -64,13 +75,11 @@ TetMeshPart extract_part(const TetMesh& whole, const std::vector<char>& in_part)
   };
 
   // The whole mesh's boundary facets on the part's cells, and its interfaces inside the part.
-  std::vector<Facet> taken;
   for (std::size_t f = 0; f < whole.boundary_facets.size(); ++f)
     if (const auto t = to_local(whole.boundary_facets[f]); t && cells_at(*t) == 1) {
       mesh.boundary_facets.push_back(*t);
       mesh.boundary_ids.push_back(whole.boundary_ids[f]);
       part.whole_boundary.push_back(f);
-      taken.push_back(sorted(*t));
     }
   for (std::size_t f = 0; f < whole.interface_facets.size(); ++f)
     if (const auto t = to_local(whole.interface_facets[f]); t && cells_at(*t) == 2) {
@@ -78,17 +87,45 @@ TetMeshPart extract_part(const TetMesh& whole, const std::vector<char>& in_part)
       mesh.interface_materials.push_back(whole.interface_materials[f]);
       part.whole_interfaces.push_back(f);
     }
-  // The rim: every other face of one part cell only.
-  std::sort(taken.begin(), taken.end());
-  for (const auto& cell : mesh.cells)
+  add_rim_facets(mesh);
+  return part;
+}
+
+void add_rim_facets(TetMesh& mesh) {
+  VertexStar cells_of;
+  cells_of.build(mesh.n_vertices(), mesh.cells, {});
+  std::vector<Facet> listed;
+  for (const auto& f : mesh.boundary_facets)
+    listed.push_back(sorted(f));
+  std::sort(listed.begin(), listed.end());
+  const std::size_t n_cells = mesh.n_cells();
+  for (std::size_t c = 0; c < n_cells; ++c)
     for (int k = 0; k < 4; ++k) {
-      const Facet f = outward_simplex_facet<3>(cell, k);
-      if (cells_at(f) == 1 && !std::binary_search(taken.begin(), taken.end(), sorted(f))) {
+      const Facet f = outward_simplex_facet<3>(mesh.cells[c], k);
+      std::size_t n = 0;
+      for (auto d = cells_of.begin(f[0]); d != cells_of.end(f[0]) && n < 2; ++d) {
+        const auto& t = mesh.cells[*d];
+        const auto has = [&](const std::uint32_t v) {
+          return t[0] == v || t[1] == v || t[2] == v || t[3] == v;
+        };
+        n += has(f[1]) && has(f[2]);
+      }
+      if (n == 1 && !std::binary_search(listed.begin(), listed.end(), sorted(f))) {
         mesh.boundary_facets.push_back(f);
         mesh.boundary_ids.push_back(part_rim_boundary_id);
       }
     }
-  return part;
+}
+
+void remove_rim_facets(TetMesh& mesh) {
+  std::size_t n = 0;
+  for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f)
+    if (mesh.boundary_ids[f] != part_rim_boundary_id) {
+      mesh.boundary_facets[n] = mesh.boundary_facets[f];
+      mesh.boundary_ids[n++] = mesh.boundary_ids[f];
+    }
+  mesh.boundary_facets.resize(n);
+  mesh.boundary_ids.resize(n);
 }
 
 void put_back(TetMesh& whole, const std::vector<char>& in_part, const TetMeshPart& part,

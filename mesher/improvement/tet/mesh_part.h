@@ -38,6 +38,12 @@ void put_back(TetMesh& whole, const std::vector<char>& in_part, const TetMeshPar
               const TetMesh& improved, const std::vector<std::uint32_t>& input_vertex,
               std::vector<std::uint32_t>& cell_tag, std::uint32_t new_tag);
 
+// The rim of a mesh that is a part (faces of one cell that are no listed boundary facet), as
+// boundary facets of part_rim_boundary_id after the others, in the order of the cells; and
+// away again.
+void add_rim_facets(TetMesh& mesh);
+void remove_rim_facets(TetMesh& mesh);
+
 // Removes the vertices no cell uses, keeping the order of the others; returns, per vertex
 // kept, its number before.
 std::vector<std::uint32_t> remove_unused_vertices(TetMesh& mesh);
