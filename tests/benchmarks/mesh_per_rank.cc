@@ -110,7 +110,10 @@ int main(int argc, char** argv) {
       std::cout << volume.size[0] << " x " << volume.size[1] << " x " << volume.size[2]
                 << " voxels, size " << parameters.size << ", " << parameters.threads
                 << " thread(s) per rank, read " << std::setprecision(3) << read << " s, "
-                << (serial ? "serial (mesh_simplices + to_dealii)" : "mesh_per_rank") << "\n"
+                << (serial ? (improved ? "serial (make_tet_mesh + to_dealii)"
+                                        : "serial (mesh_simplices + to_dealii)")
+                          : (improved ? "mesh_per_rank, improved" : "mesh_per_rank"))
+                << "\n"
                 << "rank  layers      owned cells  ghost cells  mesh s  tria s  peak MiB after "
                    "meshing  peak MiB"
                 << (improved ? "  min dihedral  % below 25" : "") << "\n";
