@@ -48,6 +48,22 @@ void on_every_rank(const MPI_Comm comm, const Body& body) {
   agree_on_errors(comm, error);
 }
 
+// A coarse cell's entry of a description: its id, its owner, flat manifolds, no boundary ids.
+template <int dim>
+dealii::TriangulationDescription::CellData<dim> coarse_cell_info(const std::size_t id,
+                                                                 const unsigned int owner) {
+  dealii::TriangulationDescription::CellData<dim> info;
+  info.id = dealii::CellId(dealii::types::coarse_cell_id(id), {}).template to_binary<dim>();
+  info.subdomain_id = owner;
+  info.level_subdomain_id = dealii::numbers::invalid_subdomain_id;
+  info.manifold_id = dealii::numbers::flat_manifold_id;
+  std::fill(info.manifold_line_ids.begin(), info.manifold_line_ids.end(),
+            dealii::numbers::flat_manifold_id);
+  std::fill(info.manifold_quad_ids.begin(), info.manifold_quad_ids.end(),
+            dealii::numbers::flat_manifold_id);
+  return info;
+}
+
 // This rank's part of the description: its owned cells, the ghost cells that share a vertex
 // with them, and the vertices of both, in the whole mesh's order.
 template <int dim>
@@ -132,15 +148,7 @@ describe(const SimplexSlabMesh<dim>& slab, const MPI_Comm comm, const unsigned i
     (owner == rank ? report.owned_cells : report.ghost_cells) += 1;
     description.coarse_cell_index_to_coarse_cell_id.push_back(dealii::types::coarse_cell_id(id));
 
-    dealii::TriangulationDescription::CellData<dim> info;
-    info.id = dealii::CellId(dealii::types::coarse_cell_id(id), {}).template to_binary<dim>();
-    info.subdomain_id = owner;
-    info.level_subdomain_id = dealii::numbers::invalid_subdomain_id;
-    info.manifold_id = dealii::numbers::flat_manifold_id;
-    std::fill(info.manifold_line_ids.begin(), info.manifold_line_ids.end(),
-              dealii::numbers::flat_manifold_id);
-    std::fill(info.manifold_quad_ids.begin(), info.manifold_quad_ids.end(),
-              dealii::numbers::flat_manifold_id);
+    auto info = coarse_cell_info<dim>(id, owner);
     for (const unsigned int f : simplex.face_indices()) {
       std::array<std::uint32_t, dim> key;
       for (int k = 0; k < dim; ++k)
@@ -240,6 +248,19 @@ struct RankMesh {
   std::uint32_t find(const std::uint64_t v) const {
     const auto it = std::lower_bound(id.begin(), id.end(), v);
     return it != id.end() && *it == v ? std::uint32_t(it - id.begin()) : no_number;
+  }
+  // After the mesh's vertices were renumbered: before[v] is new vertex v's number before.
+  void keep_vertices(const std::vector<std::uint32_t>& before) {
+    std::vector<std::uint64_t> kept_id(before.size());
+    std::vector<char> lower(before.size()), upper(before.size());
+    for (std::size_t v = 0; v < before.size(); ++v) {
+      kept_id[v] = id[before[v]];
+      lower[v] = shared_lower[before[v]];
+      upper[v] = shared_upper[before[v]];
+    }
+    id.swap(kept_id);
+    shared_lower.swap(lower);
+    shared_upper.swap(upper);
   }
   std::vector<char> shared_elsewhere() const {
     std::vector<char> any(id.size());
@@ -570,15 +591,7 @@ dealii::TriangulationDescription::Description<3, 3> describe_improved(
     description.coarse_cells.push_back(data);
     description.coarse_cell_index_to_coarse_cell_id.push_back(
         dealii::types::coarse_cell_id(cell.id));
-    dealii::TriangulationDescription::CellData<3> info;
-    info.id = dealii::CellId(dealii::types::coarse_cell_id(cell.id), {}).template to_binary<3>();
-    info.subdomain_id = cell.owner;
-    info.level_subdomain_id = dealii::numbers::invalid_subdomain_id;
-    info.manifold_id = dealii::numbers::flat_manifold_id;
-    std::fill(info.manifold_line_ids.begin(), info.manifold_line_ids.end(),
-              dealii::numbers::flat_manifold_id);
-    std::fill(info.manifold_quad_ids.begin(), info.manifold_quad_ids.end(),
-              dealii::numbers::flat_manifold_id);
+    auto info = coarse_cell_info<3>(cell.id, cell.owner);
     for (unsigned int f = 0; f < 4; ++f)
       if (cell.faces[f] != no_number)
         info.boundary_ids.emplace_back(f, dealii::types::boundary_id(cell.faces[f]));
@@ -649,17 +662,8 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
       std::vector<std::uint32_t> renumbered; // one slab on this rank: improved in place
       report.improvements.push_back(improve_tagged_part(
           r.mesh, r.tag, std::uint32_t(s), std::uint32_t(s), p, &elsewhere, log, &renumbered));
-      if (!renumbered.empty()) {
-        RankMesh kept;
-        for (const auto v : renumbered) {
-          kept.id.push_back(r.id[v]);
-          kept.shared_lower.push_back(r.shared_lower[v]);
-          kept.shared_upper.push_back(r.shared_upper[v]);
-        }
-        r.id.swap(kept.id);
-        r.shared_lower.swap(kept.shared_lower);
-        r.shared_upper.swap(kept.shared_upper);
-      }
+      if (!renumbered.empty())
+        r.keep_vertices(renumbered);
     }
   });
 
@@ -708,16 +712,7 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
     for (std::size_t s = report.first_slab; s < last_cut; ++s)
       report.improvements.push_back(improve_tagged_part(r.mesh, r.tag, band + std::uint32_t(s),
                                                         std::uint32_t(s), p, &elsewhere, log));
-    const std::vector<std::uint32_t> before = remove_unused_vertices(r.mesh);
-    RankMesh kept;
-    for (const auto v : before) {
-      kept.id.push_back(r.id[v]);
-      kept.shared_lower.push_back(r.shared_lower[v]);
-      kept.shared_upper.push_back(r.shared_upper[v]);
-    }
-    r.id.swap(kept.id);
-    r.shared_lower.swap(kept.shared_lower);
-    r.shared_upper.swap(kept.shared_upper);
+    r.keep_vertices(remove_unused_vertices(r.mesh));
   });
 
   report.seconds_meshing =
