@@ -9,6 +9,7 @@
 //   --serial           one rank, no slabs: mesh_simplices on the whole image, to_dealii into a
 //                      serial Triangulation;
 //   --serial-improved  the same with make_tet_mesh (improved, as the CLI does).
+// With LABELMESH_PHASES set, rank 0 also lists its phases with the peak memory at their ends.
 // Rank 0 prints one line per rank: the slab's layers, the owned and ghost cells, the seconds of
 // the meshing (improvement included) and of deal.II's side (the description and the
 // triangulation), the peak resident memory after meshing and at the end (getrusage: the
@@ -23,6 +24,7 @@
 #include <deal.II/base/mpi.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <iomanip>
 #include <iostream>
@@ -92,8 +94,13 @@ int main(int argc, char** argv) {
       improvement.improve = improved;
       improvement.parameters.threads = parameters.threads;
       improvement.slabs = improved ? std::stoul(argv[5]) : 0;
-      const PerRankMeshReport report =
-          mesh_per_rank(volume, parameters, tria, nullptr, improvement);
+      PhaseLog log;
+      const PerRankMeshReport report = mesh_per_rank(volume, parameters, tria, &log, improvement);
+      // Where the peak grows: each phase's end, on rank 0 (stderr).
+      if (rank == 0 && std::getenv("LABELMESH_PHASES"))
+        for (const auto& phase : log.phases())
+          std::cerr << "  " << phase.name << ": " << phase.seconds << " s, peak "
+                    << phase.peak_memory_mib << " MiB" << std::endl;
       row[4] = report.seconds_meshing;
       row[6] = report.peak_mib_meshing;
       row[5] = seconds_since(meshing) - row[4];
@@ -111,8 +118,8 @@ int main(int argc, char** argv) {
                 << " voxels, size " << parameters.size << ", " << parameters.threads
                 << " thread(s) per rank, read " << std::setprecision(3) << read << " s, "
                 << (serial ? (improved ? "serial (make_tet_mesh + to_dealii)"
-                                        : "serial (mesh_simplices + to_dealii)")
-                          : (improved ? "mesh_per_rank, improved" : "mesh_per_rank"))
+                                       : "serial (mesh_simplices + to_dealii)")
+                           : (improved ? "mesh_per_rank, improved" : "mesh_per_rank"))
                 << "\n"
                 << "rank  layers      owned cells  ghost cells  mesh s  tria s  peak MiB after "
                    "meshing  peak MiB"
