@@ -307,8 +307,49 @@ struct RankMesh {
 };
 
 // The cells of this rank's slabs: those of the whole mesh, in its order.
+// A rank's only slab becomes its mesh in place: ghost cells and facets dropped, vertices that
+// only ghosts used removed, the rest in their order (that of their ids). No second copy.
+RankMesh assemble_in_place(SimplexSlabMesh<3>& slab, const std::size_t first_slab, const bool below,
+                           const bool above) {
+  TetMesh& m = slab.mesh;
+  const IndexRange owned = slab.cells_owned;
+  std::vector<char> lower(m.n_vertices(), 0), upper(m.n_vertices(), 0);
+  if (below)
+    for (std::size_t c = 0; c < owned.begin; ++c)
+      for (const auto v : m.cells[c])
+        lower[v] = 1;
+  if (above)
+    for (std::size_t c = owned.end; c < m.n_cells(); ++c)
+      for (const auto v : m.cells[c])
+        upper[v] = 1;
+  const auto keep_range = [](auto& list, const IndexRange range) {
+    std::move(list.begin() + std::ptrdiff_t(range.begin), list.begin() + std::ptrdiff_t(range.end),
+              list.begin());
+    list.resize(range.size());
+  };
+  keep_range(m.cells, owned);
+  keep_range(m.materials, owned);
+  keep_range(m.boundary_facets, slab.boundary_owned);
+  keep_range(m.boundary_ids, slab.boundary_owned);
+  keep_range(m.interface_facets, slab.interfaces_owned);
+  keep_range(m.interface_materials, slab.interfaces_owned);
+  RankMesh r;
+  const std::vector<std::uint32_t> before = remove_unused_vertices(m);
+  for (const auto v : before) {
+    r.id.push_back(slab.vertex_ids[v]);
+    r.shared_lower.push_back(lower[v]);
+    r.shared_upper.push_back(upper[v]);
+  }
+  r.mesh = std::move(m);
+  r.tag.assign(r.mesh.n_cells(), std::uint32_t(first_slab));
+  slab = {};
+  return r;
+}
+
 RankMesh assemble(std::vector<SimplexSlabMesh<3>>& slabs, const std::size_t first_slab,
                   const bool below, const bool above) {
+  if (slabs.size() == 1)
+    return assemble_in_place(slabs[0], first_slab, below, above);
   RankMesh r;
   for (const auto& slab : slabs)
     for (std::size_t c = slab.cells_owned.begin; c < slab.cells_owned.end; ++c)
