@@ -711,6 +711,8 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
   // 3. The bands, found on the slabs' result, as improve_in_slabs does.
   on_every_rank(comm, [&] {
     std::vector<std::uint32_t> band_of(r.mesh.n_cells(), no_number);
+    VertexStar cells_of;
+    cells_of.build(r.mesh.n_vertices(), r.mesh.cells, {}, p.threads);
     for (std::size_t s = report.first_slab; s + 1 < report.end_slab; ++s) {
       std::vector<char> below(r.id.size(), 0), shared(r.id.size(), 0);
       for (std::size_t c = 0; c < r.mesh.n_cells(); ++c)
@@ -721,16 +723,16 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
         if (r.tag[c] == s + 1)
           for (const auto v : r.mesh.cells[c])
             shared[v] = below[v];
-      mark_band_side(r.mesh, r.tag, std::uint32_t(s), shared, improvement.band_rings,
+      mark_band_side(r.mesh, cells_of, r.tag, std::uint32_t(s), shared, improvement.band_rings,
                      std::uint32_t(s), band_of);
-      mark_band_side(r.mesh, r.tag, std::uint32_t(s + 1), shared, improvement.band_rings,
+      mark_band_side(r.mesh, cells_of, r.tag, std::uint32_t(s + 1), shared, improvement.band_rings,
                      std::uint32_t(s), band_of);
     }
     if (lower != MPI_PROC_NULL)
-      mark_band_side(r.mesh, r.tag, std::uint32_t(report.first_slab), r.shared_lower,
+      mark_band_side(r.mesh, cells_of, r.tag, std::uint32_t(report.first_slab), r.shared_lower,
                      improvement.band_rings, std::uint32_t(report.first_slab - 1), band_of);
     if (upper != MPI_PROC_NULL)
-      mark_band_side(r.mesh, r.tag, std::uint32_t(report.end_slab - 1), r.shared_upper,
+      mark_band_side(r.mesh, cells_of, r.tag, std::uint32_t(report.end_slab - 1), r.shared_upper,
                      improvement.band_rings, std::uint32_t(report.end_slab - 1), band_of);
     for (std::size_t c = 0; c < r.mesh.n_cells(); ++c)
       if (band_of[c] != no_number)

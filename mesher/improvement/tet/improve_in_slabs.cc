@@ -50,12 +50,10 @@ TetImprovementReport improve_tagged_part(TetMesh& mesh, std::vector<std::uint32_
   return report;
 }
 
-void mark_band_side(const TetMesh& mesh, const std::vector<std::uint32_t>& tag,
-                    const std::uint32_t side, const std::vector<char>& shared,
-                    const unsigned int rings, const std::uint32_t cut,
-                    std::vector<std::uint32_t>& band_of) {
-  VertexStar cells_of;
-  cells_of.build(mesh.n_vertices(), mesh.cells, {});
+void mark_band_side(const TetMesh& mesh, const VertexStar& cells_of,
+                    const std::vector<std::uint32_t>& tag, const std::uint32_t side,
+                    const std::vector<char>& shared, const unsigned int rings,
+                    const std::uint32_t cut, std::vector<std::uint32_t>& band_of) {
   std::vector<char> reached(shared);
   std::vector<std::uint32_t> frontier;
   for (std::uint32_t v = 0; v < shared.size(); ++v)
@@ -102,6 +100,8 @@ SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>
 
   // 2. The bands, all found on the mesh of step 1; cut s's band is tagged n_slabs + s.
   std::vector<std::uint32_t> band_of(mesh.n_cells(), none);
+  VertexStar cells_of;
+  cells_of.build(mesh.n_vertices(), mesh.cells, {}, parameters.threads);
   for (std::uint32_t s = 0; s + 1 < n_slabs; ++s) {
     std::vector<char> lower(mesh.n_vertices(), 0), shared(mesh.n_vertices(), 0);
     for (std::size_t c = 0; c < mesh.n_cells(); ++c)
@@ -112,8 +112,8 @@ SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>
       if (slab_of_cell[c] == s + 1)
         for (const auto v : mesh.cells[c])
           shared[v] = lower[v];
-    mark_band_side(mesh, slab_of_cell, s, shared, band_rings, s, band_of);
-    mark_band_side(mesh, slab_of_cell, s + 1, shared, band_rings, s, band_of);
+    mark_band_side(mesh, cells_of, slab_of_cell, s, shared, band_rings, s, band_of);
+    mark_band_side(mesh, cells_of, slab_of_cell, s + 1, shared, band_rings, s, band_of);
   }
   report.band_cells.assign(n_slabs > 0 ? n_slabs - 1 : 0, 0);
   for (std::size_t c = 0; c < mesh.n_cells(); ++c)

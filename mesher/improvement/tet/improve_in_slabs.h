@@ -12,6 +12,7 @@
 #pragma once
 
 #include "mesher/elements/simplex_mesh.h"
+#include "mesher/elements/vertex_star.h"
 #include "mesher/improvement/tet/tet_improvement_parameters.h"
 #include "mesher/improvement/tet/tet_improvement_report.h"
 #include "mesher/report/phase_log.h"
@@ -48,9 +49,10 @@ TetImprovementReport improve_tagged_part(TetMesh& mesh, std::vector<std::uint32_
                                          std::vector<std::uint32_t>* renumbered = nullptr);
 
 // One side of a cut's band: sets band_of[c] = cut for the cells tagged `side` within `rings`
-// rings (through such cells) of the vertices flagged in `shared`. Throws Error where a cell is
-// in another cut's band already.
-void mark_band_side(const TetMesh& mesh, const std::vector<std::uint32_t>& tag, std::uint32_t side,
+// rings (through such cells) of the vertices flagged in `shared`; cells_of is the mesh's
+// vertex -> cell star. Throws Error where a cell is in another cut's band already.
+void mark_band_side(const TetMesh& mesh, const VertexStar& cells_of,
+                    const std::vector<std::uint32_t>& tag, std::uint32_t side,
                     const std::vector<char>& shared, unsigned int rings, std::uint32_t cut,
                     std::vector<std::uint32_t>& band_of);
 

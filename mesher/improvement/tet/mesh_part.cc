@@ -20,6 +20,39 @@ Facet sorted(Facet f) {
   return f;
 }
 
+// Cells of `cells` at facet f, from the vertex stars (4 numbers a cell, where a list of all
+// facets would take 64 bytes a cell); counting stops at `most`.
+std::size_t cells_at(const VertexStar& cells_of,
+                     const std::vector<std::array<std::uint32_t, 4>>& cells, const Facet& f,
+                     const std::size_t most = 2) {
+  std::size_t n = 0;
+  for (auto c = cells_of.begin(f[0]); c != cells_of.end(f[0]) && n < most; ++c) {
+    const auto& t = cells[*c];
+    const auto has = [&](const std::uint32_t v) {
+      return t[0] == v || t[1] == v || t[2] == v || t[3] == v;
+    };
+    n += has(f[1]) && has(f[2]);
+  }
+  return n;
+}
+
+void add_rim_facets(TetMesh& mesh, const VertexStar& cells_of) {
+  std::vector<Facet> listed;
+  for (const auto& f : mesh.boundary_facets)
+    listed.push_back(sorted(f));
+  std::sort(listed.begin(), listed.end());
+  const std::size_t n_cells = mesh.n_cells();
+  for (std::size_t c = 0; c < n_cells; ++c)
+    for (int k = 0; k < 4; ++k) {
+      const Facet f = outward_simplex_facet<3>(mesh.cells[c], k);
+      if (cells_at(cells_of, mesh.cells, f) == 1 &&
+          !std::binary_search(listed.begin(), listed.end(), sorted(f))) {
+        mesh.boundary_facets.push_back(f);
+        mesh.boundary_ids.push_back(part_rim_boundary_id);
+      }
+    }
+}
+
 } // namespace
 
 TetMeshPart extract_part(const TetMesh& whole, const std::vector<char>& in_part) {
@@ -50,21 +83,8 @@ TetMeshPart extract_part(const TetMesh& whole, const std::vector<char>& in_part)
       part.mesh.materials.push_back(whole.materials[c]);
     }
   auto& mesh = part.mesh;
-  // Cells at a facet, from the vertex stars (4 numbers a cell, where a list of all facets
-  // would take 64 bytes a cell).
   VertexStar cells_of;
   cells_of.build(mesh.n_vertices(), mesh.cells, {});
-  const auto cells_at = [&](const Facet& f) {
-    std::size_t n = 0;
-    for (auto c = cells_of.begin(f[0]); c != cells_of.end(f[0]); ++c) {
-      const auto& t = mesh.cells[*c];
-      const auto has = [&](const std::uint32_t v) {
-        return t[0] == v || t[1] == v || t[2] == v || t[3] == v;
-      };
-      n += has(f[1]) && has(f[2]);
-    }
-    return n;
-  };
   const auto to_local = [&](Facet f) {
     for (auto& v : f) {
       v = local[v];
@@ -76,45 +96,27 @@ TetMeshPart extract_part(const TetMesh& whole, const std::vector<char>& in_part)
 
   // The whole mesh's boundary facets on the part's cells, and its interfaces inside the part.
   for (std::size_t f = 0; f < whole.boundary_facets.size(); ++f)
-    if (const auto t = to_local(whole.boundary_facets[f]); t && cells_at(*t) == 1) {
+    if (const auto t = to_local(whole.boundary_facets[f]);
+        t && cells_at(cells_of, mesh.cells, *t) == 1) {
       mesh.boundary_facets.push_back(*t);
       mesh.boundary_ids.push_back(whole.boundary_ids[f]);
       part.whole_boundary.push_back(f);
     }
   for (std::size_t f = 0; f < whole.interface_facets.size(); ++f)
-    if (const auto t = to_local(whole.interface_facets[f]); t && cells_at(*t) == 2) {
+    if (const auto t = to_local(whole.interface_facets[f]);
+        t && cells_at(cells_of, mesh.cells, *t) == 2) {
       mesh.interface_facets.push_back(*t);
       mesh.interface_materials.push_back(whole.interface_materials[f]);
       part.whole_interfaces.push_back(f);
     }
-  add_rim_facets(mesh);
+  add_rim_facets(mesh, cells_of);
   return part;
 }
 
 void add_rim_facets(TetMesh& mesh) {
   VertexStar cells_of;
   cells_of.build(mesh.n_vertices(), mesh.cells, {});
-  std::vector<Facet> listed;
-  for (const auto& f : mesh.boundary_facets)
-    listed.push_back(sorted(f));
-  std::sort(listed.begin(), listed.end());
-  const std::size_t n_cells = mesh.n_cells();
-  for (std::size_t c = 0; c < n_cells; ++c)
-    for (int k = 0; k < 4; ++k) {
-      const Facet f = outward_simplex_facet<3>(mesh.cells[c], k);
-      std::size_t n = 0;
-      for (auto d = cells_of.begin(f[0]); d != cells_of.end(f[0]) && n < 2; ++d) {
-        const auto& t = mesh.cells[*d];
-        const auto has = [&](const std::uint32_t v) {
-          return t[0] == v || t[1] == v || t[2] == v || t[3] == v;
-        };
-        n += has(f[1]) && has(f[2]);
-      }
-      if (n == 1 && !std::binary_search(listed.begin(), listed.end(), sorted(f))) {
-        mesh.boundary_facets.push_back(f);
-        mesh.boundary_ids.push_back(part_rim_boundary_id);
-      }
-    }
+  add_rim_facets(mesh, cells_of);
 }
 
 void remove_rim_facets(TetMesh& mesh) {
