@@ -172,17 +172,17 @@ label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const
   improvement.parameters = settings.improvement;
   improvement.parameters.threads = settings.meshing.threads;
   improvement.slabs = settings.slabs;
+  const auto size = volume->size;
   const PerRankMeshReport report =
-      mesh_per_rank(*volume, settings.meshing, *tria, nullptr, improvement);
+      mesh_per_rank(std::move(*volume), settings.meshing, *tria, nullptr, improvement);
   if (verbose) {
     const std::size_t most = dealii::Utilities::MPI::max(report.owned_cells, comm);
     const double worst = dealii::Utilities::MPI::min(report.min_dihedral, comm);
     const double below_25 = double(dealii::Utilities::MPI::sum(report.cells_below_25, comm));
     if (dealii::Utilities::MPI::this_mpi_process(comm) == 0) {
-      std::cout << "  labelmesh: " << volume->size[0] << " x " << volume->size[1] << " x "
-                << volume->size[2] << " voxels -> " << report.global_cells
-                << " tetrahedra meshed per rank (at most " << most << " on one rank), leaf size "
-                << report.build.leaf_size;
+      std::cout << "  labelmesh: " << size[0] << " x " << size[1] << " x " << size[2]
+                << " voxels -> " << report.global_cells << " tetrahedra meshed per rank (at most "
+                << most << " on one rank), leaf size " << report.build.leaf_size;
       if (settings.improve)
         std::cout << ", improved in " << (settings.slabs ? settings.slabs : n_ranks)
                   << " slabs (smallest dihedral angle " << worst << " degrees, "

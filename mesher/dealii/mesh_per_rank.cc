@@ -204,7 +204,7 @@ using Coordinates = std::array<double, 3>; // points in messages (Eigen's are no
 std::vector<Coordinates> coordinates_of(const std::vector<Point<3>>& x) {
   std::vector<Coordinates> out(x.size());
   for (std::size_t i = 0; i < x.size(); ++i)
-    out[i] = {x[i][0], x[i][1], x[i][2]};
+    out[i] = {{x[i][0], x[i][1], x[i][2]}};
   return out;
 }
 
@@ -239,6 +239,15 @@ Bytes send_receive(const MPI_Comm comm, const Bytes& out, const int to, const in
 
 // A rank's part of the mesh while it is improved: vertices in the order of their numbers in
 // the whole lattice (as in the whole mesh), per cell its slab (or n_slabs + cut in a band).
+// The image's voxels, once the elements exist and the volume is the caller's to give away.
+template <int dim>
+void free_voxels(LabelVolume<dim>* volume) {
+  if (!volume)
+    return;
+  std::vector<Label>().swap(volume->labels);
+  std::vector<std::vector<float>>().swap(volume->fractions);
+}
+
 struct RankMesh {
   TetMesh mesh;
   std::vector<std::uint64_t> id;
@@ -466,6 +475,16 @@ void take_band_side(RankMesh& r, Bytes& in, const std::uint32_t tag) {
       v = local.at(v);
     return t;
   };
+  // The lists grow by exactly what comes: doubling a rank's cell list would leave it half empty
+  // at the rank's peak.
+  const auto grow = [](auto& list, const std::size_t more) { list.reserve(list.size() + more); };
+  grow(r.mesh.cells, cells.size());
+  grow(r.mesh.materials, cells.size());
+  grow(r.tag, cells.size());
+  grow(r.mesh.boundary_facets, boundary.size());
+  grow(r.mesh.boundary_ids, boundary.size());
+  grow(r.mesh.interface_facets, interfaces.size());
+  grow(r.mesh.interface_materials, interfaces.size());
   for (std::size_t c = 0; c < cells.size(); ++c) {
     r.mesh.cells.push_back(mapped(cells[c]));
     r.mesh.materials.push_back(materials.at(c));
@@ -642,7 +661,8 @@ dealii::TriangulationDescription::Description<3, 3> describe_improved(
 }
 
 // Meshes this rank's slabs, improves them and the bands, and builds tria.
-void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& parameters,
+void mesh_and_improve(const LabelVolume<3>& volume, LabelVolume<3>* voxels_to_free,
+                      const MeshingParameters& parameters,
                       dealii::parallel::fullydistributed::Triangulation<3>& tria, PhaseLog* log,
                       const PerRankImprovement& improvement, PerRankMeshReport& report) {
   const auto start = std::chrono::steady_clock::now();
@@ -684,6 +704,7 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
       break;
     margin = report.repair_rounds + 3 + report.slab.ghost_layers;
   }
+  free_voxels(voxels_to_free);
   RankMesh r;
   on_every_rank(comm, [&] {
     r = assemble(slabs, report.first_slab, rank > 0, rank + 1 < n_ranks);
@@ -840,10 +861,10 @@ void mesh_and_improve(const LabelVolume<3>& volume, const MeshingParameters& par
   });
 }
 
-} // namespace
-
+// voxels_to_free: volume itself, or null to leave it as it is.
 template <int dim>
-PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+PerRankMeshReport mesh_on_ranks(const LabelVolume<dim>& volume, LabelVolume<dim>* voxels_to_free,
+                                const MeshingParameters& parameters,
                                 dealii::parallel::fullydistributed::Triangulation<dim>& tria,
                                 PhaseLog* log, const PerRankImprovement& improvement) {
   const MPI_Comm comm = tria.get_communicator();
@@ -853,7 +874,7 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
   PerRankMeshReport report;
   if (improvement.improve) {
     if constexpr (dim == 3)
-      mesh_and_improve(volume, parameters, tria, log, improvement, report);
+      mesh_and_improve(volume, voxels_to_free, parameters, tria, log, improvement, report);
     else
       on_every_rank(comm, [] { throw Error("meshing per rank improves tetrahedra only"); });
     return report;
@@ -883,6 +904,7 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
       log->note("repair rounds reach beyond the slabs' margins: meshing again with " +
                 std::to_string(margin) + " layers");
   }
+  free_voxels(voxels_to_free);
 
   report.seconds_meshing =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -931,10 +953,32 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
   return report;
 }
 
+} // namespace
+
+template <int dim>
+PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                                dealii::parallel::fullydistributed::Triangulation<dim>& tria,
+                                PhaseLog* log, const PerRankImprovement& improvement) {
+  return mesh_on_ranks<dim>(volume, nullptr, parameters, tria, log, improvement);
+}
+
+template <int dim>
+PerRankMeshReport mesh_per_rank(LabelVolume<dim>&& volume, const MeshingParameters& parameters,
+                                dealii::parallel::fullydistributed::Triangulation<dim>& tria,
+                                PhaseLog* log, const PerRankImprovement& improvement) {
+  return mesh_on_ranks<dim>(volume, &volume, parameters, tria, log, improvement);
+}
+
 template PerRankMeshReport mesh_per_rank<2>(const LabelVolume<2>&, const MeshingParameters&,
                                             dealii::parallel::fullydistributed::Triangulation<2>&,
                                             PhaseLog*, const PerRankImprovement&);
+template PerRankMeshReport mesh_per_rank<2>(LabelVolume<2>&&, const MeshingParameters&,
+                                            dealii::parallel::fullydistributed::Triangulation<2>&,
+                                            PhaseLog*, const PerRankImprovement&);
 template PerRankMeshReport mesh_per_rank<3>(const LabelVolume<3>&, const MeshingParameters&,
+                                            dealii::parallel::fullydistributed::Triangulation<3>&,
+                                            PhaseLog*, const PerRankImprovement&);
+template PerRankMeshReport mesh_per_rank<3>(LabelVolume<3>&&, const MeshingParameters&,
                                             dealii::parallel::fullydistributed::Triangulation<3>&,
                                             PhaseLog*, const PerRankImprovement&);
 

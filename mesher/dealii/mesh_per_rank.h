@@ -69,4 +69,13 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
                                 PhaseLog* log = nullptr,
                                 const PerRankImprovement& improvement = {});
 
+// The same, and the volume's voxels (labels and fractions; not its geometry) are freed as soon
+// as the elements exist: the improvement and deal.II's description, where the peaks are, then
+// run without the image.
+template <int dim>
+PerRankMeshReport mesh_per_rank(LabelVolume<dim>&& volume, const MeshingParameters& parameters,
+                                dealii::parallel::fullydistributed::Triangulation<dim>& tria,
+                                PhaseLog* log = nullptr,
+                                const PerRankImprovement& improvement = {});
+
 } // namespace labelmesh

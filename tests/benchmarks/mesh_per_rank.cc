@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   const bool improved = mode == "--serial-improved" || mode == "--slabs";
   try {
     const auto start = std::chrono::steady_clock::now();
-    const LabelVolume<3> volume = read_label_volume<3>(argv[1]);
+    LabelVolume<3> volume = read_label_volume<3>(argv[1]);
     const double read = seconds_since(start);
     MeshingParameters parameters;
     parameters.size = std::stod(argv[2]);
@@ -95,7 +95,10 @@ int main(int argc, char** argv) {
       improvement.parameters.threads = parameters.threads;
       improvement.slabs = improved ? std::stoul(argv[5]) : 0;
       PhaseLog log;
-      const PerRankMeshReport report = mesh_per_rank(volume, parameters, tria, &log, improvement);
+      // The volume goes to mesh_per_rank, which frees its voxels once the elements exist (as
+      // fem::label_map_triangulation does); its geometry stays.
+      const PerRankMeshReport report =
+          mesh_per_rank(std::move(volume), parameters, tria, &log, improvement);
       // Where the peak grows: each phase's end, on rank 0 (stderr).
       if (rank == 0 && std::getenv("LABELMESH_PHASES"))
         for (const auto& phase : log.phases())

@@ -345,9 +345,14 @@ TEST(TwoRanks, ImprovedMeshPerRankIsTheOneRankMesh) {
     improvement.improve = true;
     improvement.slabs = slabs;
     improvement.parameters.threads = 1;
+    // The ranks are given their volume, whose voxels go once the elements exist; one rank
+    // alone keeps its own.
+    LabelVolume<3> given = volume;
     dealii::parallel::fullydistributed::Triangulation<3> tria(world);
     const PerRankMeshReport report =
-        mesh_per_rank(volume, MeshingParameters(), tria, nullptr, improvement);
+        mesh_per_rank(std::move(given), MeshingParameters(), tria, nullptr, improvement);
+    EXPECT_TRUE(given.labels.empty());
+    EXPECT_EQ(given.size, volume.size);
     dealii::parallel::fullydistributed::Triangulation<3> alone(MPI_COMM_SELF);
     mesh_per_rank(volume, MeshingParameters(), alone, nullptr, improvement);
     double volume_here = 0, volume_alone = 0;

@@ -27,8 +27,10 @@ TetImprovementReport improve_tagged_part(TetMesh& mesh, std::vector<std::uint32_
   if (n_selected == 0)
     return TetImprovementReport();
   if (n_selected == mesh.n_cells() && renumbered) {
-    // All of it: what extract_part would copy is the mesh itself, and its rim.
+    // All of it: what extract_part would copy is the mesh itself, and its rim. Every tag is
+    // the selected one, so the tags need no memory while the improvement has its peak.
     std::vector<char>().swap(in_part);
+    std::vector<std::uint32_t>().swap(tag);
     std::vector<char> frozen(mesh.n_vertices(), 0);
     if (shared_elsewhere)
       frozen = *shared_elsewhere;
