@@ -315,11 +315,11 @@ struct RankMesh {
   }
 };
 
-// The cells of this rank's slabs: those of the whole mesh, in its order.
-// A rank's only slab becomes its mesh in place: ghost cells and facets dropped, vertices that
-// only ghosts used removed, the rest in their order (that of their ids). No second copy.
-RankMesh assemble_in_place(SimplexSlabMesh<3>& slab, const std::size_t first_slab, const bool below,
-                           const bool above) {
+// Slab s's own elements, in place (no second copy): ghost cells and facets dropped, vertices
+// that only ghosts used removed, the rest in their order (that of their ids). below / above:
+// whether slab s has a neighbour slab there, whose ghost cells mark the vertices shared with it.
+RankMesh slab_piece(SimplexSlabMesh<3>& slab, const std::size_t s, const bool below,
+                    const bool above) {
   TetMesh& m = slab.mesh;
   const IndexRange owned = slab.cells_owned;
   std::vector<char> lower(m.n_vertices(), 0), upper(m.n_vertices(), 0);
@@ -350,63 +350,66 @@ RankMesh assemble_in_place(SimplexSlabMesh<3>& slab, const std::size_t first_sla
     r.shared_upper.push_back(upper[v]);
   }
   r.mesh = std::move(m);
-  r.tag.assign(r.mesh.n_cells(), std::uint32_t(first_slab));
+  r.tag.assign(r.mesh.n_cells(), std::uint32_t(s));
   slab = {};
   return r;
 }
 
-RankMesh assemble(std::vector<SimplexSlabMesh<3>>& slabs, const std::size_t first_slab,
-                  const bool below, const bool above) {
-  if (slabs.size() == 1)
-    return assemble_in_place(slabs[0], first_slab, below, above);
-  RankMesh r;
-  for (const auto& slab : slabs)
-    for (std::size_t c = slab.cells_owned.begin; c < slab.cells_owned.end; ++c)
-      for (const auto v : slab.mesh.cells[c])
-        r.id.push_back(slab.vertex_ids[v]);
-  std::sort(r.id.begin(), r.id.end());
-  r.id.erase(std::unique(r.id.begin(), r.id.end()), r.id.end());
-  r.mesh.vertices.resize(r.id.size());
-  r.shared_lower.assign(r.id.size(), 0);
-  r.shared_upper.assign(r.id.size(), 0);
-  for (std::size_t k = 0; k < slabs.size(); ++k) {
-    const auto& slab = slabs[k];
-    std::vector<std::uint32_t> local(slab.mesh.n_vertices());
-    for (std::size_t v = 0; v < local.size(); ++v) {
-      local[v] = r.find(slab.vertex_ids[v]);
-      if (local[v] != no_number)
-        r.mesh.vertices[local[v]] = slab.mesh.vertices[v];
+// Lists that grow by exactly what comes: doubling a rank's cell list would leave it half
+// empty at the rank's peak.
+template <class List>
+void grow_by(List& list, const std::size_t more) {
+  list.reserve(list.size() + more);
+}
+
+// The rank's improved slabs as one mesh, the first slab's grown by the others: vertices by id
+// (those the slabs share once), cells slab after slab with their slabs' tags. Shared with
+// other ranks: the first slab's lower and the last slab's upper vertices.
+RankMesh merge(std::vector<RankMesh>& pieces) {
+  RankMesh r = std::move(pieces[0]);
+  std::size_t n_cells = 0, n_boundary = 0, n_interfaces = 0;
+  for (std::size_t k = 1; k < pieces.size(); ++k) {
+    n_cells += pieces[k].mesh.n_cells();
+    n_boundary += pieces[k].mesh.boundary_facets.size();
+    n_interfaces += pieces[k].mesh.interface_facets.size();
+  }
+  grow_by(r.mesh.cells, n_cells);
+  grow_by(r.mesh.materials, n_cells);
+  grow_by(r.tag, n_cells);
+  grow_by(r.mesh.boundary_facets, n_boundary);
+  grow_by(r.mesh.boundary_ids, n_boundary);
+  grow_by(r.mesh.interface_facets, n_interfaces);
+  grow_by(r.mesh.interface_materials, n_interfaces);
+  for (std::size_t k = 1; k < pieces.size(); ++k) {
+    RankMesh& piece = pieces[k];
+    r.add_vertices(piece.id, piece.mesh.vertices); // the shared ones were frozen: equal
+    std::vector<std::uint32_t> local(piece.id.size());
+    for (std::size_t v = 0; v < local.size(); ++v)
+      local[v] = r.find(piece.id[v]);
+    if (k + 1 == pieces.size()) {
+      std::fill(r.shared_upper.begin(), r.shared_upper.end(), 0);
+      for (std::size_t v = 0; v < local.size(); ++v)
+        r.shared_upper[local[v]] = piece.shared_upper[v];
     }
     const auto mapped = [&](auto t) {
       for (auto& v : t)
         v = local[v];
       return t;
     };
-    for (std::size_t c = slab.cells_owned.begin; c < slab.cells_owned.end; ++c) {
-      r.mesh.cells.push_back(mapped(slab.mesh.cells[c]));
-      r.mesh.materials.push_back(slab.mesh.materials[c]);
-      r.tag.push_back(std::uint32_t(first_slab + k));
+    for (std::size_t c = 0; c < piece.mesh.n_cells(); ++c) {
+      r.mesh.cells.push_back(mapped(piece.mesh.cells[c]));
+      r.mesh.materials.push_back(piece.mesh.materials[c]);
+      r.tag.push_back(piece.tag[c]);
     }
-    for (std::size_t f = slab.boundary_owned.begin; f < slab.boundary_owned.end; ++f) {
-      r.mesh.boundary_facets.push_back(mapped(slab.mesh.boundary_facets[f]));
-      r.mesh.boundary_ids.push_back(slab.mesh.boundary_ids[f]);
+    for (std::size_t f = 0; f < piece.mesh.boundary_facets.size(); ++f) {
+      r.mesh.boundary_facets.push_back(mapped(piece.mesh.boundary_facets[f]));
+      r.mesh.boundary_ids.push_back(piece.mesh.boundary_ids[f]);
     }
-    for (std::size_t f = slab.interfaces_owned.begin; f < slab.interfaces_owned.end; ++f) {
-      r.mesh.interface_facets.push_back(mapped(slab.mesh.interface_facets[f]));
-      r.mesh.interface_materials.push_back(slab.mesh.interface_materials[f]);
+    for (std::size_t f = 0; f < piece.mesh.interface_facets.size(); ++f) {
+      r.mesh.interface_facets.push_back(mapped(piece.mesh.interface_facets[f]));
+      r.mesh.interface_materials.push_back(piece.mesh.interface_materials[f]);
     }
-    // Vertices on the ghost cells of the neighbour ranks' slabs.
-    const auto mark = [&](const std::size_t begin, const std::size_t end, std::vector<char>& flag) {
-      for (std::size_t c = begin; c < end; ++c)
-        for (const auto v : slab.mesh.cells[c])
-          if (local[v] != no_number)
-            flag[local[v]] = 1;
-    };
-    if (k == 0 && below)
-      mark(0, slab.cells_owned.begin, r.shared_lower);
-    if (k + 1 == slabs.size() && above)
-      mark(slab.cells_owned.end, slab.mesh.n_cells(), r.shared_upper);
-    slabs[k] = {}; // in the rank's mesh now
+    piece = {}; // in the rank's mesh now
   }
   return r;
 }
@@ -475,16 +478,13 @@ void take_band_side(RankMesh& r, Bytes& in, const std::uint32_t tag) {
       v = local.at(v);
     return t;
   };
-  // The lists grow by exactly what comes: doubling a rank's cell list would leave it half empty
-  // at the rank's peak.
-  const auto grow = [](auto& list, const std::size_t more) { list.reserve(list.size() + more); };
-  grow(r.mesh.cells, cells.size());
-  grow(r.mesh.materials, cells.size());
-  grow(r.tag, cells.size());
-  grow(r.mesh.boundary_facets, boundary.size());
-  grow(r.mesh.boundary_ids, boundary.size());
-  grow(r.mesh.interface_facets, interfaces.size());
-  grow(r.mesh.interface_materials, interfaces.size());
+  grow_by(r.mesh.cells, cells.size());
+  grow_by(r.mesh.materials, cells.size());
+  grow_by(r.tag, cells.size());
+  grow_by(r.mesh.boundary_facets, boundary.size());
+  grow_by(r.mesh.boundary_ids, boundary.size());
+  grow_by(r.mesh.interface_facets, interfaces.size());
+  grow_by(r.mesh.interface_materials, interfaces.size());
   for (std::size_t c = 0; c < cells.size(); ++c) {
     r.mesh.cells.push_back(mapped(cells[c]));
     r.mesh.materials.push_back(materials.at(c));
@@ -670,8 +670,14 @@ void mesh_and_improve(const LabelVolume<3>& volume, LabelVolume<3>* voxels_to_fr
   const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(comm);
   const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
   const std::size_t n_slabs = improvement.slabs ? improvement.slabs : n_ranks;
+  on_every_rank(comm, [&] {
+    if (n_slabs < n_ranks)
+      throw Error(std::to_string(n_slabs) + " slabs for " + std::to_string(n_ranks) +
+                  " ranks: every rank needs one at least");
+  });
   const int lower = rank > 0 ? int(rank - 1) : MPI_PROC_NULL;
   const int upper = rank + 1 < n_ranks ? int(rank + 1) : MPI_PROC_NULL;
+  report.n_slabs = n_slabs;
   report.first_slab = n_slabs * rank / n_ranks;
   report.end_slab = n_slabs * (rank + 1) / n_ranks;
 
@@ -684,9 +690,6 @@ void mesh_and_improve(const LabelVolume<3>& volume, LabelVolume<3>* voxels_to_fr
     on_every_rank(comm, [&] {
       if (tria.n_active_cells() != 0)
         throw Error("mesh_per_rank needs an empty triangulation");
-      if (n_slabs < n_ranks)
-        throw Error(std::to_string(n_slabs) + " slabs for " + std::to_string(n_ranks) +
-                    " ranks: every rank needs one at least");
       const auto all = partition_into_slabs(volume, parameters, n_slabs, 1, margin);
       slabs.clear();
       for (std::size_t s = report.first_slab; s < report.end_slab; ++s) {
@@ -705,28 +708,39 @@ void mesh_and_improve(const LabelVolume<3>& volume, LabelVolume<3>* voxels_to_fr
     margin = report.repair_rounds + 3 + report.slab.ghost_layers;
   }
   free_voxels(voxels_to_free);
-  RankMesh r;
+  // Each slab on its own, its ghost cells dropped: shared with a neighbour slab are the
+  // vertices of those cells.
+  std::vector<RankMesh> pieces;
   on_every_rank(comm, [&] {
-    r = assemble(slabs, report.first_slab, rank > 0, rank + 1 < n_ranks);
+    for (std::size_t k = 0; k < slabs.size(); ++k) {
+      const std::size_t s = report.first_slab + k;
+      pieces.push_back(slab_piece(slabs[k], s, s > 0, s + 1 < n_slabs));
+    }
     slabs.clear();
     slabs.shrink_to_fit();
   });
 
-  // 2. The slabs, each on its own.
+  // 2. The slabs, each improved in place on its own with the vertices it shares frozen (the
+  //    same as improve_in_slabs' copies of them, and whichever rank has them), then as one
+  //    mesh.
   TetImprovementParameters p = improvement.parameters;
   if (p.length_scale == 0)
     p.length_scale = report.build.leaf_size;
   p.length_scale = dealii::Utilities::MPI::max(p.length_scale, comm);
   const std::uint32_t band = std::uint32_t(n_slabs); // cut s's band is tagged band + s
+  RankMesh r;
   on_every_rank(comm, [&] {
-    for (std::size_t s = report.first_slab; s < report.end_slab; ++s) {
-      const std::vector<char> elsewhere = r.shared_elsewhere();
-      std::vector<std::uint32_t> renumbered; // one slab on this rank: improved in place
-      report.improvements.push_back(improve_tagged_part(
-          r.mesh, r.tag, std::uint32_t(s), std::uint32_t(s), p, &elsewhere, log, &renumbered));
+    for (std::size_t k = 0; k < pieces.size(); ++k) {
+      RankMesh& piece = pieces[k];
+      const auto s = std::uint32_t(report.first_slab + k);
+      const std::vector<char> elsewhere = piece.shared_elsewhere();
+      std::vector<std::uint32_t> renumbered;
+      report.improvements.push_back(
+          improve_tagged_part(piece.mesh, piece.tag, s, s, p, &elsewhere, log, &renumbered));
       if (!renumbered.empty())
-        r.keep_vertices(renumbered);
+        piece.keep_vertices(renumbered);
     }
+    r = merge(pieces);
   });
 
   // 3. The bands, found on the slabs' result, as improve_in_slabs does.

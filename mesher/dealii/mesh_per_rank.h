@@ -48,8 +48,9 @@ struct PerRankMeshReport {
   unsigned int repair_rounds = 0; // the most of any rank
   unsigned int attempts = 0;      // meshings, with wider margins after the first
   SimplexBuildStatistics build;   // this rank's (first) slab
-  // With improvement: this rank's slabs, and the reports of its slabs and bands.
-  std::size_t first_slab = 0, end_slab = 0;
+  // With improvement: the slabs of the image, this rank's, and the reports of its slabs and
+  // bands.
+  std::size_t n_slabs = 0, first_slab = 0, end_slab = 0;
   std::vector<TetImprovementReport> improvements;
   // This rank's cells in the end (sums and extremes over ranks are the whole mesh's): the
   // smallest dihedral angle (degrees) and Liu-Joe ratio, and the cells with a dihedral angle

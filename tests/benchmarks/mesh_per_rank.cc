@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
 
     // layers begin, end, owned, ghosts, mesh s, tria s, peaks, min dihedral, cells below 25
     std::vector<double> row(10, 0);
+    std::size_t n_slabs = 0;
     const auto meshing = std::chrono::steady_clock::now();
     if (serial) {
       TetMesh mesh;
@@ -104,6 +105,7 @@ int main(int argc, char** argv) {
         for (const auto& phase : log.phases())
           std::cerr << "  " << phase.name << ": " << phase.seconds << " s, peak "
                     << phase.peak_memory_mib << " MiB" << std::endl;
+      n_slabs = report.n_slabs;
       row[4] = report.seconds_meshing;
       row[6] = report.peak_mib_meshing;
       row[5] = seconds_since(meshing) - row[4];
@@ -122,7 +124,9 @@ int main(int argc, char** argv) {
                 << " thread(s) per rank, read " << std::setprecision(3) << read << " s, "
                 << (serial ? (improved ? "serial (make_tet_mesh + to_dealii)"
                                        : "serial (mesh_simplices + to_dealii)")
-                           : (improved ? "mesh_per_rank, improved" : "mesh_per_rank"))
+                           : (improved ? "mesh_per_rank, improved in " + std::to_string(n_slabs) +
+                                             " slabs"
+                                       : std::string("mesh_per_rank")))
                 << "\n"
                 << "rank  layers      owned cells  ghost cells  mesh s  tria s  peak MiB after "
                    "meshing  peak MiB"

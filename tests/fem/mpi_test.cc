@@ -289,10 +289,11 @@ TEST(TwoRanks, MeshPerRankErrorsReachEveryRank) {
   // One grid-point layer for two ranks, and an image of background only: every rank throws
   // the same Error, and none waits for the other.
   const auto expect_error = [](const LabelVolume<3>& volume, const MeshingParameters& parameters,
-                               const std::string& part) {
+                               const std::string& part,
+                               const PerRankImprovement& improvement = {}) {
     dealii::parallel::fullydistributed::Triangulation<3> tria(world);
     try {
-      mesh_per_rank(volume, parameters, tria);
+      mesh_per_rank(volume, parameters, tria, nullptr, improvement);
       ADD_FAILURE() << "no error";
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
@@ -304,6 +305,12 @@ TEST(TwoRanks, MeshPerRankErrorsReachEveryRank) {
   LabelVolume<3> empty = phantoms::nested_spheres<3>(8);
   std::fill(empty.labels.begin(), empty.labels.end(), 0);
   expect_error(empty, MeshingParameters(), "nothing to mesh");
+  // One slab for two ranks to improve.
+  PerRankImprovement improve;
+  improve.improve = true;
+  improve.slabs = 1;
+  expect_error(phantoms::nested_spheres<3>(16), MeshingParameters(), "1 slabs for 2 ranks",
+               improve);
 }
 
 namespace {
@@ -338,7 +345,8 @@ std::vector<CellKey> owned_cell_keys(const dealii::Triangulation<3>& tria, doubl
 
 TEST(TwoRanks, ImprovedMeshPerRankIsTheOneRankMesh) {
   // Improved per rank in 2 and 3 slabs (on 2 ranks: one cut between the ranks, and one inside
-  // rank 1 as well): the cells of one rank alone with the same slabs, and of improve_in_slabs.
+  // rank 1 as well, each slab improved on its own in place): the cells of one rank alone with
+  // the same slabs, and of improve_in_slabs.
   const auto volume = phantoms::sector_junctions(32, 7);
   for (const std::size_t slabs : {2, 3}) {
     PerRankImprovement improvement;
@@ -353,6 +361,7 @@ TEST(TwoRanks, ImprovedMeshPerRankIsTheOneRankMesh) {
         mesh_per_rank(std::move(given), MeshingParameters(), tria, nullptr, improvement);
     EXPECT_TRUE(given.labels.empty());
     EXPECT_EQ(given.size, volume.size);
+    EXPECT_EQ(report.n_slabs, slabs);
     dealii::parallel::fullydistributed::Triangulation<3> alone(MPI_COMM_SELF);
     mesh_per_rank(volume, MeshingParameters(), alone, nullptr, improvement);
     double volume_here = 0, volume_alone = 0;
