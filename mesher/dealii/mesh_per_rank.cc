@@ -237,8 +237,6 @@ Bytes send_receive(const MPI_Comm comm, const Bytes& out, const int to, const in
   return in;
 }
 
-// A rank's part of the mesh while it is improved: vertices in the order of their numbers in
-// the whole lattice (as in the whole mesh), per cell its slab (or n_slabs + cut in a band).
 // The image's voxels, once the elements exist and the volume is the caller's to give away.
 template <int dim>
 void free_voxels(LabelVolume<dim>* volume) {
@@ -248,6 +246,8 @@ void free_voxels(LabelVolume<dim>* volume) {
   std::vector<std::vector<float>>().swap(volume->fractions);
 }
 
+// A rank's part of the mesh while it is improved: vertices in the order of their numbers in
+// the whole lattice (as in the whole mesh), per cell its slab (or n_slabs + cut in a band).
 struct RankMesh {
   TetMesh mesh;
   std::vector<std::uint64_t> id;
@@ -362,11 +362,43 @@ void grow_by(List& list, const std::size_t more) {
   list.reserve(list.size() + more);
 }
 
+// Appends part's cells (tagged tags[c]) and facets to the rank's mesh; local[v] is part vertex
+// v's number in the rank's mesh, which has all of them already.
+void append_part(RankMesh& r, const TetMesh& part, const std::vector<std::uint32_t>& tags,
+                 const std::vector<std::uint32_t>& local) {
+  const auto mapped = [&](auto t) {
+    for (auto& v : t)
+      v = local.at(v);
+    return t;
+  };
+  grow_by(r.mesh.cells, part.n_cells());
+  grow_by(r.mesh.materials, part.n_cells());
+  grow_by(r.tag, part.n_cells());
+  grow_by(r.mesh.boundary_facets, part.boundary_facets.size());
+  grow_by(r.mesh.boundary_ids, part.boundary_facets.size());
+  grow_by(r.mesh.interface_facets, part.interface_facets.size());
+  grow_by(r.mesh.interface_materials, part.interface_facets.size());
+  for (std::size_t c = 0; c < part.n_cells(); ++c) {
+    r.mesh.cells.push_back(mapped(part.cells[c]));
+    r.mesh.materials.push_back(part.materials.at(c));
+    r.tag.push_back(tags.at(c));
+  }
+  for (std::size_t f = 0; f < part.boundary_facets.size(); ++f) {
+    r.mesh.boundary_facets.push_back(mapped(part.boundary_facets[f]));
+    r.mesh.boundary_ids.push_back(part.boundary_ids.at(f));
+  }
+  for (std::size_t f = 0; f < part.interface_facets.size(); ++f) {
+    r.mesh.interface_facets.push_back(mapped(part.interface_facets[f]));
+    r.mesh.interface_materials.push_back(part.interface_materials.at(f));
+  }
+}
+
 // The rank's improved slabs as one mesh, the first slab's grown by the others: vertices by id
 // (those the slabs share once), cells slab after slab with their slabs' tags. Shared with
 // other ranks: the first slab's lower and the last slab's upper vertices.
 RankMesh merge(std::vector<RankMesh>& pieces) {
   RankMesh r = std::move(pieces[0]);
+  // Grown once for all of them, so that no list is ever copied twice.
   std::size_t n_cells = 0, n_boundary = 0, n_interfaces = 0;
   for (std::size_t k = 1; k < pieces.size(); ++k) {
     n_cells += pieces[k].mesh.n_cells();
@@ -391,24 +423,7 @@ RankMesh merge(std::vector<RankMesh>& pieces) {
       for (std::size_t v = 0; v < local.size(); ++v)
         r.shared_upper[local[v]] = piece.shared_upper[v];
     }
-    const auto mapped = [&](auto t) {
-      for (auto& v : t)
-        v = local[v];
-      return t;
-    };
-    for (std::size_t c = 0; c < piece.mesh.n_cells(); ++c) {
-      r.mesh.cells.push_back(mapped(piece.mesh.cells[c]));
-      r.mesh.materials.push_back(piece.mesh.materials[c]);
-      r.tag.push_back(piece.tag[c]);
-    }
-    for (std::size_t f = 0; f < piece.mesh.boundary_facets.size(); ++f) {
-      r.mesh.boundary_facets.push_back(mapped(piece.mesh.boundary_facets[f]));
-      r.mesh.boundary_ids.push_back(piece.mesh.boundary_ids[f]);
-    }
-    for (std::size_t f = 0; f < piece.mesh.interface_facets.size(); ++f) {
-      r.mesh.interface_facets.push_back(mapped(piece.mesh.interface_facets[f]));
-      r.mesh.interface_materials.push_back(piece.mesh.interface_materials[f]);
-    }
+    append_part(r, piece.mesh, piece.tag, local);
     piece = {}; // in the rank's mesh now
   }
   return r;
@@ -460,12 +475,13 @@ void take_band_side(RankMesh& r, Bytes& in, const std::uint32_t tag) {
   const auto ids = in.get<std::uint64_t>();
   const auto x = points_of(in.get<Coordinates>());
   const auto outside = in.get<char>();
-  const auto cells = in.get<std::array<std::uint32_t, 4>>();
-  const auto materials = in.get<Label>();
-  const auto boundary = in.get<std::array<std::uint32_t, 3>>();
-  const auto boundary_ids = in.get<BoundaryId>();
-  const auto interfaces = in.get<std::array<std::uint32_t, 3>>();
-  const auto interface_materials = in.get<std::array<Label, 2>>();
+  TetMesh side;
+  side.cells = in.get<std::array<std::uint32_t, 4>>();
+  side.materials = in.get<Label>();
+  side.boundary_facets = in.get<std::array<std::uint32_t, 3>>();
+  side.boundary_ids = in.get<BoundaryId>();
+  side.interface_facets = in.get<std::array<std::uint32_t, 3>>();
+  side.interface_materials = in.get<std::array<Label, 2>>();
   r.add_vertices(ids, x);
   std::vector<std::uint32_t> local(ids.size());
   std::fill(r.shared_upper.begin(), r.shared_upper.end(), 0);
@@ -473,31 +489,7 @@ void take_band_side(RankMesh& r, Bytes& in, const std::uint32_t tag) {
     local[v] = r.find(ids[v]);
     r.shared_upper[local[v]] = outside[v];
   }
-  const auto mapped = [&](auto t) {
-    for (auto& v : t)
-      v = local.at(v);
-    return t;
-  };
-  grow_by(r.mesh.cells, cells.size());
-  grow_by(r.mesh.materials, cells.size());
-  grow_by(r.tag, cells.size());
-  grow_by(r.mesh.boundary_facets, boundary.size());
-  grow_by(r.mesh.boundary_ids, boundary.size());
-  grow_by(r.mesh.interface_facets, interfaces.size());
-  grow_by(r.mesh.interface_materials, interfaces.size());
-  for (std::size_t c = 0; c < cells.size(); ++c) {
-    r.mesh.cells.push_back(mapped(cells[c]));
-    r.mesh.materials.push_back(materials.at(c));
-    r.tag.push_back(tag);
-  }
-  for (std::size_t f = 0; f < boundary.size(); ++f) {
-    r.mesh.boundary_facets.push_back(mapped(boundary[f]));
-    r.mesh.boundary_ids.push_back(boundary_ids.at(f));
-  }
-  for (std::size_t f = 0; f < interfaces.size(); ++f) {
-    r.mesh.interface_facets.push_back(mapped(interfaces[f]));
-    r.mesh.interface_materials.push_back(interface_materials.at(f));
-  }
+  append_part(r, side, std::vector<std::uint32_t>(side.n_cells(), tag), local);
 }
 
 // Boundary ids of a cell's faces in deal.II's face order (none: no_number).
