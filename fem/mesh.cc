@@ -63,11 +63,6 @@ void MeshSettings::add_parameters(ParameterTable& table) {
             "Run labelmesh's tetrahedral improvement stage after meshing (as labelmesh mesh does)",
             "improve");
   declare_parameters(table, improvement);
-  table.add("Slabs", slabs,
-            "Slabs the image is cut into to mesh and improve it per MPI rank: the mesh depends on "
-            "them, not on the number of ranks (at least one per rank); 0: one per rank on several "
-            "ranks, the whole image at once on one",
-            "slabs");
   table.leave_subsection();
 }
 
@@ -151,7 +146,7 @@ make_triangulation(const MPI_Comm comm,
 std::unique_ptr<dealii::Triangulation<3>>
 label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const bool verbose) {
   const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
-  if ((n_ranks == 1 && settings.slabs == 0) || settings.meshing.adaptivity.enabled)
+  if ((n_ranks == 1 && settings.improvement.slabs == 0) || settings.meshing.adaptivity.enabled)
     return make_triangulation<3>(comm, [&](dealii::Triangulation<3>& tria) {
       to_dealii(mesh_label_map(settings, verbose), tria);
     });
@@ -171,7 +166,6 @@ label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const
   improvement.improve = settings.improve;
   improvement.parameters = settings.improvement;
   improvement.parameters.threads = settings.meshing.threads;
-  improvement.slabs = settings.slabs;
   const auto size = volume->size;
   const PerRankMeshReport report =
       mesh_per_rank(std::move(*volume), settings.meshing, *tria, nullptr, improvement);
@@ -184,7 +178,8 @@ label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const
                 << " voxels -> " << report.global_cells << " tetrahedra meshed per rank (at most "
                 << most << " on one rank), leaf size " << report.build.leaf_size;
       if (settings.improve)
-        std::cout << ", improved in " << (settings.slabs ? settings.slabs : n_ranks)
+        std::cout << ", improved in "
+                  << (settings.improvement.slabs ? settings.improvement.slabs : n_ranks)
                   << " slabs (smallest dihedral angle " << worst << " degrees, "
                   << 100 * below_25 / double(report.global_cells) << "% below 25)";
       std::cout << std::endl;

@@ -30,11 +30,10 @@ struct MeshSettings {
   MeshingParameters meshing;
   // Run labelmesh's tetrahedral improvement stage after meshing, as the labelmesh CLI does.
   bool improve = true;
+  // improvement.slabs: the slabs the image is cut into to mesh and improve it per MPI rank
+  // (mesh_per_rank.h; at least one slab per rank): the mesh depends on them, not on the number
+  // of ranks. 0: one per rank on several ranks, the whole image at once on one.
   TetImprovementParameters improvement;
-  // Slabs the image is cut into to mesh and improve it per MPI rank (mesh_per_rank.h): the mesh
-  // depends on them, not on the number of ranks (at least one slab per rank). 0: one per rank
-  // on several ranks, the whole image at once on one.
-  unsigned int slabs = 0;
 
   // Declares the entries, bound to this object (which, like table, must outlive the parsing);
   // the current field values are the defaults.

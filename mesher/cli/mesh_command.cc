@@ -204,6 +204,8 @@ int run_mesh_command(int argc, char** argv) {
     throw Error("--elements quad needs a 2D image (use --elements hex)");
   if (elements == "hex" && dim != 3)
     throw Error("--elements hex needs a 3D image; this one is 2D (use --elements quad)");
+  if (o.improvement.slabs > 1 && elements != "tet")
+    throw Error("--slabs is for tetrahedra (--elements tet)");
   if (elements == "hex")
     return run<3, CubePipeline<3>>(o);
   if (elements == "quad")

@@ -398,6 +398,12 @@ void declare_parameters(ParameterTable& table, TetImprovementParameters& p) {
             "... its 1st percentile at least this, ...", "", &degrees);
   table.add("Target min Liu-Joe", p.target_min_liu_joe,
             "... and the smallest Liu-Joe ratio at least this", "", &fraction);
+  table.add("Slabs", p.slabs,
+            "Improve in this many slabs of the image, each on its own, then the bands around the "
+            "cuts: the mesh depends on them, and meshing per MPI rank with as many gives the same "
+            "cells on any number of ranks up to them (0: the whole mesh at once; per rank, one "
+            "slab per rank)",
+            "slabs", &counts);
 }
 
 void declare_parameters(ParameterTable& table, HexImprovementParameters& p) {

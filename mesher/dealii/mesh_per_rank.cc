@@ -661,7 +661,7 @@ void mesh_and_improve(const LabelVolume<3>& volume, LabelVolume<3>* voxels_to_fr
   const MPI_Comm comm = tria.get_communicator();
   const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(comm);
   const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
-  const std::size_t n_slabs = improvement.slabs ? improvement.slabs : n_ranks;
+  const std::size_t n_slabs = improvement.parameters.slabs ? improvement.parameters.slabs : n_ranks;
   on_every_rank(comm, [&] {
     if (n_slabs < n_ranks)
       throw Error(std::to_string(n_slabs) + " slabs for " + std::to_string(n_ranks) +

@@ -32,11 +32,11 @@
 namespace labelmesh {
 
 struct PerRankImprovement {
-  bool improve = false;                // raw elements without
-  TetImprovementParameters parameters; // length_scale 0: the leaf size
-  // Slabs the image is cut into for the improvement; 0: one per rank (then the mesh depends on
-  // the number of ranks). At least the number of ranks.
-  std::size_t slabs = 0;
+  bool improve = false; // raw elements without
+  // length_scale 0: the leaf size. parameters.slabs: the slabs the image is cut into for the
+  // improvement, at least the number of ranks; 0: one per rank (then the mesh depends on the
+  // number of ranks).
+  TetImprovementParameters parameters;
   unsigned int band_rings = 3; // improve_in_slabs.h
 };
 

@@ -21,7 +21,7 @@ partition_into_slabs(const LabelVolume<dim>& volume, const MeshingParameters& pa
   if (n_slabs == 0 || n_slabs * least > n_layers)
     throw Error("cannot cut " + std::to_string(n_layers) + " grid-point layers into " +
                 std::to_string(n_slabs) + " slabs of at least " + std::to_string(least) +
-                " layers; use a smaller size or fewer ranks");
+                " layers; use a smaller size, or fewer slabs or ranks");
   const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
 
   // Meshed voxels per slice of the last axis; a layer has the slices nearest to it.
@@ -60,6 +60,17 @@ partition_into_slabs(const LabelVolume<dim>& volume, const MeshingParameters& pa
     slabs[s].end = layer;
   }
   return slabs;
+}
+
+std::vector<std::uint32_t> slab_of_cells(const std::vector<LatticeSlab>& slabs,
+                                         const std::vector<std::size_t>& cells_before_layer) {
+  if (slabs.empty() || cells_before_layer.size() != slabs.front().n_layers + 1)
+    throw Error("slab_of_cells: the cells before each layer of the slabs' lattice are needed");
+  std::vector<std::uint32_t> slab_of(cells_before_layer.back());
+  for (std::size_t s = 0; s < slabs.size(); ++s)
+    std::fill(slab_of.begin() + std::ptrdiff_t(cells_before_layer[slabs[s].begin]),
+              slab_of.begin() + std::ptrdiff_t(cells_before_layer[slabs[s].end]), std::uint32_t(s));
+  return slab_of;
 }
 
 template std::vector<LatticeSlab> partition_into_slabs<2>(const LabelVolume<2>&,

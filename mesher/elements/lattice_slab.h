@@ -67,4 +67,9 @@ std::vector<LatticeSlab>
 partition_into_slabs(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
                      std::size_t n_slabs, std::size_t min_layers = 1, std::size_t margin = 4);
 
+// Per cell of the whole lattice's mesh, the slab that owns it, from the cells before each layer
+// (SimplexBuildStatistics::cells_before_layer); slabs as partition_into_slabs gives them.
+std::vector<std::uint32_t> slab_of_cells(const std::vector<LatticeSlab>& slabs,
+                                         const std::vector<std::size_t>& cells_before_layer);
+
 } // namespace labelmesh

@@ -338,6 +338,7 @@ private:
     auto& boundary_ids = mesh.boundary_ids;
     auto& interfaces = mesh.interface_facets;
     auto& interface_materials = mesh.interface_materials;
+    auto& cells_before_layer = statistics_.cells_before_layer;
     const auto cell_vertex = [&](std::size_t s) {
       return static_cast<std::uint32_t>(lattice_.total_points + s);
     };
@@ -354,7 +355,10 @@ private:
     std::vector<Counts> offsets(threads + 1);
     const auto visit_units = [&](const std::size_t begin, const std::size_t end, Counts& at,
                                  const bool write) {
-      for (std::size_t p = begin; p < end; ++p)
+      const std::size_t layer_points = lattice_.point_stride[dim - 1];
+      for (std::size_t p = begin; p < end; ++p) {
+        if (write && !slab_ && p % layer_points == 0)
+          cells_before_layer[p / layer_points] = at.cells;
         for (int slot = 0; slot < 2 * dim; ++slot) {
           const int part = part_of(p);
           if (part == 3 || !unit_exists(p, slot) || !touches_meshed(p, slot))
@@ -417,6 +421,7 @@ private:
             counts[2] += at.interfaces - start.interfaces;
           }
         }
+      }
     };
     parallel_for_chunks(lattice_.total_points, threads,
                         [&](std::size_t begin, std::size_t end, unsigned int t) {
@@ -440,6 +445,12 @@ private:
     }
     cells.resize(offsets[threads].cells);
     materials.resize(offsets[threads].cells);
+    // The whole lattice's cells come in layer order: where each layer begins (for its slabs).
+    cells_before_layer.clear();
+    if (!slab_) {
+      cells_before_layer.resize(lattice_.n_points[dim - 1] + 1);
+      cells_before_layer.back() = offsets[threads].cells;
+    }
     boundary.resize(offsets[threads].boundary);
     boundary_ids.resize(offsets[threads].boundary);
     interfaces.resize(offsets[threads].interfaces);

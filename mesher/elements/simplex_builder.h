@@ -32,6 +32,10 @@ struct SimplexBuildStatistics {
   std::size_t n_pulled_minimizers = 0;  // minimizers pulled towards their centres for validity
   std::size_t n_centred_minimizers = 0; // ... pulled all the way back
   unsigned int repair_rounds = 0;
+  // Uniform leaves, the whole lattice: the cells come in the order of the grid-point layers
+  // along the last axis, and the cells of layers [a, b) are [cells_before_layer[a],
+  // cells_before_layer[b]) (n_layers + 1 entries; slab_of_cells in lattice_slab.h).
+  std::vector<std::size_t> cells_before_layer;
   // Grid-point cells (hexes): points relabelled so no block folds a material's boundary, and the
   // folded blocks left.
   std::size_t n_relabelled_points = 0, n_folded_blocks = 0;

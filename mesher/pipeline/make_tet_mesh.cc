@@ -1,6 +1,7 @@
 #include "mesher/pipeline/make_tet_mesh.h"
 
 #include "mesher/elements/adaptive_simplex_builder.h"
+#include "mesher/improvement/tet/improve_in_slabs.h"
 #include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/octree/build_octree.h"
 #include "mesher/pipeline/check_finished_mesh.h"
@@ -105,6 +106,15 @@ template <int dim>
 TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
                                             const TetMeshParameters& parameters, PhaseLog* log,
                                             const LabelOctree<dim>* given) {
+  if (parameters.improvement.slabs > 1 && (dim != 3 || !parameters.improve))
+    throw Error("Slabs is for the improvement of tetrahedra");
+  if (parameters.improvement.slabs > 1 && (given || parameters.meshing.adaptivity.enabled))
+    throw Error("improving in slabs needs uniform leaves (no adaptive octree yet)");
+  // Before the meshing, so that slabs that cannot be are refused at once.
+  const std::vector<LatticeSlab> slabs =
+      parameters.improvement.slabs > 1
+          ? partition_into_slabs(volume, parameters.meshing, parameters.improvement.slabs)
+          : std::vector<LatticeSlab>();
   TetMeshResult<dim> result;
   SimplexMesh<dim>& mesh = result.mesh;
   TetMeshReport& report = result.report;
@@ -145,7 +155,12 @@ TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
       if (improvement.length_scale == 0)
         improvement.length_scale = report.build.leaf_size;
       improvement.local_feature_scale = meshing.adaptivity.enabled;
-      report.improvement = improve_tet_mesh(mesh, improvement, log);
+      if (!slabs.empty()) {
+        std::vector<std::uint32_t> slab_of = slab_of_cells(slabs, report.build.cells_before_layer);
+        report.improvement =
+            improve_in_slabs(mesh, slab_of, std::uint32_t(slabs.size()), improvement, 3, log).whole;
+      } else
+        report.improvement = improve_tet_mesh(mesh, improvement, log);
       if (!meshing.adaptivity.enabled && !given)
         break;
       const std::vector<std::size_t> bad = cells_below_floors(mesh, improvement);

@@ -4,7 +4,8 @@
 //   elements      mesh_simplices (elements/simplex_builder.h): octree leaves, Hermite data,
 //                 one QEF minimizer per cell, edge-based tetrahedra (triangles in 2D);
 //   improvement   improve_tet_mesh (improvement/tet/): edge contraction, geometric flow and
-//                 sliver removal, 3D only;
+//                 sliver removal, 3D only; with improvement.slabs, improve_in_slabs (the mesh
+//                 that meshing per MPI rank makes with as many slabs);
 //   checks        statistics, quality, the conformity check.
 //
 // Every stage stays callable on its own; this is what the CLI, fem/ and the examples run.

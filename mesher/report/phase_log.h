@@ -19,6 +19,14 @@ inline double peak_memory_mib() {
   return double(usage.ru_maxrss) / 1024.0; // Linux reports KiB
 }
 
+// Processor time of this process so far (all threads), in seconds.
+inline double process_cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
 class PhaseLog {
 public:
   struct Phase {

@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
       PerRankImprovement improvement;
       improvement.improve = improved;
       improvement.parameters.threads = parameters.threads;
-      improvement.slabs = improved ? std::stoul(argv[5]) : 0;
+      improvement.parameters.slabs = improved ? unsigned(std::stoul(argv[5])) : 0;
       PhaseLog log;
       // The volume goes to mesh_per_rank, which frees its voxels once the elements exist (as
       // fem::label_map_triangulation does); its geometry stays.

@@ -7,7 +7,7 @@
 #include "fem/poisson.h"
 #include "mesher/dealii/mesh_per_rank.h"
 #include "mesher/dealii/to_dealii.h"
-#include "mesher/improvement/tet/improve_in_slabs.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/volume/phantoms.h"
 #include "tests/fem/fem_test_meshes.h"
 #include "tests/fem/kellogg_loop.h"
@@ -308,7 +308,7 @@ TEST(TwoRanks, MeshPerRankErrorsReachEveryRank) {
   // One slab for two ranks to improve.
   PerRankImprovement improve;
   improve.improve = true;
-  improve.slabs = 1;
+  improve.parameters.slabs = 1;
   expect_error(phantoms::nested_spheres<3>(16), MeshingParameters(), "1 slabs for 2 ranks",
                improve);
 }
@@ -346,12 +346,12 @@ std::vector<CellKey> owned_cell_keys(const dealii::Triangulation<3>& tria, doubl
 TEST(TwoRanks, ImprovedMeshPerRankIsTheOneRankMesh) {
   // Improved per rank in 2 and 3 slabs (on 2 ranks: one cut between the ranks, and one inside
   // rank 1 as well, each slab improved on its own in place): the cells of one rank alone with
-  // the same slabs, and of improve_in_slabs.
+  // the same slabs, and of the serial pipeline with the same slabs.
   const auto volume = phantoms::sector_junctions(32, 7);
   for (const std::size_t slabs : {2, 3}) {
     PerRankImprovement improvement;
     improvement.improve = true;
-    improvement.slabs = slabs;
+    improvement.parameters.slabs = unsigned(slabs);
     improvement.parameters.threads = 1;
     // The ranks are given their volume, whose voxels go once the elements exist; one rank
     // alone keeps its own.
@@ -376,17 +376,11 @@ TEST(TwoRanks, ImprovedMeshPerRankIsTheOneRankMesh) {
     EXPECT_NEAR(dealii::Utilities::MPI::sum(volume_here, world), volume_alone,
                 1e-10 * volume_alone); // summed in another order
 
-    // One rank is improve_in_slabs on the whole raw mesh, with the slabs' cells.
-    SimplexBuildStatistics build;
-    TetMesh whole = mesh_simplices<3>(volume, {}, nullptr, &build);
-    std::vector<std::uint32_t> slab_of;
-    const auto all = partition_into_slabs<3>(volume, {}, slabs, 1, 6);
-    for (std::size_t s = 0; s < all.size(); ++s)
-      slab_of.resize(slab_of.size() + mesh_simplex_slab(volume, {}, all[s]).cells_owned.size(),
-                     std::uint32_t(s));
-    TetImprovementParameters parameters = improvement.parameters;
-    parameters.length_scale = build.leaf_size;
-    improve_in_slabs(whole, slab_of, std::uint32_t(slabs), parameters);
+    // One rank is the serial pipeline with as many slabs (make_tet_mesh, as `labelmesh mesh
+    // --slabs` runs it).
+    TetMeshParameters serial_parameters;
+    serial_parameters.improvement = improvement.parameters;
+    const TetMesh whole = make_tet_mesh(volume, serial_parameters).mesh;
     ASSERT_EQ(whole.n_cells(), reference.size());
     std::vector<CellKey> serial;
     for (std::size_t c = 0; c < whole.n_cells(); ++c) {

@@ -63,7 +63,8 @@ void expect_slabs_make_the_whole_mesh(const LabelVolume<dim>& volume,
                                       const MeshingParameters& parameters, std::size_t n_slabs,
                                       unsigned int min_repair_rounds = 0) {
   // One slab of all layers is mesh_simplices itself, and gives its vertex numbers.
-  const SimplexMesh<dim> serial = mesh_simplices<dim>(volume, parameters);
+  SimplexBuildStatistics build;
+  const SimplexMesh<dim> serial = mesh_simplices<dim>(volume, parameters, nullptr, &build);
   const auto one = partition_into_slabs(volume, parameters, 1);
   ASSERT_EQ(one.size(), 1u);
   const SimplexSlabMesh<dim> whole = mesh_simplex_slab(volume, parameters, one[0]);
@@ -107,6 +108,20 @@ void expect_slabs_make_the_whole_mesh(const LabelVolume<dim>& volume,
       ASSERT_GT(simplex_measure<dim>(x), 0);
     }
   }
+  // The whole mesh's cells before each layer give each slab's cells, on any number of threads
+  // (chunks of points that end inside layers).
+  std::vector<std::uint32_t> counted;
+  for (std::size_t s = 0; s < slabs.size(); ++s)
+    counted.resize(counted.size() +
+                       mesh_simplex_slab(volume, parameters, slabs[s]).cells_owned.size(),
+                   std::uint32_t(s));
+  EXPECT_EQ(slab_of_cells(slabs, build.cells_before_layer), counted);
+  MeshingParameters threaded = parameters;
+  threaded.threads = 3;
+  SimplexBuildStatistics threaded_build;
+  mesh_simplices<dim>(volume, threaded, nullptr, &threaded_build);
+  EXPECT_EQ(threaded_build.cells_before_layer, build.cells_before_layer);
+
   EXPECT_EQ(pieces.cells, reference.cells);
   EXPECT_EQ(pieces.materials, reference.materials);
   EXPECT_EQ(pieces.boundary, reference.boundary);

@@ -8,6 +8,7 @@
 #include "mesher/improvement/tet/improve_in_slabs.h"
 #include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/improvement/tet/mesh_part.h"
+#include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/quality/quality_summary.h"
 #include "mesher/volume/phantoms.h"
 
@@ -20,16 +21,12 @@
 namespace labelmesh {
 namespace {
 
-// The whole mesh and, per cell, the slab that owns it (slab meshes in order are the whole mesh).
-std::vector<std::uint32_t> slab_of_cells(const LabelVolume<3>& volume,
-                                         const MeshingParameters& parameters, std::size_t n_slabs) {
-  std::vector<std::uint32_t> slab_of;
-  const auto slabs = partition_into_slabs(volume, parameters, n_slabs);
-  for (std::size_t s = 0; s < slabs.size(); ++s)
-    slab_of.resize(slab_of.size() +
-                       mesh_simplex_slab(volume, parameters, slabs[s]).cells_owned.size(),
-                   std::uint32_t(s));
-  return slab_of;
+// Per cell of the whole mesh, the slab that owns it.
+std::vector<std::uint32_t> slab_of_whole_cells(const LabelVolume<3>& volume,
+                                               const MeshingParameters& parameters,
+                                               const SimplexBuildStatistics& build,
+                                               std::size_t n_slabs) {
+  return slab_of_cells(partition_into_slabs(volume, parameters, n_slabs), build.cells_before_layer);
 }
 
 TetImprovementParameters as_the_cli(const SimplexBuildStatistics& build) {
@@ -109,13 +106,85 @@ TEST(SlabImprovement, MeetsTheFloorsOfTheWholeImprovement) {
   print("whole", whole);
   for (const std::size_t n_slabs : {2, 3}) {
     TetMesh mesh = raw;
-    std::vector<std::uint32_t> slab_of = slab_of_cells(volume, {}, n_slabs);
+    std::vector<std::uint32_t> slab_of = slab_of_whole_cells(volume, {}, build, n_slabs);
     ASSERT_EQ(slab_of.size(), mesh.n_cells());
     const auto report = improve_in_slabs(mesh, slab_of, std::uint32_t(n_slabs), as_the_cli(build));
     print(n_slabs == 2 ? "2 slabs" : "3 slabs", mesh);
     EXPECT_EQ(report.bands.size(), n_slabs - 1);
     expect_quality_floors(mesh);
   }
+}
+
+TEST(SlabImprovement, PipelineInSlabsIsImproveInSlabsOnAnyThreads) {
+  // make_tet_mesh with Slabs is improve_in_slabs on the raw mesh (what meshing per rank gives),
+  // bit for bit on 1 and 2 threads, with one report of the whole mesh.
+  const auto volume = phantoms::sector_junctions(32, 7);
+  SimplexBuildStatistics build;
+  TetMesh expected = mesh_simplices<3>(volume, {}, nullptr, &build);
+  std::vector<std::uint32_t> slab_of = slab_of_whole_cells(volume, {}, build, 2);
+  TetImprovementParameters improvement = as_the_cli(build);
+  improvement.threads = 1;
+  improve_in_slabs(expected, slab_of, 2, improvement);
+  for (const unsigned int threads : {1u, 2u}) {
+    TetMeshParameters parameters;
+    parameters.meshing.threads = threads;
+    parameters.improvement.slabs = 2;
+    const auto [mesh, report] = make_tet_mesh(volume, parameters);
+    EXPECT_EQ(mesh.cells, expected.cells) << threads << " threads";
+    EXPECT_TRUE(mesh.vertices == expected.vertices) << threads << " threads";
+    EXPECT_EQ(mesh.materials, expected.materials);
+    EXPECT_EQ(mesh.boundary_facets, expected.boundary_facets);
+    EXPECT_EQ(mesh.interface_facets, expected.interface_facets);
+    // The report is the whole mesh's: its figures are the finished mesh's, its steps those of
+    // both slabs and the band.
+    ASSERT_TRUE(report.improvement.has_value());
+    const auto& r = *report.improvement;
+    EXPECT_EQ(r.parameters.slabs, 2u);
+    EXPECT_EQ(r.before.cells, mesh_simplices<3>(volume, {}).n_cells());
+    EXPECT_EQ(r.after.cells, mesh.n_cells());
+    EXPECT_NEAR(r.after.min_dihedral, report.quality.figure("min_dihedral").min, 1e-6);
+    EXPECT_LT(r.before.min_dihedral, r.after.min_dihedral);
+    EXPECT_EQ(r.targets_met, r.misses.empty());
+    EXPECT_EQ(r.vertices_after, mesh.n_vertices());
+    std::size_t slab_steps = 0, band_steps = 0;
+    for (const auto& step : r.steps) {
+      slab_steps += step.name.rfind("slab ", 0) == 0;
+      band_steps += step.name.rfind("band 1: ", 0) == 0;
+    }
+    EXPECT_GE(slab_steps, 2u);
+    EXPECT_GE(band_steps, 1u);
+    EXPECT_EQ(slab_steps + band_steps, r.steps.size());
+  }
+  // Slabs are for uniform tetrahedra.
+  TetMeshParameters adaptive;
+  adaptive.improvement.slabs = 2;
+  adaptive.meshing.adaptivity.enabled = true;
+  EXPECT_THROW(make_tet_mesh(volume, adaptive), Error);
+}
+
+TEST(SlabImprovement, AssessingTheWholeMeshChangesNothing) {
+  const auto volume = phantoms::sector_junctions(24, 5);
+  SimplexBuildStatistics build;
+  TetMesh mesh = mesh_simplices<3>(volume, {}, nullptr, &build);
+  const auto input_volumes = material_volumes(mesh, nullptr);
+  improve_tet_mesh(mesh, as_the_cli(build));
+  const TetMesh before = mesh;
+  TetImprovementReport report;
+  report.parameters = as_the_cli(build);
+  report.parameters.target_min_dihedral = 80; // a target no mesh meets: misses are analysed
+  report.length_scale = build.leaf_size;
+  assess_improved_mesh(mesh, input_volumes, report);
+  EXPECT_EQ(mesh.cells, before.cells);
+  EXPECT_TRUE(mesh.vertices == before.vertices);
+  EXPECT_EQ(mesh.materials, before.materials);
+  EXPECT_EQ(mesh.boundary_facets, before.boundary_facets);
+  EXPECT_EQ(mesh.boundary_ids, before.boundary_ids);
+  EXPECT_EQ(mesh.interface_facets, before.interface_facets);
+  EXPECT_EQ(mesh.interface_materials, before.interface_materials);
+  EXPECT_FALSE(report.targets_met);
+  ASSERT_FALSE(report.misses.empty());
+  EXPECT_EQ(report.misses[0].elements, mesh.n_cells());
+  EXPECT_EQ(report.after.cells, mesh.n_cells());
 }
 
 } // namespace

@@ -4,7 +4,10 @@
 #include "mesher/improvement/tet/improve_tet_mesh.h"
 #include "mesher/improvement/tet/mesh_part.h"
 
+#include <algorithm>
+#include <chrono>
 #include <limits>
+#include <map>
 #include <string>
 
 namespace labelmesh {
@@ -91,7 +94,17 @@ SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>
     if (s >= n_slabs)
       throw Error("improve_in_slabs: slab number " + std::to_string(s) + " of " +
                   std::to_string(n_slabs));
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  const double cpu_start = process_cpu_seconds();
   SlabImprovementReport report;
+  TetImprovementReport& whole = report.whole;
+  whole.parameters = parameters;
+  whole.vertices_before = mesh.n_vertices();
+  const std::map<Label, double> input_volumes = material_volumes(mesh, nullptr);
+  if (log)
+    log->begin("improvement: quality before");
+  whole.before = measure_quality(mesh, nullptr, parameters, input_volumes, parameters.length_scale);
 
   // 1. The slabs.
   for (std::uint32_t s = 0; s < n_slabs; ++s) {
@@ -131,6 +144,35 @@ SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>
         improve_tagged_part(mesh, slab_of_cell, n_slabs + s, s, parameters, nullptr, log));
   }
   remove_unused_vertices(mesh);
+
+  // The whole mesh's report.
+  const auto add_steps = [&whole](const std::vector<TetImprovementReport>& parts,
+                                  const std::string& kind) {
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      for (TetImprovementStep step : parts[i].steps) {
+        step.name = kind + " " + std::to_string(i + 1) + ": " + step.name;
+        whole.steps.push_back(std::move(step));
+      }
+      whole.rounds = std::max(whole.rounds, parts[i].rounds);
+      if (whole.length_scale == 0)
+        whole.length_scale = parts[i].length_scale;
+    }
+  };
+  add_steps(report.slabs, "slab");
+  add_steps(report.bands, "band");
+  for (const auto& slab : report.slabs)
+    for (int k = 0; k < 4; ++k)
+      whole.vertex_classes[k] += slab.vertex_classes[k];
+  if (log)
+    log->begin("improvement: report on the whole mesh");
+  if (whole.length_scale == 0)
+    whole.length_scale = parameters.length_scale;
+  assess_improved_mesh(mesh, input_volumes, whole);
+  whole.vertices_after = mesh.n_vertices();
+  whole.seconds = std::chrono::duration<double>(clock::now() - start).count();
+  whole.cpu_seconds = process_cpu_seconds() - cpu_start;
+  if (log)
+    log->end();
   return report;
 }
 

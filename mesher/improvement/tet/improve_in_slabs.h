@@ -25,6 +25,11 @@ namespace labelmesh {
 struct SlabImprovementReport {
   std::vector<TetImprovementReport> slabs, bands; // step 1 per slab, step 2 per cut
   std::vector<std::size_t> band_cells;            // per cut
+  // The whole mesh's, as improve_tet_mesh reports it: before, after and the misses measured on
+  // the whole mesh; the steps of every slab and band, named "slab 1: edge contraction", ...,
+  // "band 1: ..." (band s between slabs s and s + 1); the slabs' vertex classes summed (vertices
+  // on a cut count in both slabs).
+  TetImprovementReport whole;
 };
 
 // slab_of_cell: per cell its slab, 0 .. n_slabs - 1; it follows the cells (band cells go to the

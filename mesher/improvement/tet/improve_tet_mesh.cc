@@ -214,14 +214,6 @@ bool targets_hold(const QualitySnapshot& s, const TetImprovementParameters& p) {
          s.min_liu_joe >= p.target_min_liu_joe && s.max_edge_ratio <= p.edge_ratio_threshold;
 }
 
-// Processor time of the process so far (all threads).
-double cpu_seconds() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-         1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
-}
-
 std::string brief(const QualitySnapshot& s) {
   std::ostringstream o;
   o.imbue(std::locale::classic());
@@ -237,7 +229,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
                                       PhaseLog* log, const TetImprovementPart* part) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
-  const double cpu_start = cpu_seconds();
+  const double cpu_start = process_cpu_seconds();
   TetImprovementReport report;
   report.parameters = p;
   report.vertices_before = mesh.n_vertices();
@@ -274,10 +266,10 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
     step.round = round;
     step.before = current;
     const auto step_start = clock::now();
-    const double step_cpu = cpu_seconds();
+    const double step_cpu = process_cpu_seconds();
     body(step.counts);
     step.seconds = std::chrono::duration<double>(clock::now() - step_start).count();
-    step.cpu_seconds = cpu_seconds() - step_cpu;
+    step.cpu_seconds = process_cpu_seconds() - step_cpu;
     step.after = current = measure();
     if (log)
       log->note(name + ": " + brief(step.after));
@@ -335,10 +327,20 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
   work.compact(part ? part->input_vertex : nullptr);
   report.vertices_after = mesh.n_vertices();
   report.seconds = std::chrono::duration<double>(clock::now() - start).count();
-  report.cpu_seconds = cpu_seconds() - cpu_start;
+  report.cpu_seconds = process_cpu_seconds() - cpu_start;
   if (log)
     log->note("after: " + brief(report.after));
   return report;
+}
+
+void assess_improved_mesh(TetMesh& mesh, const std::map<Label, double>& input_volumes,
+                          TetImprovementReport& report) {
+  const TetImprovementParameters& p = report.parameters;
+  ImprovementMesh work(mesh, report.length_scale, p.local_feature_scale, p.threads);
+  report.after = measure_quality(mesh, &work.cell_alive, p, input_volumes, report.length_scale,
+                                 &work.cached_liu_joe, &work.cached_dihedral);
+  analyse_misses(work, p, report);
+  work.compact(); // nothing died: the cells, facets and vertices as they were
 }
 
 } // namespace labelmesh

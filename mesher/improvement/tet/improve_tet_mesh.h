@@ -18,6 +18,8 @@
 #include "mesher/improvement/tet/tet_improvement_report.h"
 #include "mesher/report/phase_log.h"
 
+#include <map>
+
 namespace labelmesh {
 
 // A part of a larger mesh (meshing per rank improves slabs and the bands between them): the
@@ -33,5 +35,12 @@ struct TetImprovementPart {
 TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParameters& parameters,
                                       PhaseLog* log = nullptr,
                                       const TetImprovementPart* part = nullptr);
+
+// The closing figures of a report on a mesh improved in parts (improve_in_slabs.h), measured
+// on the whole mesh, which stays as it is: after, the misses with their reasons and
+// targets_met. report.parameters and report.length_scale must be set; input_volumes are the
+// materials' volumes in the mesh before its improvement.
+void assess_improved_mesh(TetMesh& mesh, const std::map<Label, double>& input_volumes,
+                          TetImprovementReport& report);
 
 } // namespace labelmesh

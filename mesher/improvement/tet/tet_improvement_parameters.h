@@ -59,6 +59,13 @@ struct TetImprovementParameters {
   double target_min_liu_joe = 0.1;
 
   unsigned int threads = 1; // vertex moves and measurements; the result does not depend on it
+
+  // Slabs of the leaf lattice (uniform leaves) the mesh is improved in: each slab on its own,
+  // then a band around each cut (improve_in_slabs.h). The mesh depends on the number of slabs;
+  // meshing per MPI rank (mesh_per_rank.h) with the same number gives the same cells on any
+  // number of ranks up to it. 0: the whole mesh at once (per rank: one slab per rank). Read by
+  // the pipeline and by meshing per rank; improve_tet_mesh itself improves what it is given.
+  unsigned int slabs = 0;
 };
 
 } // namespace labelmesh

@@ -57,7 +57,7 @@ std::string to_json(const TetImprovementReport& r) {
     << ", \"sliver_optimization\": " << (p.sliver_optimization ? "true" : "false")
     << ", \"flips\": " << (p.flips ? "true" : "false")
     << ", \"max_feature_displacement\": " << number(p.max_feature_displacement)
-    << ", \"max_rounds\": " << p.max_rounds
+    << ", \"max_rounds\": " << p.max_rounds << ", \"slabs\": " << p.slabs
     << "},\n    \"length_scale\": " << number(r.length_scale)
     << ",\n    \"vertex_classes\": {\"corner\": " << r.vertex_classes[0]
     << ", \"curve\": " << r.vertex_classes[1] << ", \"surface\": " << r.vertex_classes[2]
