@@ -1,6 +1,7 @@
 #include "fem/mesh.h"
 
 #include "mesher/dealii/declare_parameters.h"
+#include "mesher/dealii/huge_page_heap_on_ranks.h"
 #include "mesher/dealii/mesh_per_rank.h"
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/pipeline/make_tet_mesh.h"
@@ -146,6 +147,8 @@ make_triangulation(const MPI_Comm comm,
 std::unique_ptr<dealii::Triangulation<3>>
 label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, const bool verbose) {
   const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+  // Meshing, deal.II and the solver take fewer page faults on huge pages.
+  reserve_huge_page_heap_on_ranks(comm);
   if ((n_ranks == 1 && settings.improvement.slabs == 0) || settings.meshing.adaptivity.enabled)
     return make_triangulation<3>(comm, [&](dealii::Triangulation<3>& tria) {
       to_dealii(mesh_label_map(settings, verbose), tria);

@@ -52,7 +52,8 @@ TetMesh mesh_label_map(const MeshSettings& settings, bool verbose = false);
 // (mesher/dealii/mesh_per_rank.h), and no rank ever holds the whole mesh; with Slabs set the
 // cells are the same on any number of ranks. One rank without Slabs: mesh_label_map and
 // to_dealii. Adaptive leaves on several ranks: rank 0 meshes and make_triangulation
-// distributes (the adaptive octree is not per rank yet).
+// distributes (the adaptive octree is not per rank yet). Every rank first reserves its heap on
+// huge pages (mesher/dealii/huge_page_heap_on_ranks.h), for the rest of the run.
 std::unique_ptr<dealii::Triangulation<3>>
 label_map_triangulation(const MPI_Comm comm, const MeshSettings& settings, bool verbose = false);
 

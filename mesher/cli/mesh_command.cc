@@ -11,9 +11,13 @@
 #include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/quality/hex_quality.h"
 #include "mesher/report/cross_section.h"
+#include "mesher/report/huge_page_heap.h"
+#include "mesher/report/memory_budget.h"
 #include "mesher/report/mesh_report.h"
 #include "mesher/report/watchdog.h"
 
+#include <algorithm>
+#include <cstdint>
 #include <iostream>
 #include <sstream>
 
@@ -115,7 +119,11 @@ int run(const RunOptions& o) {
   for (int d = 0; d < dim; ++d)
     size << (d ? " x " : "") << volume.size[d];
   log.note("image " + size.str() + " voxels");
-  check_meshing_memory(volume, o.mesh, Pipeline::cubes);
+  // The heap the run is expected to fill, on huge pages (huge_page_heap.h): fewer page faults.
+  // At most half of what is available, so that a tight address-space limit keeps room for the
+  // rest (threads, files).
+  const std::uint64_t expected = check_meshing_memory(volume, o.mesh, Pipeline::cubes);
+  reserve_huge_page_heap(std::min(expected, available_memory_bytes() / 2));
 
   const auto result = Pipeline::make(volume, o, log);
 

@@ -24,21 +24,21 @@ std::uint64_t meshing_bytes(const LabelVolume<dim>& volume, double meshed_share,
   double points = 1;
   for (int d = 0; d < dim; ++d)
     points *= double((volume.size[d] + (std::size_t(1) << level) - 1) >> level) + 1;
-  const double per_point =
-      dim == 3 ? (cubes ? 1.5 * 520 : 12 * 90) : (cubes ? 1.5 * 200 : 4 * 120);
+  const double per_point = dim == 3 ? (cubes ? 1.5 * 520 : 12 * 90) : (cubes ? 1.5 * 200 : 4 * 120);
   return static_cast<std::uint64_t>(points * meshed_share * per_point + 64.0 * (1 << 20));
 }
 
 // Refuses a run that cannot fit, naming the size that would. share is the meshed part of the
 // box (a lower bound when the labels are not read yet).
 template <int dim>
-void require_meshing_memory(const LabelVolume<dim>& volume, double share,
-                            const MeshingParameters& parameters, bool cubes, bool lower_bound) {
+std::uint64_t require_meshing_memory(const LabelVolume<dim>& volume, double share,
+                                     const MeshingParameters& parameters, bool cubes,
+                                     bool lower_bound) {
   const unsigned int level = leaf_level_for_size(volume, parameters.size);
   const std::uint64_t need = meshing_bytes(volume, share, level, cubes);
   const std::uint64_t available = available_memory_bytes();
   if (need <= available)
-    return;
+    return need;
   std::string advice = "; no --size fits: use a machine with more memory";
   double voxel = 1;
   for (int d = 0; d < dim; ++d)
@@ -59,6 +59,7 @@ void require_meshing_memory(const LabelVolume<dim>& volume, double share,
        << (cubes ? "hexahedra" : "tetrahedra")
        << (lower_bound ? ", if only a tenth of the image is meshed" : "") << ")";
   require_memory(need, what.str(), advice);
+  return need;
 }
 
 // The adaptive octree gathers its elements at the interfaces. Measured at the voxel size
@@ -68,8 +69,8 @@ void require_meshing_memory(const LabelVolume<dim>& volume, double share,
 // leaves (a min size below the voxel, thick slices refined) multiply the leaves along the
 // interfaces.
 template <int dim>
-void require_adaptive_meshing_memory(const LabelVolume<dim>& volume,
-                                     const MeshingParameters& parameters) {
+std::uint64_t require_adaptive_meshing_memory(const LabelVolume<dim>& volume,
+                                              const MeshingParameters& parameters) {
   std::array<std::size_t, dim> stride;
   stride[0] = 1;
   for (int d = 1; d < dim; ++d)
@@ -95,6 +96,7 @@ void require_adaptive_meshing_memory(const LabelVolume<dim>& volume,
   const double bytes = 2 * tets_per_leaf * double(n_interface) * finer * 300 + 64.0 * (1 << 20);
   require_memory(static_cast<std::uint64_t>(bytes), "adaptive meshing (tetrahedra)",
                  "; a larger --min-size or --interface-size needs less");
+  return static_cast<std::uint64_t>(bytes);
 }
 
 // Interfaces need elements on both sides: the share never counts less than a tenth of the box.
@@ -103,12 +105,10 @@ constexpr double min_meshed_share = 0.1;
 } // namespace
 
 template <int dim>
-void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
-                          bool cubes) {
-  if (parameters.adaptivity.enabled && !cubes) {
-    require_adaptive_meshing_memory(volume, parameters);
-    return;
-  }
+std::uint64_t check_meshing_memory(const LabelVolume<dim>& volume,
+                                   const MeshingParameters& parameters, bool cubes) {
+  if (parameters.adaptivity.enabled && !cubes)
+    return require_adaptive_meshing_memory(volume, parameters);
   const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
   std::size_t n_meshed = 0;
   Label last = volume.labels.front();
@@ -121,7 +121,7 @@ void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameter
     n_meshed += last_meshed;
   }
   const double share = std::max(min_meshed_share, double(n_meshed) / double(volume.n_points()));
-  require_meshing_memory(volume, share, parameters, cubes, false);
+  return require_meshing_memory(volume, share, parameters, cubes, false);
 }
 
 template <int dim>
@@ -143,8 +143,10 @@ ReadOptions with_early_memory_check(const ReadOptions& options, const MeshingPar
   return read;
 }
 
-template void check_meshing_memory<2>(const LabelVolume<2>&, const MeshingParameters&, bool);
-template void check_meshing_memory<3>(const LabelVolume<3>&, const MeshingParameters&, bool);
+template std::uint64_t check_meshing_memory<2>(const LabelVolume<2>&, const MeshingParameters&,
+                                               bool);
+template std::uint64_t check_meshing_memory<3>(const LabelVolume<3>&, const MeshingParameters&,
+                                               bool);
 template ReadOptions with_early_memory_check<2>(const ReadOptions&, const MeshingParameters&, bool);
 template ReadOptions with_early_memory_check<3>(const ReadOptions&, const MeshingParameters&, bool);
 

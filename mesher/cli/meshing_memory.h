@@ -8,10 +8,11 @@
 
 namespace labelmesh {
 
-// With the labels read: the share of meshed voxels decides. Throws Error if the run cannot fit.
+// With the labels read: the share of meshed voxels decides. Throws Error if the run cannot fit;
+// returns the bytes it is expected to take.
 template <int dim>
-void check_meshing_memory(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
-                          bool cubes);
+std::uint64_t check_meshing_memory(const LabelVolume<dim>& volume,
+                                   const MeshingParameters& parameters, bool cubes);
 
 // options with a check that runs from the header alone, before gigabytes of voxels are read: a
 // run that cannot fit even if only a tenth of the box is meshed is refused at once.

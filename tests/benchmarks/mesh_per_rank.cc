@@ -16,6 +16,7 @@
 // process's maximum), and for improved meshes the smallest dihedral angle and the share of cells
 // below 25 degrees.
 #include "mesher/dealii/mesh_per_rank.h"
+#include "mesher/dealii/huge_page_heap_on_ranks.h"
 #include "mesher/dealii/to_dealii.h"
 #include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/quality/tet_quality.h"
@@ -43,6 +44,9 @@ int main(int argc, char** argv) {
   dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   const MPI_Comm comm = MPI_COMM_WORLD;
   const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(comm);
+  // The heap on huge pages, as fem::label_map_triangulation has it (LABELMESH_HUGE_PAGES=0:
+  // without).
+  reserve_huge_page_heap_on_ranks(comm);
   if (argc < 4) {
     if (rank == 0)
       std::cerr << "usage: benchmark_mesh_per_rank IMAGE SIZE THREADS [--slabs K | --serial | "
