@@ -37,7 +37,7 @@ struct PerRankImprovement {
   // improvement, at least the number of ranks; 0: one per rank (then the mesh depends on the
   // number of ranks).
   TetImprovementParameters parameters;
-  unsigned int band_rings = 3; // improve_in_slabs.h
+  unsigned int band_rings = default_band_rings; // improve_in_slabs.h
 };
 
 struct PerRankMeshReport {

@@ -157,8 +157,9 @@ TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
       improvement.local_feature_scale = meshing.adaptivity.enabled;
       if (!slabs.empty()) {
         std::vector<std::uint32_t> slab_of = slab_of_cells(slabs, report.build.cells_before_layer);
-        report.improvement =
-            improve_in_slabs(mesh, slab_of, std::uint32_t(slabs.size()), improvement, 3, log).whole;
+        report.improvement = improve_in_slabs(mesh, slab_of, std::uint32_t(slabs.size()),
+                                              improvement, default_band_rings, log)
+                                 .whole;
       } else
         report.improvement = improve_tet_mesh(mesh, improvement, log);
       if (!meshing.adaptivity.enabled && !given)

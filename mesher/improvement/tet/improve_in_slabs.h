@@ -32,12 +32,16 @@ struct SlabImprovementReport {
   TetImprovementReport whole;
 };
 
+// Rings of cells on each side of a cut that its band takes, unless told otherwise.
+constexpr unsigned int default_band_rings = 3;
+
 // slab_of_cell: per cell its slab, 0 .. n_slabs - 1; it follows the cells (band cells go to the
 // lower slab). Unused vertices are removed at the end.
 SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>& slab_of_cell,
                                        std::uint32_t n_slabs,
                                        const TetImprovementParameters& parameters,
-                                       unsigned int band_rings = 3, PhaseLog* log = nullptr);
+                                       unsigned int band_rings = default_band_rings,
+                                       PhaseLog* log = nullptr);
 
 // The pieces, for meshes whose slabs live on several ranks (mesh_per_rank.h).
 
