@@ -355,10 +355,13 @@ private:
     std::vector<Counts> offsets(threads + 1);
     const auto visit_units = [&](const std::size_t begin, const std::size_t end, Counts& at,
                                  const bool write) {
+      // The whole lattice's writing pass notes where each layer's cells begin.
       const std::size_t layer_points = lattice_.point_stride[dim - 1];
+      const bool note_layers = write && !slab_;
+      std::size_t next_layer = (begin + layer_points - 1) / layer_points;
       for (std::size_t p = begin; p < end; ++p) {
-        if (write && !slab_ && p % layer_points == 0)
-          cells_before_layer[p / layer_points] = at.cells;
+        if (note_layers && p == next_layer * layer_points)
+          cells_before_layer[next_layer++] = at.cells;
         for (int slot = 0; slot < 2 * dim; ++slot) {
           const int part = part_of(p);
           if (part == 3 || !unit_exists(p, slot) || !touches_meshed(p, slot))
