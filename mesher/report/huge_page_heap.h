@@ -20,8 +20,9 @@ namespace labelmesh {
 // blocks then come from the heap too (as they do already in every process that loads deal.II,
 // whose SuperLU_DIST switches malloc's mmap off), and the heap is never trimmed. A reserve as
 // large as one made before is not made again. Returns whether the reserve is there; false where
-// it cannot be (not glibc on Linux, THP off, too small a reserve, the address space refused),
-// and then nothing has changed.
+// it cannot be: not glibc on Linux, THP off, LABELMESH_HUGE_PAGES=0 or too small a reserve (then
+// nothing has changed), the address space or the advice refused (then only malloc's settings
+// above have).
 bool reserve_huge_page_heap(std::uint64_t bytes);
 
 } // namespace labelmesh
