@@ -10,6 +10,23 @@
 
 namespace labelmesh {
 
+// One thread's accumulator on a cache line of its own. Threads that update neighbouring entries
+// of one vector in a loop would pass the line back and forth (false sharing) and run no faster,
+// or slower, than one thread.
+template <typename T>
+struct alignas(64) PerThread {
+  T value{};
+};
+
+// The sum of per-thread counts.
+template <typename T>
+T total_of(const std::vector<PerThread<T>>& per_thread) {
+  T sum{};
+  for (const auto& t : per_thread)
+    sum += t.value;
+  return sum;
+}
+
 // Calls body(begin, end, thread) on `threads` contiguous ranges covering [0, n).
 template <typename Body>
 void parallel_for_chunks(std::size_t n, unsigned int threads, const Body& body) {
@@ -46,6 +63,22 @@ void parallel_for_tasks(std::size_t n, unsigned int threads, const Body& body) {
     });
   for (auto& thread : pool)
     thread.join();
+}
+
+// Calls body(block, begin, end) for the fixed blocks [block * size, (block + 1) * size) of [0, n)
+// on `threads` threads. The blocks do not depend on the number of threads, so partial sums kept
+// per block and merged in block order are the same bits on any number of threads.
+template <typename Body>
+void parallel_for_blocks(std::size_t n, std::size_t size, unsigned int threads, const Body& body) {
+  const std::size_t n_blocks = (n + size - 1) / size;
+  parallel_for_tasks(n_blocks, threads, [&](const std::size_t block, unsigned int) {
+    body(block, block * size, std::min(n, (block + 1) * size));
+  });
+}
+
+// The number of blocks parallel_for_blocks makes of [0, n).
+inline std::size_t number_of_blocks(std::size_t n, std::size_t size) {
+  return (n + size - 1) / size;
 }
 
 } // namespace labelmesh

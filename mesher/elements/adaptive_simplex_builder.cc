@@ -41,13 +41,15 @@ public:
     std::vector<std::size_t> boundary(std::max(1u, p.threads), 0);
     parallel_for_chunks(n, p.threads, [&](std::size_t begin, std::size_t end, unsigned thread) {
       CellMinimizer<dim> minimizer(p.qef_truncation, p.cell_margin);
+      std::size_t count = 0; // not boundary[thread]: no false sharing
       for (std::size_t c = begin; c < end; ++c) {
         minimizer.clear();
         data(c, minimizer);
         const CellBox<dim> b = box(c);
         this->set(c, b.centre(), minimizer.solve(b), !minimizer.empty());
-        boundary[thread] += !minimizer.empty();
+        count += !minimizer.empty();
       }
+      boundary[thread] = count;
     });
     for (const auto b : boundary)
       n_boundary_cells += b;

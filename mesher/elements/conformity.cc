@@ -27,8 +27,10 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int thr
   ConformityReport report;
   std::vector<std::size_t> non_positive(threads, 0);
   parallel_for_chunks(mesh.n_cells(), threads, [&](std::size_t begin, std::size_t end, unsigned t) {
+    std::size_t count = 0; // not non_positive[t]: no false sharing
     for (std::size_t c = begin; c < end; ++c)
-      non_positive[t] += !(cell_measure(mesh, c) > 0);
+      count += !(cell_measure(mesh, c) > 0);
+    non_positive[t] = count;
   });
   for (const auto n : non_positive)
     report.non_positive_cells += n;
@@ -46,47 +48,53 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int thr
   // The cells' facets are found from the cells around their smallest vertex, vertex by vertex,
   // rather than all listed at once: a star is a quarter of the facet list's memory.
   VertexStar cells_of;
-  cells_of.build(mesh.n_vertices(), mesh.cells, {});
+  cells_of.build(mesh.n_vertices(), mesh.cells, {}, threads);
   // Unlike the hex check, two cells on the same side of a facet are not counted (as before).
   ConformityTally<dim, SimplexMesh<dim>, bool (*)(const Entry&)> tally(
       mesh, report, [](const Entry& e) { return e.even; }, false);
-  std::vector<ConformityReport> counts(threads);
-  parallel_for_chunks(mesh.n_vertices(), threads,
-                      [&](std::size_t begin, std::size_t end, unsigned t) {
-                        std::vector<Entry> entries;
-                        for (std::size_t v = begin; v < end; ++v) {
-                          // The outward facets of the cells around v whose smallest vertex is v.
-                          entries.clear();
-                          for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
-                            for (int k = 0; k <= dim; ++k) {
-                              if (mesh.cells[*c][k] == v)
-                                continue;
-                              Facet f = outward_simplex_facet<dim>(mesh.cells[*c], k);
-                              const bool even = sort_with_parity(f);
-                              if (f[0] != v)
-                                continue;
-                              Entry e;
-                              std::copy(f.begin() + 1, f.end(), e.rest.begin());
-                              e.item = *c;
-                              e.even = even;
-                              entries.push_back(e);
-                            }
-                          std::sort(entries.begin(), entries.end());
-                          for (auto e = entries.begin(); e != entries.end();) {
-                            auto group_end = e + 1;
-                            while (group_end != entries.end() && group_end->rest == e->rest)
-                              ++group_end;
-                            Facet f;
-                            f[0] = static_cast<std::uint32_t>(v);
-                            std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
-                            tally.add(
-                                e, group_end, [&] { return boundary.find(f); },
-                                [&] { return interfaces.find(f); }, counts[t]);
-                            e = group_end;
-                          }
-                        }
-                      });
-  for (const auto& c : counts) {
+  // Fixed blocks of vertices, taken by threads as they become free (vertices differ in the
+  // number of cells around them); the counts are integers, the same in any order.
+  std::vector<PerThread<ConformityReport>> counts(threads);
+  constexpr std::size_t vertices_per_block = 1 << 14;
+  parallel_for_tasks(number_of_blocks(mesh.n_vertices(), vertices_per_block), threads,
+                     [&](const std::size_t block, const unsigned int thread) {
+                       std::vector<Entry> entries;
+                       const std::size_t begin = block * vertices_per_block;
+                       const std::size_t end =
+                           std::min(mesh.n_vertices(), begin + vertices_per_block);
+                       for (std::size_t v = begin; v < end; ++v) {
+                         // The outward facets of the cells around v whose smallest vertex is v.
+                         entries.clear();
+                         for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+                           for (int k = 0; k <= dim; ++k) {
+                             if (mesh.cells[*c][k] == v)
+                               continue;
+                             Facet f = outward_simplex_facet<dim>(mesh.cells[*c], k);
+                             const bool even = sort_with_parity(f);
+                             if (f[0] != v)
+                               continue;
+                             Entry e;
+                             std::copy(f.begin() + 1, f.end(), e.rest.begin());
+                             e.item = *c;
+                             e.even = even;
+                             entries.push_back(e);
+                           }
+                         std::sort(entries.begin(), entries.end());
+                         for (auto e = entries.begin(); e != entries.end();) {
+                           auto group_end = e + 1;
+                           while (group_end != entries.end() && group_end->rest == e->rest)
+                             ++group_end;
+                           Facet f;
+                           f[0] = static_cast<std::uint32_t>(v);
+                           std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
+                           tally.add(
+                               e, group_end, [&] { return boundary.find(f); },
+                               [&] { return interfaces.find(f); }, counts[thread].value);
+                           e = group_end;
+                         }
+                       }
+                     });
+  for (const auto& [c] : counts) {
     report.over_shared_facets += c.over_shared_facets;
     report.open_facets += c.open_facets;
     report.unmatched_boundary_facets += c.unmatched_boundary_facets;

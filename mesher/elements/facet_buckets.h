@@ -2,9 +2,12 @@
 // with tens of millions of cells needs only tiny local sorts instead of one global one.
 #pragma once
 
+#include "mesher/core/types.h"
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace labelmesh {
@@ -39,6 +42,10 @@ public:
   template <typename FacetOf>
   FacetBuckets(std::size_t n_vertices, std::size_t n_facets, const FacetOf& facet_of)
       : offsets_(n_vertices + 1, 0) {
+    // 32-bit offsets: the buckets of a mesh of tens of millions of cells are often built next
+    // to its stars, at the run's peak memory.
+    if (n_facets >= std::numeric_limits<std::uint32_t>::max())
+      throw Error("too many facets for 32-bit facet buckets");
     std::array<std::uint32_t, dim> f;
     std::uint32_t item;
     for (std::size_t i = 0; i < n_facets; ++i) {
@@ -48,7 +55,7 @@ public:
     for (std::size_t v = 0; v < n_vertices; ++v)
       offsets_[v + 1] += offsets_[v];
     entries_.resize(n_facets);
-    std::vector<std::size_t> fill(offsets_.begin(), offsets_.end() - 1);
+    std::vector<std::uint32_t> fill(offsets_.begin(), offsets_.end() - 1);
     for (std::size_t i = 0; i < n_facets; ++i) {
       facet_of(i, f, item);
       const bool even = sort_with_parity(f);
@@ -81,7 +88,7 @@ public:
   }
 
 private:
-  std::vector<std::size_t> offsets_;
+  std::vector<std::uint32_t> offsets_;
   std::vector<Entry> entries_;
 };
 

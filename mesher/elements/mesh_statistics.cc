@@ -1,5 +1,6 @@
 #include "mesher/elements/mesh_statistics.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/facet_buckets.h"
 
@@ -17,15 +18,76 @@ double facet_measure(const SimplexMesh<dim>& mesh, const std::array<std::uint32_
                      .norm();
 }
 
+namespace {
+
+// What one block of cells adds: per material (the cells of a material come in runs, so a short
+// list searched from its end is enough) and the outer boundary.
+struct BlockStatistics {
+  std::vector<std::pair<Label, MaterialStatistics>> materials;
+  double boundary_area = 0;
+
+  MaterialStatistics& of(const Label label) {
+    for (auto m = materials.rbegin(); m != materials.rend(); ++m)
+      if (m->first == label)
+        return m->second;
+    return materials.emplace_back(label, MaterialStatistics{}).second;
+  }
+};
+
+constexpr std::size_t cells_per_block = 1 << 16;
+
+} // namespace
+
 template <int dim>
-MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh) {
+MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh, const unsigned int threads) {
+  // The material of each boundary facet is that of the one cell it bounds.
+  using Facet = std::array<std::uint32_t, dim>;
+  const FacetBuckets<dim> boundary(mesh.n_vertices(), mesh.boundary_facets.size(),
+                                   [&](std::size_t i, Facet& f, std::uint32_t& item) {
+                                     f = mesh.boundary_facets[i];
+                                     item = static_cast<std::uint32_t>(i);
+                                   });
+  std::vector<BlockStatistics> blocks(number_of_blocks(mesh.n_cells(), cells_per_block));
+  parallel_for_blocks(mesh.n_cells(), cells_per_block, threads,
+                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
+                        BlockStatistics& block = blocks[b];
+                        for (std::size_t c = begin; c < end; ++c) {
+                          MaterialStatistics& m = block.of(mesh.materials[c]);
+                          ++m.cells;
+                          m.volume += cell_measure(mesh, c);
+                          if (mesh.boundary_facets.empty())
+                            continue;
+                          for (int k = 0; k <= dim; ++k) {
+                            Facet f;
+                            int j = 0;
+                            for (int i = 0; i <= dim; ++i)
+                              if (i != k)
+                                f[j++] = mesh.cells[c][i];
+                            const std::uint32_t smallest = *std::min_element(f.begin(), f.end());
+                            if (boundary.begin(smallest) == boundary.end(smallest))
+                              continue;
+                            sort_with_parity(f);
+                            const auto [lo, hi] = boundary.find(f);
+                            if (lo == hi)
+                              continue;
+                            const double a =
+                                facet_measure<dim>(mesh, mesh.boundary_facets[lo->item]);
+                            m.surface_area += a;
+                            block.boundary_area += a;
+                          }
+                        }
+                      });
+  // Merged in block order: the same sums on any number of threads.
   MeshStatistics s;
-  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
-    auto& m = s.materials[mesh.materials[c]];
-    ++m.cells;
-    const double v = cell_measure(mesh, c);
-    m.volume += v;
-    s.total_volume += v;
+  for (const BlockStatistics& block : blocks) {
+    for (const auto& [label, part] : block.materials) {
+      MaterialStatistics& m = s.materials[label];
+      m.cells += part.cells;
+      m.volume += part.volume;
+      m.surface_area += part.surface_area;
+      s.total_volume += part.volume;
+    }
+    s.boundary_area += block.boundary_area;
   }
   for (std::size_t f = 0; f < mesh.interface_facets.size(); ++f) {
     const double a = facet_measure<dim>(mesh, mesh.interface_facets[f]);
@@ -34,36 +96,11 @@ MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh) {
     s.materials[pair[0]].surface_area += a;
     s.materials[pair[1]].surface_area += a;
   }
-  // The material of each boundary facet is that of the one cell it bounds.
-  using Facet = std::array<std::uint32_t, dim>;
-  const FacetBuckets<dim> boundary(mesh.n_vertices(), mesh.boundary_facets.size(),
-                                   [&](std::size_t i, Facet& f, std::uint32_t& item) {
-                                     f = mesh.boundary_facets[i];
-                                     item = static_cast<std::uint32_t>(i);
-                                   });
-  for (std::size_t c = 0; c < mesh.n_cells() && !mesh.boundary_facets.empty(); ++c)
-    for (int k = 0; k <= dim; ++k) {
-      Facet f;
-      int j = 0;
-      for (int i = 0; i <= dim; ++i)
-        if (i != k)
-          f[j++] = mesh.cells[c][i];
-      const std::uint32_t smallest = *std::min_element(f.begin(), f.end());
-      if (boundary.begin(smallest) == boundary.end(smallest))
-        continue;
-      sort_with_parity(f);
-      const auto [lo, hi] = boundary.find(f);
-      if (lo == hi)
-        continue;
-      const double a = facet_measure<dim>(mesh, mesh.boundary_facets[lo->item]);
-      s.materials[mesh.materials[c]].surface_area += a;
-      s.boundary_area += a;
-    }
   return s;
 }
 
-template MeshStatistics compute_statistics<2>(const SimplexMesh<2>&);
-template MeshStatistics compute_statistics<3>(const SimplexMesh<3>&);
+template MeshStatistics compute_statistics<2>(const SimplexMesh<2>&, unsigned int);
+template MeshStatistics compute_statistics<3>(const SimplexMesh<3>&, unsigned int);
 template double facet_measure<2>(const SimplexMesh<2>&, const std::array<std::uint32_t, 2>&);
 template double facet_measure<3>(const SimplexMesh<3>&, const std::array<std::uint32_t, 3>&);
 

@@ -20,8 +20,9 @@ struct MeshStatistics {
   double boundary_area = 0;
 };
 
+// The same figures on any number of threads.
 template <int dim>
-MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh);
+MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh, unsigned int threads = 1);
 
 // Area (length in 2D) of a facet.
 template <int dim>

@@ -17,6 +17,14 @@ template <int dim>
 ConformityReport conformity_of(const SimplexMesh<dim>& mesh, const unsigned int threads) {
   return check_conformity(mesh, threads);
 }
+template <int dim>
+MeshStatistics statistics_of(const SimplexMesh<dim>& mesh, const unsigned int threads) {
+  return compute_statistics(mesh, threads);
+}
+template <int dim>
+MeshStatistics statistics_of(const CubeMesh<dim>& mesh, unsigned int) {
+  return compute_statistics(mesh);
+}
 // The hex check sorts one facet list, on one thread.
 template <int dim>
 ConformityReport conformity_of(const CubeMesh<dim>& mesh, unsigned int) {
@@ -30,7 +38,7 @@ void check_finished_mesh(const Mesh& mesh, const bool check_conformity_too, Repo
                          PhaseLog* log, const unsigned int threads) {
   if (log)
     log->begin("statistics and quality");
-  report.statistics = compute_statistics(mesh);
+  report.statistics = internal::statistics_of(mesh, threads);
   report.quality = summarize_quality(mesh, threads);
   if (check_conformity_too) {
     if (log)

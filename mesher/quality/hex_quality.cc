@@ -90,6 +90,7 @@ QualitySummary summarize_quality(const CubeMesh<dim>& mesh, unsigned int threads
   threads = std::max(1u, threads);
   std::vector<std::size_t> inverted(threads, 0);
   parallel_for_chunks(n, threads, [&](std::size_t begin, std::size_t end, unsigned int t) {
+    std::size_t n_inverted = 0; // not inverted[t]: no false sharing
     for (std::size_t c = begin; c < end; ++c) {
       const auto x = cell_points(mesh, c);
       const auto q = cube_quality<dim>(x);
@@ -98,8 +99,9 @@ QualitySummary summarize_quality(const CubeMesh<dim>& mesh, unsigned int threads
       scaled[c] = q.min_scaled_jacobian;
       condition[c] = q.max_condition;
       oddy[c] = q.max_oddy;
-      inverted[t] += !cube_is_valid<dim>(x);
+      n_inverted += !cube_is_valid<dim>(x);
     }
+    inverted[t] = n_inverted;
   });
   for (const auto i : inverted)
     s.n_inverted += i;

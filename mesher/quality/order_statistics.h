@@ -59,14 +59,17 @@ std::pair<float, float> order_statistics(const std::size_t n, const std::size_t 
   std::vector<std::uint32_t> above(threads, std::numeric_limits<std::uint32_t>::max());
   parallel_for_chunks(n, threads, [&](std::size_t begin, std::size_t end, unsigned int t) {
     counts[t].assign(bins, 0);
+    std::uint32_t smallest_above =
+        std::numeric_limits<std::uint32_t>::max(); // not above[t]: no false sharing
     for (std::size_t i = begin; i < end; ++i)
       if (use(i)) {
         const std::uint32_t key = order_key(value(i));
         if ((key >> 16) == bin)
           ++counts[t][key & 0xffffu];
         else if ((key >> 16) > bin)
-          above[t] = std::min(above[t], key);
+          smallest_above = std::min(smallest_above, key);
       }
+    above[t] = smallest_above;
   });
   std::vector<std::size_t> low(bins, 0);
   for (const auto& c : counts)

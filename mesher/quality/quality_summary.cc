@@ -2,6 +2,7 @@
 
 #include "mesher/core/parallel.h"
 #include "mesher/output/atomic_file.h"
+#include "mesher/quality/order_statistics.h"
 #include "mesher/report/json_text.h"
 
 #include "mesher/quality/tet_quality.h"
@@ -97,7 +98,8 @@ public:
     total_.overflow += p.overflow;
   }
 
-  FigureSummary finish() {
+  // The percentiles and a data-range histogram, on `threads` threads; the same on any number.
+  FigureSummary finish(const unsigned int threads) {
     FigureSummary& s = summary_;
     s.count = values_.size();
     if (s.count == 0) {
@@ -126,14 +128,26 @@ public:
         if (!(s.histogram.lo <= s.histogram.hi))
           s.histogram.lo = s.histogram.hi = 0.;
       }
-      for (const float x : values_)
-        add_to_histogram(total_, s.histogram.lo, s.histogram.hi, x);
+      // Counts are integers: per-thread partials add up to the same on any number of threads.
+      std::vector<Partial> bins(std::max(1u, threads), partial());
+      parallel_for_chunks(
+          values_.size(), threads,
+          [&](const std::size_t begin, const std::size_t end, const unsigned int t) {
+            for (std::size_t i = begin; i < end; ++i)
+              add_to_histogram(bins[t], s.histogram.lo, s.histogram.hi, values_[i]);
+          });
+      for (const Partial& p : bins) {
+        for (std::size_t b = 0; b < p.counts.size(); ++b)
+          total_.counts[b] += p.counts[b];
+        total_.underflow += p.underflow;
+        total_.overflow += p.overflow;
+      }
     }
     s.histogram.counts = total_.counts;
     s.histogram.underflow = total_.underflow;
     s.histogram.overflow = total_.overflow;
-    s.p01 = percentile(0.01);
-    s.p99 = percentile(0.99);
+    s.p01 = percentile(0.01, threads);
+    s.p99 = percentile(0.99, threads);
     // The float copy must not report values outside the exact range.
     s.p01 = std::clamp(s.p01, s.min, s.max);
     s.p99 = std::clamp(s.p99, s.min, s.max);
@@ -165,18 +179,16 @@ private:
       ++p.counts[0]; // all values equal
   }
 
-  // Linear between the order statistics around p (n - 1), like numpy's default. nth_element
-  // keeps this O(n) and deterministic.
-  double percentile(const double p) {
+  // Linear between the order statistics around p (n - 1), like numpy's default; radix selection
+  // finds them in four passes over the floats, without reordering them.
+  double percentile(const double p, const unsigned int threads) const {
     const double pos = p * (values_.size() - 1);
     const std::size_t k = static_cast<std::size_t>(pos);
-    const double frac = pos - k;
-    std::nth_element(values_.begin(), values_.begin() + k, values_.end());
-    const double lo = values_[k];
-    if (frac == 0. || k + 1 >= values_.size())
-      return lo;
-    const double hi = *std::min_element(values_.begin() + k + 1, values_.end());
-    return lo + frac * (hi - lo);
+    const auto [lo, hi] = order_statistics(
+        values_.size(), k, [](std::size_t) { return true; },
+        [&](const std::size_t i) { return values_[i]; }, threads);
+    const double fraction = pos - k;
+    return fraction == 0. ? lo : lo + fraction * (double(hi) - double(lo));
   }
 
   FigureSpec spec_;
@@ -192,15 +204,16 @@ void accumulate_blocks(const std::size_t n, const unsigned int threads,
                        const std::vector<FigureAccumulator*>& accumulators, std::size_t& n_inverted,
                        const Figures& figures) {
   constexpr std::size_t block = 1 << 16;
-  const std::size_t n_blocks = (n + block - 1) / block;
+  const std::size_t n_blocks = number_of_blocks(n, block);
   std::vector<std::vector<FigureAccumulator::Partial>> partials(n_blocks);
   std::vector<std::size_t> inverted(n_blocks, 0);
-  parallel_for_tasks(n_blocks, threads, [&](const std::size_t b, unsigned int) {
-    for (const auto* a : accumulators)
-      partials[b].push_back(a->partial());
-    for (std::size_t c = b * block; c < std::min(n, (b + 1) * block); ++c)
-      inverted[b] += !figures(c, partials[b]);
-  });
+  parallel_for_blocks(n, block, threads,
+                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
+                        for (const auto* a : accumulators)
+                          partials[b].push_back(a->partial());
+                        for (std::size_t c = begin; c < end; ++c)
+                          inverted[b] += !figures(c, partials[b]);
+                      });
   for (std::size_t b = 0; b < n_blocks; ++b) {
     for (std::size_t k = 0; k < accumulators.size(); ++k)
       accumulators[k]->merge(partials[b][k]);
@@ -208,13 +221,13 @@ void accumulate_blocks(const std::size_t n, const unsigned int threads,
   }
 }
 
-// The figures' percentiles and histograms, one figure per thread at a time.
+// The figures' percentiles and histograms, one figure after the other on all threads (seven
+// figures would keep two threads unevenly busy).
 void finish_all(const std::vector<FigureAccumulator*>& accumulators, const unsigned int threads,
                 QualitySummary& s) {
   s.figures.resize(accumulators.size());
-  parallel_for_tasks(accumulators.size(), threads, [&](const std::size_t k, unsigned int) {
-    s.figures[k] = accumulators[k]->finish();
-  });
+  for (std::size_t k = 0; k < accumulators.size(); ++k)
+    s.figures[k] = accumulators[k]->finish(threads);
 }
 
 FigureSpec ratio_spec() {
@@ -259,7 +272,7 @@ FigureSummary summarize_values(const std::string& name, const std::vector<double
   for (std::size_t i = 0; i < values.size(); ++i)
     acc.set(p, i, values[i]);
   acc.merge(p);
-  return acc.finish();
+  return acc.finish(1);
 }
 
 namespace {

@@ -11,6 +11,10 @@
 #   --cases LIST       brodmann-2, brodmann-1, spheres-128, mni152-0.737 (default: all but mni152)
 #   --growth LIST      sphere sizes for the growth table (default: 64,128,256,512; none: skip)
 #   --threads LIST     thread counts (default: 1,2)
+#   --repeat N         run every case and thread count N times, in turn (default: 1); the
+#                      tables give the fastest of the N for each phase and end to end, the
+#                      largest peak memory. On a shared machine a single run of a
+#                      memory-bound phase can be twice as slow as the next.
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -21,6 +25,7 @@ out=/tmp/labelmesh-speed
 cases=brodmann-2,brodmann-1,spheres-128
 growth=64,128,256,512
 threads=1,2
+repeat=1
 command_line="$0 $*"
 while [[ $# -gt 0 ]]; do
   case $1 in
@@ -29,6 +34,7 @@ while [[ $# -gt 0 ]]; do
     --cases) cases=$2; shift ;;
     --growth) growth=$2; shift ;;
     --threads) threads=$2; shift ;;
+    --repeat) repeat=$2; shift ;;
     -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "speed_memory.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
@@ -63,13 +69,13 @@ size_of() {
   esac
 }
 
-run() { # name image size threads
-  local name=$1 image=$2 size=$3 t=$4
-  log "$name: --size $size --threads $t"
-  rm -f "$out/$name-t$t.json"
-  /usr/bin/time -o "$out/$name-t$t.time" -f "%U %S %e %M" "$labelmesh" mesh "$image" \
-    -o "$out/$name.vtu" --size "$size" --threads "$t" --report "$out/$name-t$t.json" \
-    >"$out/$name-t$t.log" 2>&1 || log "$name: labelmesh failed, see $out/$name-t$t.log"
+run() { # name image size threads repetition
+  local name=$1 image=$2 size=$3 t=$4 r=$5
+  log "$name: --size $size --threads $t (run $r of $repeat)"
+  rm -f "$out/$name-t$t-r$r.json"
+  /usr/bin/time -o "$out/$name-t$t-r$r.time" -f "%U %S %e %M" "$labelmesh" mesh "$image" \
+    -o "$out/$name.vtu" --size "$size" --threads "$t" --report "$out/$name-t$t-r$r.json" \
+    >"$out/$name-t$t-r$r.log" 2>&1 || log "$name: labelmesh failed, see $out/$name-t$t-r$r.log"
   rm -f "$out/$name.vtu"
 }
 
@@ -77,31 +83,53 @@ echo "$(date '+%Y-%m-%d %H:%M'), $(nproc) cores, load average $(cut -d' ' -f1-3 
 IFS=',' read -ra case_list <<<"$cases"
 IFS=',' read -ra thread_list <<<"$threads"
 for c in "${case_list[@]}"; do
-  for t in "${thread_list[@]}"; do
-    run "$c" "$(image_of "$c")" "$(size_of "$c")" "$t"
+  for r in $(seq "$repeat"); do
+    for t in "${thread_list[@]}"; do
+      run "$c" "$(image_of "$c")" "$(size_of "$c")" "$t" "$r"
+    done
   done
 done
 growth_list=()
 [[ $growth == none ]] || IFS=',' read -ra growth_list <<<"$growth"
 for n in "${growth_list[@]}"; do
-  run "growth-$n" "$(image_of "spheres-$n")" 2 "${thread_list[-1]}"
+  run "growth-$n" "$(image_of "spheres-$n")" 2 "${thread_list[-1]}" 1
 done
 
-python3 - "$out" "$cases" "$threads" "${growth_list[*]:-}" "${thread_list[-1]}" <<'PY'
+python3 - "$out" "$cases" "$threads" "${growth_list[*]:-}" "${thread_list[-1]}" "$repeat" <<'PY'
 import json, sys
 out, cases, threads, growth, last = sys.argv[1], sys.argv[2].split(","), sys.argv[3].split(","), sys.argv[4].split(), sys.argv[5]
+repeat = int(sys.argv[6])
 
-def load(name):
+def load_one(path):
     try:
-        return json.load(open(f"{out}/{name}.json"))
+        return json.load(open(path))
     except (OSError, ValueError):
         return None
 
-def wall(name):  # end to end, process start to exit
-    try:
-        return float(open(f"{out}/{name}.time").read().split()[2])
-    except (OSError, ValueError, IndexError):
+def load(name):
+    """The report of case-tT over its runs: each phase's and the total's fastest time, the
+    largest peak memory (None if any run failed)."""
+    runs = [load_one(f"{out}/{name}-r{r}.json") for r in range(1, repeat + 1)]
+    if not runs or any(r is None for r in runs):
         return None
+    best = runs[0]
+    for r in runs[1:]:
+        fastest = {p["name"]: p["seconds"] for p in r["phases"]}
+        for p in best["phases"]:
+            p["seconds"] = min(p["seconds"], fastest.get(p["name"], p["seconds"]))
+        best["total_seconds"] = min(best["total_seconds"], r["total_seconds"])
+        for key in ("peak_memory_mib", "peak_bytes_per_element", "peak_bytes_per_voxel"):
+            best[key] = max(best[key], r[key])
+    return best
+
+def wall(name):  # end to end, process start to exit; the fastest run
+    times = []
+    for r in range(1, repeat + 1):
+        try:
+            times.append(float(open(f"{out}/{name}-r{r}.time").read().split()[2]))
+        except (OSError, ValueError, IndexError):
+            return None
+    return min(times)
 
 print(open(f"{out}/run-info.txt").read())
 print("End to end (process wall time) and peak memory:\n")
@@ -136,11 +164,11 @@ if growth:
     print("| voxels | tets | wall s | microseconds per tet | peak MiB | bytes per tet |")
     print("|---|---|---|---|---|---|")
     for n in growth:
-        r = load(f"growth-{n}-t{last}")
+        r = load_one(f"{out}/growth-{n}-t{last}-r1.json")
         if not r:
             print(f"| {n}^3 | failed | | | | |")
             continue
-        w, cells = wall(f"growth-{n}-t{last}"), r["mesh"]["cells"]
+        w, cells = float(open(f"{out}/growth-{n}-t{last}-r1.time").read().split()[2]), r["mesh"]["cells"]
         print(f"| {n}^3 | {cells:,} | {w:.2f} | {1e6 * w / cells:.2f} | {r['peak_memory_mib']:.0f} | "
               f"{r['peak_bytes_per_element']:.0f} |")
 PY

@@ -93,6 +93,32 @@ TEST(SimplexMesher, WholeBoxIsMeshedExactly) {
   EXPECT_NEAR(compute_statistics(mesh).boundary_area, 6.0, 1e-9);
 }
 
+// Statistics in fixed blocks of cells: the same bits on 1 and 3 threads, and the box's volume
+// and area whatever the number (a mesh of several blocks, with background and boundary).
+TEST(MeshStatistics, SameOnAnyNumberOfThreads) {
+  MeshingParameters parameters;
+  parameters.mesh_background = true;
+  const auto mesh = mesh_tetrahedra(phantoms::nested_spheres<3>(40), parameters);
+  ASSERT_GT(mesh.n_cells(), 3u << 16);
+  const MeshStatistics one = compute_statistics(mesh, 1), three = compute_statistics(mesh, 3);
+  EXPECT_EQ(one.total_volume, three.total_volume);
+  EXPECT_EQ(one.boundary_area, three.boundary_area);
+  ASSERT_EQ(one.materials.size(), 3u);
+  std::size_t cells = 0;
+  for (const auto& [label, m] : one.materials) {
+    const MaterialStatistics& t = three.materials.at(label);
+    EXPECT_EQ(m.cells, t.cells);
+    EXPECT_EQ(m.volume, t.volume);
+    EXPECT_EQ(m.surface_area, t.surface_area);
+    cells += m.cells;
+  }
+  EXPECT_EQ(cells, mesh.n_cells());
+  EXPECT_NEAR(one.total_volume, 1.0, 1e-9);
+  EXPECT_NEAR(one.boundary_area, 6.0, 1e-9);
+  // The background's surface: the box and the outer sphere.
+  EXPECT_NEAR(one.materials.at(0).surface_area, 6.0 + one.interface_areas.at({0, 2}), 1e-9);
+}
+
 TEST(SimplexMesher, FourMaterialsAlongALine) {
   MeshingParameters parameters;
   parameters.mesh_background = true;

@@ -92,20 +92,45 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
   std::vector<std::uint32_t> index_of(n, none);
   for (std::size_t i = 0; i < surfaces.size(); ++i)
     index_of[surfaces[i]] = static_cast<std::uint32_t>(i);
+  // The stencils of surfaces[first, last) on all threads: their sizes, then each written in its
+  // place (made twice, so that no second copy of them is held).
   std::vector<std::size_t> stencil_offsets(1, 0);
   std::vector<std::uint32_t> stencil;
-  SurfaceStencil local;
-  for (std::size_t i = 0; i < surfaces.size(); ++i) {
-    surface_stencil(m, surfaces[i], local);
-    stencil.insert(stencil.end(), local.neighbours.begin(), local.neighbours.end());
-    stencil_offsets.push_back(stencil.size());
-    if (i < n_moving)
-      for (const auto w : local.neighbours)
-        if (m.dimension[w] == surface && index_of[w] == none) {
-          index_of[w] = static_cast<std::uint32_t>(surfaces.size());
-          surfaces.push_back(w);
-        }
+  const auto add_stencils = [&](const std::size_t first, const std::size_t last) {
+    const unsigned int threads = std::max(1u, parameters.threads);
+    const std::size_t before = stencil_offsets.size() - 1;
+    stencil_offsets.resize(before + 1 + (last - first));
+    parallel_for_chunks(last - first, threads,
+                        [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                          SurfaceStencil local;
+                          for (std::size_t i = begin; i < end; ++i) {
+                            surface_stencil(m, surfaces[first + i], local);
+                            stencil_offsets[before + 1 + i] = local.neighbours.size();
+                          }
+                        });
+    for (std::size_t i = before; i < stencil_offsets.size() - 1; ++i)
+      stencil_offsets[i + 1] += stencil_offsets[i];
+    stencil.resize(stencil_offsets.back());
+    parallel_for_chunks(last - first, threads,
+                        [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                          SurfaceStencil local;
+                          for (std::size_t i = begin; i < end; ++i) {
+                            surface_stencil(m, surfaces[first + i], local);
+                            std::copy(local.neighbours.begin(), local.neighbours.end(),
+                                      stencil.begin() + stencil_offsets[before + i]);
+                          }
+                        });
+  };
+  add_stencils(0, n_moving);
+  // Then the still surface neighbours of moving vertices, in the order their stencils name them.
+  for (std::size_t j = 0; j < stencil.size(); ++j) {
+    const auto w = stencil[j];
+    if (m.dimension[w] == surface && index_of[w] == none) {
+      index_of[w] = static_cast<std::uint32_t>(surfaces.size());
+      surfaces.push_back(w);
+    }
   }
+  add_stencils(n_moving, surfaces.size());
   const std::size_t ns = surfaces.size();
   std::vector<double> h(ns, 0), speed(ns, 0);
   std::vector<Point<3>> volume_gradient(ns), offset(ns);
@@ -129,22 +154,22 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     return shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral;
   };
   const auto rough_interiors = [&] {
-    std::vector<std::vector<std::uint32_t>> found(threads);
+    std::vector<PerThread<std::vector<std::uint32_t>>> found(threads);
     parallel_for_chunks(interiors.size(), threads,
                         [&](std::size_t begin, std::size_t end, unsigned int t) {
                           for (std::size_t i = begin; i < end; ++i)
                             if (!is_good(interiors[i]))
-                              found[t].push_back(interiors[i]);
+                              found[t].value.push_back(interiors[i]);
                         });
     std::vector<std::uint32_t> rough;
     for (const auto& f : found)
-      rough.insert(rough.end(), f.begin(), f.end());
+      rough.insert(rough.end(), f.value.begin(), f.value.end());
     return rough;
   };
-  std::vector<GeometricFlowStatistics> counts(threads);
+  std::vector<PerThread<GeometricFlowStatistics>> counts(threads);
   const auto count_move = [&](const bool moved, std::size_t GeometricFlowStatistics::*kind,
                               const unsigned int t) {
-    ++(counts[t].*(moved ? kind : &GeometricFlowStatistics::refused_moves));
+    ++(counts[t].value.*(moved ? kind : &GeometricFlowStatistics::refused_moves));
   };
 
   for (unsigned int step = 0; step < parameters.flow_steps; ++step) {
@@ -260,7 +285,7 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
                              &GeometricFlowStatistics::interior_moves, t);
                        });
   }
-  for (const auto& c : counts) {
+  for (const auto& [c] : counts) {
     statistics.surface_moves += c.surface_moves;
     statistics.curve_moves += c.curve_moves;
     statistics.interior_moves += c.interior_moves;

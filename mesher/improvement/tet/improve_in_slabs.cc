@@ -101,7 +101,7 @@ SlabImprovementReport improve_in_slabs(TetMesh& mesh, std::vector<std::uint32_t>
   TetImprovementReport& whole = report.whole;
   whole.parameters = parameters;
   whole.vertices_before = mesh.n_vertices();
-  const std::map<Label, double> input_volumes = material_volumes(mesh, nullptr);
+  const std::map<Label, double> input_volumes = material_volumes(mesh, nullptr, parameters.threads);
   if (log)
     log->begin("improvement: quality before");
   whole.before = measure_quality(mesh, nullptr, parameters, input_volumes, parameters.length_scale);

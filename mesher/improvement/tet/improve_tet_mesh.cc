@@ -233,7 +233,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementParamet
   TetImprovementReport report;
   report.parameters = p;
   report.vertices_before = mesh.n_vertices();
-  const auto input_volumes = material_volumes(mesh, nullptr);
+  const auto input_volumes = material_volumes(mesh, nullptr, p.threads);
 
   if (log)
     log->begin("improvement: classification");

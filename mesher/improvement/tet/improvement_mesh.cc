@@ -34,24 +34,35 @@ ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool loca
   cells_of.build(n_vertices, mesh.cells, cell_alive, threads);
 
   std::map<FeatureKey, std::uint32_t> key_number;
+  FeatureKey last_key{};
+  std::uint32_t last_number = std::numeric_limits<std::uint32_t>::max();
   const auto intern = [&](const FeatureKey& key) {
+    if (last_number != std::numeric_limits<std::uint32_t>::max() && key == last_key)
+      return last_number; // facets of one key mostly come in runs
     const auto it = key_number.emplace(key, static_cast<std::uint32_t>(keys.size()));
     if (it.second)
       keys.push_back(key);
-    return it.first->second;
+    last_key = key;
+    return last_number = it.first->second;
   };
+  // The material of a boundary facet is that of the one cell it bounds.
+  std::vector<Label> boundary_material(mesh.boundary_facets.size(), 0);
+  parallel_for_chunks(mesh.boundary_facets.size(), threads,
+                      [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                        for (std::size_t f = begin; f < end; ++f) {
+                          const auto& t = mesh.boundary_facets[f];
+                          for (auto c = cells_of.begin(t[0]); c != cells_of.end(t[0]); ++c)
+                            if (contains(*c, t[1]) && contains(*c, t[2])) {
+                              boundary_material[f] = mesh.materials[*c];
+                              break;
+                            }
+                        }
+                      });
   facets.reserve(mesh.boundary_facets.size() + mesh.interface_facets.size());
+  facet_key.reserve(facets.capacity());
   for (std::size_t f = 0; f < mesh.boundary_facets.size(); ++f) {
-    const auto& t = mesh.boundary_facets[f];
-    // The material of a boundary facet is that of the one cell it bounds.
-    Label material = 0;
-    for (auto c = cells_of.begin(t[0]); c != cells_of.end(t[0]); ++c)
-      if (contains(*c, t[1]) && contains(*c, t[2])) {
-        material = mesh.materials[*c];
-        break;
-      }
-    facets.push_back(t);
-    facet_key.push_back(intern({material, -1 - std::int64_t(mesh.boundary_ids[f])}));
+    facets.push_back(mesh.boundary_facets[f]);
+    facet_key.push_back(intern({boundary_material[f], -1 - std::int64_t(mesh.boundary_ids[f])}));
   }
   for (std::size_t f = 0; f < mesh.interface_facets.size(); ++f) {
     facets.push_back(mesh.interface_facets[f]);
@@ -62,18 +73,27 @@ ImprovementMesh::ImprovementMesh(TetMesh& m, const double scale, const bool loca
   facets_per_key.assign(keys.size(), 0);
   for (const auto k : facet_key)
     ++facets_per_key[k];
-  for (const Label l : mesh.materials)
-    ++cells_per_material[l];
+  // Cells of one material come in runs: one map update per run.
+  for (std::size_t c = 0; c < mesh.n_cells();) {
+    std::size_t run_end = c + 1;
+    while (run_end < mesh.n_cells() && mesh.materials[run_end] == mesh.materials[c])
+      ++run_end;
+    cells_per_material[mesh.materials[c]] += run_end - c;
+    c = run_end;
+  }
 
+  // Every cell is alive yet: the vertices in a cell are those with a star.
   vertex_alive.assign(n_vertices, 0);
-  for (const auto& t : mesh.cells)
-    for (const auto v : t)
-      vertex_alive[v] = 1;
   if (n_vertices > 0)
     original_origin = mesh.vertices[0];
   original_position.resize(n_vertices);
-  for (std::size_t v = 0; v < n_vertices; ++v)
-    original_position[v] = (mesh.vertices[v] - original_origin).cast<float>();
+  parallel_for_chunks(n_vertices, threads,
+                      [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                        for (std::size_t v = begin; v < end; ++v) {
+                          vertex_alive[v] = cells_of.size(v) > 0;
+                          original_position[v] = (mesh.vertices[v] - original_origin).cast<float>();
+                        }
+                      });
 
   length_scale = scale;
   if (!(length_scale > 0)) {
@@ -172,20 +192,20 @@ void ImprovementMesh::classify() {
   surface_key.assign(n, std::numeric_limits<std::uint32_t>::max());
   curve_offsets.assign(n + 1, 0);
   curve_neighbours.clear();
-  // Vertex ranges on threads; each range lists its curve neighbours, then the lists are joined
-  // in range order.
-  const unsigned int t_count = std::max(1u, n < 65536 ? 1u : threads);
-  std::vector<std::vector<std::uint32_t>> neighbours(t_count);
-  std::vector<std::size_t> range_begin(t_count + 1, n);
-  parallel_for_chunks(n, t_count, [&](std::size_t begin, std::size_t end, unsigned int t) {
-    range_begin[t] = begin;
-    classify_range(begin, end, neighbours[t]);
-  });
+  // Fixed blocks of vertices on threads, taken as threads become free (the vertices with facets
+  // crowd into parts of the numbering); each block lists its curve neighbours, then the lists
+  // are joined in block order.
+  constexpr std::size_t vertices_per_block = 1 << 14;
+  std::vector<std::vector<std::uint32_t>> neighbours(number_of_blocks(n, vertices_per_block));
+  parallel_for_blocks(n, vertices_per_block, threads,
+                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
+                        classify_range(begin, end, neighbours[b]);
+                      });
   std::size_t start = 0;
-  for (unsigned int t = 0; t < t_count; ++t) {
-    for (std::size_t v = range_begin[t]; v < range_begin[t + 1]; ++v)
+  for (std::size_t b = 0; b < neighbours.size(); ++b) {
+    for (std::size_t v = b * vertices_per_block; v < std::min(n, (b + 1) * vertices_per_block); ++v)
       curve_offsets[v] += start;
-    start += neighbours[t].size();
+    start += neighbours[b].size();
   }
   curve_offsets[n] = start;
   curve_neighbours.reserve(start);

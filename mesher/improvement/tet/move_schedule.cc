@@ -10,10 +10,26 @@ MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint
   const auto& x = m.mesh.vertices;
   // Blocks of about 2048 listed vertices: boundaries stay a small part of a block, and two
   // threads still find many blocks of each colour.
-  Point<3> lo = Point<3>::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (const auto v : vertices) {
-    lo = lo.cwiseMin(x[v]);
-    hi = hi.cwiseMax(x[v]);
+  // The passes over the list run on the mesh's threads; each writes only its own entries (the
+  // bounding box: minima and maxima, the same in any order).
+  const unsigned int threads = m.threads;
+  std::vector<Point<3>> range_lo(threads,
+                                 Point<3>::Constant(std::numeric_limits<double>::infinity())),
+      range_hi(threads, -range_lo[0]);
+  parallel_for_chunks(vertices.size(), threads,
+                      [&](const std::size_t begin, const std::size_t end, const unsigned int t) {
+                        Point<3> l = range_lo[t], h = range_hi[t]; // no false sharing
+                        for (std::size_t i = begin; i < end; ++i) {
+                          l = l.cwiseMin(x[vertices[i]]);
+                          h = h.cwiseMax(x[vertices[i]]);
+                        }
+                        range_lo[t] = l;
+                        range_hi[t] = h;
+                      });
+  Point<3> lo = range_lo[0], hi = range_hi[0];
+  for (unsigned int t = 1; t < threads; ++t) {
+    lo = lo.cwiseMin(range_lo[t]);
+    hi = hi.cwiseMax(range_hi[t]);
   }
   const double blocks = std::clamp(std::cbrt(double(vertices.size()) / 2048), 1.0, 64.0);
   const double width = std::max((hi - lo).maxCoeff() / blocks, 1e-300);
@@ -41,29 +57,37 @@ MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint
   };
   constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
   std::vector<std::uint32_t> block_of(m.mesh.n_vertices(), none);
-  for (const auto v : vertices)
-    block_of[v] = static_cast<std::uint32_t>(number(block_of_point(x[v])));
+  parallel_for_chunks(vertices.size(), threads,
+                      [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                        for (std::size_t i = begin; i < end; ++i)
+                          block_of[vertices[i]] =
+                              static_cast<std::uint32_t>(number(block_of_point(x[vertices[i]])));
+                      });
   const auto colour_of = [&](const std::size_t block) {
     return std::size_t(std::upper_bound(colour_start.begin(), colour_start.end(), block) -
                        colour_start.begin() - 1);
   };
   // A vertex is late if a listed neighbour is in another block of its colour.
-  std::vector<std::size_t> sizes(colour_start.back(), 0);
   std::vector<char> late(vertices.size(), 0);
-  for (std::size_t i = 0; i < vertices.size(); ++i) {
-    const auto v = vertices[i];
-    const std::uint32_t b = block_of[v];
-    const std::size_t colour = colour_of(b);
-    for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v) && !late[i]; ++c)
-      if (m.cell_alive[*c])
-        for (const auto w : m.mesh.cells[*c])
-          if (block_of[w] != none && block_of[w] != b && colour_of(block_of[w]) == colour)
-            late[i] = 1;
+  parallel_for_chunks(
+      vertices.size(), threads, [&](const std::size_t begin, const std::size_t end, unsigned int) {
+        for (std::size_t i = begin; i < end; ++i) {
+          const auto v = vertices[i];
+          const std::uint32_t b = block_of[v];
+          const std::size_t colour = colour_of(b);
+          for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v) && !late[i]; ++c)
+            if (m.cell_alive[*c])
+              for (const auto w : m.mesh.cells[*c])
+                if (block_of[w] != none && block_of[w] != b && colour_of(block_of[w]) == colour)
+                  late[i] = 1;
+        }
+      });
+  std::vector<std::size_t> sizes(colour_start.back(), 0);
+  for (std::size_t i = 0; i < vertices.size(); ++i)
     if (late[i])
       last_.push_back(static_cast<std::uint32_t>(i));
     else
-      ++sizes[b];
-  }
+      ++sizes[block_of[vertices[i]]];
   block_offsets_.assign(sizes.size() + 1, 0);
   for (std::size_t b = 0; b < sizes.size(); ++b)
     block_offsets_[b + 1] = block_offsets_[b] + sizes[b];

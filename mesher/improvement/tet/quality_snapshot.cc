@@ -11,21 +11,39 @@
 
 namespace labelmesh {
 
-std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<char>* alive) {
-  std::map<Label, double> volumes;
+std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<char>* alive,
+                                         const unsigned int threads) {
+  // Per block of cells, the volume of each material in it (cells of one material come in runs:
+  // the slot of the last one is tried first); merged in block order, so the sums are the same on
+  // any number of threads.
+  constexpr std::size_t cells_per_block = 1 << 16;
+  std::vector<std::vector<std::pair<Label, double>>> blocks(
+      number_of_blocks(mesh.n_cells(), cells_per_block));
   const auto& x = mesh.vertices;
-  Label last = 0;
-  double* slot = nullptr;
-  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
-    if (alive && !(*alive)[c])
-      continue;
-    if (!slot || mesh.materials[c] != last) {
-      last = mesh.materials[c];
-      slot = &volumes[last];
-    }
-    const auto& t = mesh.cells[c];
-    *slot += tet::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-  }
+  parallel_for_blocks(mesh.n_cells(), cells_per_block, threads,
+                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
+                        auto& sums = blocks[b];
+                        std::size_t slot = 0;
+                        for (std::size_t c = begin; c < end; ++c) {
+                          if (alive && !(*alive)[c])
+                            continue;
+                          const Label label = mesh.materials[c];
+                          if (slot >= sums.size() || sums[slot].first != label) {
+                            slot = 0;
+                            while (slot < sums.size() && sums[slot].first != label)
+                              ++slot;
+                            if (slot == sums.size())
+                              sums.emplace_back(label, 0.0);
+                          }
+                          const auto& t = mesh.cells[c];
+                          sums[slot].second +=
+                              tet::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+                        }
+                      });
+  std::map<Label, double> volumes;
+  for (const auto& sums : blocks)
+    for (const auto& [label, volume] : sums)
+      volumes[label] += volume;
   return volumes;
 }
 
@@ -72,7 +90,7 @@ QualitySnapshot measure_cached_quality(const TetMesh& mesh, const std::vector<ch
   std::vector<Extremes> partial(threads);
   parallel_for_chunks(mesh.n_cells(), threads,
                       [&](std::size_t begin, std::size_t end, unsigned int thread) {
-                        Extremes& e = partial[thread];
+                        Extremes e; // here, not in `partial`: no false sharing
                         const auto& x = mesh.vertices;
                         for (std::size_t c = begin; c < end; ++c) {
                           if (!is_alive(c))
@@ -89,6 +107,7 @@ QualitySnapshot measure_cached_quality(const TetMesh& mesh, const std::vector<ch
                           e.min_liu_joe = std::min(e.min_liu_joe, liu_joe);
                           e.max_edge_ratio = std::max(e.max_edge_ratio, ratio);
                         }
+                        partial[thread] = e;
                       });
   QualitySnapshot s;
   s.min_dihedral = s.min_liu_joe = std::numeric_limits<double>::infinity();
@@ -119,7 +138,7 @@ QualitySnapshot measure_cached_quality(const TetMesh& mesh, const std::vector<ch
   }
 
   const double large = 1000 * length_scale * length_scale * length_scale;
-  const auto volumes = material_volumes(mesh, alive);
+  const auto volumes = material_volumes(mesh, alive, threads);
   for (const auto& [label, input] : input_volumes) {
     if (!(input >= large))
       continue;

@@ -23,8 +23,10 @@ struct QualitySnapshot {
   double max_volume_change = 0;
 };
 
-// Per-material volume of the cells (alive ones only, if alive is given).
-std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<char>* alive);
+// Per-material volume of the cells (alive ones only, if alive is given); the same sums on any
+// number of threads.
+std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<char>* alive,
+                                         unsigned int threads = 1);
 
 // The figures over the alive cells; on request also every cell's mean ratio and smallest
 // dihedral angle (both -1 for inverted or flat cells and for dead ones).

@@ -176,10 +176,10 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
       vertices.push_back(v);
   statistics.candidates = vertices.size();
   const unsigned int threads = std::max(1u, parameters.threads);
-  std::vector<std::size_t> moves(threads);
+  std::vector<PerThread<std::size_t>> moves(threads);
   const MoveSchedule schedule(m, vertices);
   for (unsigned int sweep = 0; sweep < parameters.optimization_sweeps; ++sweep) {
-    std::fill(moves.begin(), moves.end(), 0);
+    std::fill(moves.begin(), moves.end(), PerThread<std::size_t>{});
     move_independently(m, schedule, threads,
                        [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
                          const auto v = vertices[i];
@@ -189,9 +189,9 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
                            return;
                          if (optimize_vertex(m, v, parameters.max_feature_displacement,
                                              parameters.edge_ratio_threshold, 0, &log))
-                           ++moves[t];
+                           ++moves[t].value;
                        });
-    const std::size_t sweep_moves = std::accumulate(moves.begin(), moves.end(), std::size_t(0));
+    const std::size_t sweep_moves = total_of(moves);
     statistics.moves += sweep_moves;
     if (sweep_moves == 0)
       break;
@@ -219,15 +219,15 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
     for (std::uint32_t v = 0; v < corner_candidate.size(); ++v)
       if (corner_candidate[v])
         corners.push_back(v);
-    std::fill(moves.begin(), moves.end(), 0);
+    std::fill(moves.begin(), moves.end(), PerThread<std::size_t>{});
     move_independently(m, MoveSchedule(m, corners), threads,
                        [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
                          if (optimize_vertex(m, corners[i], parameters.max_feature_displacement,
                                              parameters.edge_ratio_threshold,
                                              parameters.corner_displacement, &log))
-                           ++moves[t];
+                           ++moves[t].value;
                        });
-    statistics.corner_moves = std::accumulate(moves.begin(), moves.end(), std::size_t(0));
+    statistics.corner_moves = total_of(moves);
   }
   return statistics;
 }
