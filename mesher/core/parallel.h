@@ -65,20 +65,21 @@ void parallel_for_tasks(std::size_t n, unsigned int threads, const Body& body) {
     thread.join();
 }
 
-// Calls body(block, begin, end) for the fixed blocks [block * size, (block + 1) * size) of [0, n)
-// on `threads` threads. The blocks do not depend on the number of threads, so partial sums kept
-// per block and merged in block order are the same bits on any number of threads.
-template <typename Body>
-void parallel_for_blocks(std::size_t n, std::size_t size, unsigned int threads, const Body& body) {
-  const std::size_t n_blocks = (n + size - 1) / size;
-  parallel_for_tasks(n_blocks, threads, [&](const std::size_t block, unsigned int) {
-    body(block, block * size, std::min(n, (block + 1) * size));
-  });
-}
-
 // The number of blocks parallel_for_blocks makes of [0, n).
 inline std::size_t number_of_blocks(std::size_t n, std::size_t size) {
   return (n + size - 1) / size;
+}
+
+// Calls body(block, begin, end, thread) for the fixed blocks [block * size, (block + 1) * size)
+// of [0, n), `threads` threads taking the next block as they become free. The blocks do not
+// depend on the number of threads, so partial sums kept per block and merged in block order are
+// the same bits on any number of threads.
+template <typename Body>
+void parallel_for_blocks(std::size_t n, std::size_t size, unsigned int threads, const Body& body) {
+  parallel_for_tasks(number_of_blocks(n, size), threads,
+                     [&](const std::size_t block, const unsigned int thread) {
+                       body(block, block * size, std::min(n, (block + 1) * size), thread);
+                     });
 }
 
 } // namespace labelmesh

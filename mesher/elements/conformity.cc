@@ -56,44 +56,42 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int thr
   // number of cells around them); the counts are integers, the same in any order.
   std::vector<PerThread<ConformityReport>> counts(threads);
   constexpr std::size_t vertices_per_block = 1 << 14;
-  parallel_for_tasks(number_of_blocks(mesh.n_vertices(), vertices_per_block), threads,
-                     [&](const std::size_t block, const unsigned int thread) {
-                       std::vector<Entry> entries;
-                       const std::size_t begin = block * vertices_per_block;
-                       const std::size_t end =
-                           std::min(mesh.n_vertices(), begin + vertices_per_block);
-                       for (std::size_t v = begin; v < end; ++v) {
-                         // The outward facets of the cells around v whose smallest vertex is v.
-                         entries.clear();
-                         for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
-                           for (int k = 0; k <= dim; ++k) {
-                             if (mesh.cells[*c][k] == v)
-                               continue;
-                             Facet f = outward_simplex_facet<dim>(mesh.cells[*c], k);
-                             const bool even = sort_with_parity(f);
-                             if (f[0] != v)
-                               continue;
-                             Entry e;
-                             std::copy(f.begin() + 1, f.end(), e.rest.begin());
-                             e.item = *c;
-                             e.even = even;
-                             entries.push_back(e);
-                           }
-                         std::sort(entries.begin(), entries.end());
-                         for (auto e = entries.begin(); e != entries.end();) {
-                           auto group_end = e + 1;
-                           while (group_end != entries.end() && group_end->rest == e->rest)
-                             ++group_end;
-                           Facet f;
-                           f[0] = static_cast<std::uint32_t>(v);
-                           std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
-                           tally.add(
-                               e, group_end, [&] { return boundary.find(f); },
-                               [&] { return interfaces.find(f); }, counts[thread].value);
-                           e = group_end;
-                         }
-                       }
-                     });
+  parallel_for_blocks(
+      mesh.n_vertices(), vertices_per_block, threads,
+      [&](std::size_t, const std::size_t begin, const std::size_t end, const unsigned int thread) {
+        std::vector<Entry> entries;
+        for (std::size_t v = begin; v < end; ++v) {
+          // The outward facets of the cells around v whose smallest vertex is v.
+          entries.clear();
+          for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+            for (int k = 0; k <= dim; ++k) {
+              if (mesh.cells[*c][k] == v)
+                continue;
+              Facet f = outward_simplex_facet<dim>(mesh.cells[*c], k);
+              const bool even = sort_with_parity(f);
+              if (f[0] != v)
+                continue;
+              Entry e;
+              std::copy(f.begin() + 1, f.end(), e.rest.begin());
+              e.item = *c;
+              e.even = even;
+              entries.push_back(e);
+            }
+          std::sort(entries.begin(), entries.end());
+          for (auto e = entries.begin(); e != entries.end();) {
+            auto group_end = e + 1;
+            while (group_end != entries.end() && group_end->rest == e->rest)
+              ++group_end;
+            Facet f;
+            f[0] = static_cast<std::uint32_t>(v);
+            std::copy(e->rest.begin(), e->rest.end(), f.begin() + 1);
+            tally.add(
+                e, group_end, [&] { return boundary.find(f); }, [&] { return interfaces.find(f); },
+                counts[thread].value);
+            e = group_end;
+          }
+        }
+      });
   for (const auto& [c] : counts) {
     report.over_shared_facets += c.over_shared_facets;
     report.open_facets += c.open_facets;

@@ -48,35 +48,35 @@ MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh, const unsigned i
                                      item = static_cast<std::uint32_t>(i);
                                    });
   std::vector<BlockStatistics> blocks(number_of_blocks(mesh.n_cells(), cells_per_block));
-  parallel_for_blocks(mesh.n_cells(), cells_per_block, threads,
-                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
-                        BlockStatistics& block = blocks[b];
-                        for (std::size_t c = begin; c < end; ++c) {
-                          MaterialStatistics& m = block.of(mesh.materials[c]);
-                          ++m.cells;
-                          m.volume += cell_measure(mesh, c);
-                          if (mesh.boundary_facets.empty())
-                            continue;
-                          for (int k = 0; k <= dim; ++k) {
-                            Facet f;
-                            int j = 0;
-                            for (int i = 0; i <= dim; ++i)
-                              if (i != k)
-                                f[j++] = mesh.cells[c][i];
-                            const std::uint32_t smallest = *std::min_element(f.begin(), f.end());
-                            if (boundary.begin(smallest) == boundary.end(smallest))
-                              continue;
-                            sort_with_parity(f);
-                            const auto [lo, hi] = boundary.find(f);
-                            if (lo == hi)
-                              continue;
-                            const double a =
-                                facet_measure<dim>(mesh, mesh.boundary_facets[lo->item]);
-                            m.surface_area += a;
-                            block.boundary_area += a;
-                          }
-                        }
-                      });
+  parallel_for_blocks(
+      mesh.n_cells(), cells_per_block, threads,
+      [&](const std::size_t b, const std::size_t begin, const std::size_t end, unsigned int) {
+        BlockStatistics& block = blocks[b];
+        for (std::size_t c = begin; c < end; ++c) {
+          MaterialStatistics& m = block.of(mesh.materials[c]);
+          ++m.cells;
+          m.volume += cell_measure(mesh, c);
+          if (mesh.boundary_facets.empty())
+            continue;
+          for (int k = 0; k <= dim; ++k) {
+            Facet f;
+            int j = 0;
+            for (int i = 0; i <= dim; ++i)
+              if (i != k)
+                f[j++] = mesh.cells[c][i];
+            const std::uint32_t smallest = *std::min_element(f.begin(), f.end());
+            if (boundary.begin(smallest) == boundary.end(smallest))
+              continue;
+            sort_with_parity(f);
+            const auto [lo, hi] = boundary.find(f);
+            if (lo == hi)
+              continue;
+            const double a = facet_measure<dim>(mesh, mesh.boundary_facets[lo->item]);
+            m.surface_area += a;
+            block.boundary_area += a;
+          }
+        }
+      });
   // Merged in block order: the same sums on any number of threads.
   MeshStatistics s;
   for (const BlockStatistics& block : blocks) {

@@ -207,13 +207,14 @@ void accumulate_blocks(const std::size_t n, const unsigned int threads,
   const std::size_t n_blocks = number_of_blocks(n, block);
   std::vector<std::vector<FigureAccumulator::Partial>> partials(n_blocks);
   std::vector<std::size_t> inverted(n_blocks, 0);
-  parallel_for_blocks(n, block, threads,
-                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
-                        for (const auto* a : accumulators)
-                          partials[b].push_back(a->partial());
-                        for (std::size_t c = begin; c < end; ++c)
-                          inverted[b] += !figures(c, partials[b]);
-                      });
+  parallel_for_blocks(
+      n, block, threads,
+      [&](const std::size_t b, const std::size_t begin, const std::size_t end, unsigned int) {
+        for (const auto* a : accumulators)
+          partials[b].push_back(a->partial());
+        for (std::size_t c = begin; c < end; ++c)
+          inverted[b] += !figures(c, partials[b]);
+      });
   for (std::size_t b = 0; b < n_blocks; ++b) {
     for (std::size_t k = 0; k < accumulators.size(); ++k)
       accumulators[k]->merge(partials[b][k]);

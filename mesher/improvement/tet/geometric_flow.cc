@@ -96,8 +96,8 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
   // place (made twice, so that no second copy of them is held).
   std::vector<std::size_t> stencil_offsets(1, 0);
   std::vector<std::uint32_t> stencil;
+  const unsigned int threads = std::max(1u, parameters.threads);
   const auto add_stencils = [&](const std::size_t first, const std::size_t last) {
-    const unsigned int threads = std::max(1u, parameters.threads);
     const std::size_t before = stencil_offsets.size() - 1;
     stencil_offsets.resize(before + 1 + (last - first));
     parallel_for_chunks(last - first, threads,
@@ -144,7 +144,6 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
   };
 
   // The moving vertices of each kind, scheduled for moves on all threads.
-  const unsigned int threads = std::max(1u, parameters.threads);
   const MoveSchedule surface_schedule(
       m, std::vector<std::uint32_t>(surfaces.begin(), surfaces.begin() + n_moving));
   const MoveSchedule curve_schedule(m, curves);

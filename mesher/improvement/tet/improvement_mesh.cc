@@ -198,9 +198,8 @@ void ImprovementMesh::classify() {
   constexpr std::size_t vertices_per_block = 1 << 14;
   std::vector<std::vector<std::uint32_t>> neighbours(number_of_blocks(n, vertices_per_block));
   parallel_for_blocks(n, vertices_per_block, threads,
-                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
-                        classify_range(begin, end, neighbours[b]);
-                      });
+                      [&](const std::size_t b, const std::size_t begin, const std::size_t end,
+                          unsigned int) { classify_range(begin, end, neighbours[b]); });
   std::size_t start = 0;
   for (std::size_t b = 0; b < neighbours.size(); ++b) {
     for (std::size_t v = b * vertices_per_block; v < std::min(n, (b + 1) * vertices_per_block); ++v)

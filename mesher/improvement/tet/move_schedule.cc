@@ -8,8 +8,6 @@ namespace labelmesh::tet {
 
 MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint32_t>& vertices) {
   const auto& x = m.mesh.vertices;
-  // Blocks of about 2048 listed vertices: boundaries stay a small part of a block, and two
-  // threads still find many blocks of each colour.
   // The passes over the list run on the mesh's threads; each writes only its own entries (the
   // bounding box: minima and maxima, the same in any order).
   const unsigned int threads = m.threads;
@@ -31,6 +29,8 @@ MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint
     lo = lo.cwiseMin(range_lo[t]);
     hi = hi.cwiseMax(range_hi[t]);
   }
+  // Blocks of about 2048 listed vertices: boundaries stay a small part of a block, and two
+  // threads still find many blocks of each colour.
   const double blocks = std::clamp(std::cbrt(double(vertices.size()) / 2048), 1.0, 64.0);
   const double width = std::max((hi - lo).maxCoeff() / blocks, 1e-300);
   std::array<std::size_t, 3> n{};

@@ -20,26 +20,26 @@ std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<
   std::vector<std::vector<std::pair<Label, double>>> blocks(
       number_of_blocks(mesh.n_cells(), cells_per_block));
   const auto& x = mesh.vertices;
-  parallel_for_blocks(mesh.n_cells(), cells_per_block, threads,
-                      [&](const std::size_t b, const std::size_t begin, const std::size_t end) {
-                        auto& sums = blocks[b];
-                        std::size_t slot = 0;
-                        for (std::size_t c = begin; c < end; ++c) {
-                          if (alive && !(*alive)[c])
-                            continue;
-                          const Label label = mesh.materials[c];
-                          if (slot >= sums.size() || sums[slot].first != label) {
-                            slot = 0;
-                            while (slot < sums.size() && sums[slot].first != label)
-                              ++slot;
-                            if (slot == sums.size())
-                              sums.emplace_back(label, 0.0);
-                          }
-                          const auto& t = mesh.cells[c];
-                          sums[slot].second +=
-                              tet::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
-                        }
-                      });
+  parallel_for_blocks(
+      mesh.n_cells(), cells_per_block, threads,
+      [&](const std::size_t b, const std::size_t begin, const std::size_t end, unsigned int) {
+        auto& sums = blocks[b];
+        std::size_t slot = 0;
+        for (std::size_t c = begin; c < end; ++c) {
+          if (alive && !(*alive)[c])
+            continue;
+          const Label label = mesh.materials[c];
+          if (slot >= sums.size() || sums[slot].first != label) {
+            slot = 0;
+            while (slot < sums.size() && sums[slot].first != label)
+              ++slot;
+            if (slot == sums.size())
+              sums.emplace_back(label, 0.0);
+          }
+          const auto& t = mesh.cells[c];
+          sums[slot].second += tet::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+        }
+      });
   std::map<Label, double> volumes;
   for (const auto& sums : blocks)
     for (const auto& [label, volume] : sums)
