@@ -31,71 +31,76 @@ public:
   // f_AB at a voxel centre and its gradient in aligned world units (index * spacing).
   void value_and_gradient(const GridIndex& voxel, Label a, Label b, double& value,
                           Point<dim>& gradient) const {
-    // Gather raw c_A - c_B on a window of radius passes+1, smooth it `passes` times with
-    // [1 2 1]/4 per axis (each pass shrinks the window by one), then take central differences
-    // on the remaining 3^dim block.
+    // Gather raw c_A - c_B on a window of radius passes+1 (clamped at the image's faces), smooth
+    // it `passes` times with [1 2 1]/4 per axis (each axis of each pass shrinks the window by
+    // one layer on either side), then take central differences on the remaining 3^dim block.
     const int radius = static_cast<int>(passes_) + 1;
-    int width = 2 * radius + 1;
+    const int width = 2 * radius + 1;
+    std::array<int, dim> extent;
     std::size_t n = 1;
-    for (int d = 0; d < dim; ++d)
+    for (int d = 0; d < dim; ++d) {
+      extent[d] = width;
       n *= static_cast<std::size_t>(width);
-    std::vector<double>& w = scratch_;
-    w.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      GridIndex v;
-      std::size_t rest = i;
+    }
+    // Two buffers of the window's size: each axis of each pass reads one and writes the other.
+    scratch_.resize(2 * n);
+    double* from = scratch_.data();
+    double* to = from + n;
+
+    // The window's voxels: the linear index is a sum of one clamped offset per axis.
+    offsets_.resize(static_cast<std::size_t>(dim * width));
+    std::size_t* offsets = offsets_.data();
+    {
+      std::size_t stride = 1;
       for (int d = 0; d < dim; ++d) {
-        const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(rest % width) - radius;
-        rest /= width;
-        v[d] = std::clamp<std::ptrdiff_t>(voxel[d] + o, 0,
-                                          static_cast<std::ptrdiff_t>(volume_.size[d]) - 1);
+        const auto top = static_cast<std::ptrdiff_t>(volume_.size[d]) - 1;
+        for (int k = 0; k < width; ++k)
+          offsets[d * width + k] =
+              static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(voxel[d] + k - radius, 0, top)) *
+              stride;
+        stride *= volume_.size[d];
       }
-      w[i] = raw_difference(volume_.linear_index(v), a, b);
     }
-    for (unsigned int pass = 0; pass < passes_; ++pass) {
-      const int out = width - 2;
-      std::vector<double> next(n);
-      // Smooth along each axis in turn, keeping the (shrinking) layout width^dim.
-      for (int axis = 0; axis < dim; ++axis) {
-        std::vector<double> tmp(w.size(), 0.0);
-        std::size_t stride = 1;
-        for (int d = 0; d < axis; ++d)
-          stride *= static_cast<std::size_t>(width);
-        for (std::size_t i = 0; i < w.size(); ++i) {
-          const int c = static_cast<int>((i / stride) % width);
-          if (c == 0 || c == width - 1)
-            continue;
-          tmp[i] = 0.25 * w[i - stride] + 0.5 * w[i] + 0.25 * w[i + stride];
-        }
-        w.swap(tmp);
-      }
-      // Drop the outer layer.
-      std::size_t m = 1;
+    std::array<int, dim> k{};
+    for (std::size_t i = 0; i < n; ++i) { // axis 0 fastest in the window
+      std::size_t p = 0;
       for (int d = 0; d < dim; ++d)
-        m *= static_cast<std::size_t>(out);
-      next.assign(m, 0.0);
-      for (std::size_t i = 0; i < m; ++i) {
-        std::size_t rest = i, src = 0, stride = 1;
-        for (int d = 0; d < dim; ++d) {
-          src += (rest % out + 1) * stride;
-          rest /= out;
-          stride *= static_cast<std::size_t>(width);
-        }
-        next[i] = w[src];
-      }
-      w.swap(next);
-      width = out;
+        p += offsets[d * width + k[d]];
+      from[i] = raw_difference(p, a, b);
+      for (int d = 0; d < dim && ++k[d] == width; ++d)
+        k[d] = 0;
     }
-    // Now width == 3.
+
+    for (unsigned int pass = 0; pass < passes_; ++pass)
+      for (int axis = 0; axis < dim; ++axis) {
+        // Smooth along axis, keeping only the positions with both neighbours.
+        std::size_t stride = 1, outer = 1;
+        for (int d = 0; d < axis; ++d)
+          stride *= static_cast<std::size_t>(extent[d]);
+        for (int d = axis + 1; d < dim; ++d)
+          outer *= static_cast<std::size_t>(extent[d]);
+        const int along = extent[axis];
+        std::size_t out = 0;
+        for (std::size_t o = 0; o < outer; ++o)
+          for (int c = 1; c + 1 < along; ++c)
+            for (std::size_t s = 0; s < stride; ++s) {
+              const std::size_t i = (o * static_cast<std::size_t>(along) + c) * stride + s;
+              to[out++] = 0.25 * from[i - stride] + 0.5 * from[i] + 0.25 * from[i + stride];
+            }
+        extent[axis] = along - 2;
+        std::swap(from, to);
+      }
+
+    // Now every extent is 3.
     std::size_t centre = 0, stride = 1;
     for (int d = 0; d < dim; ++d) {
       centre += stride;
       stride *= 3;
     }
-    value = w[centre];
+    value = from[centre];
     stride = 1;
     for (int d = 0; d < dim; ++d) {
-      gradient[d] = (w[centre + stride] - w[centre - stride]) / (2.0 * volume_.spacing[d]);
+      gradient[d] = (from[centre + stride] - from[centre - stride]) / (2.0 * volume_.spacing[d]);
       stride *= 3;
     }
   }
@@ -129,7 +134,8 @@ private:
   const LabelVolume<dim>& volume_;
   unsigned int passes_;
   std::unordered_map<Label, std::size_t> channel_of_;
-  mutable std::vector<double> scratch_; // one MaterialField per thread
+  mutable std::vector<double> scratch_;      // one MaterialField per thread
+  mutable std::vector<std::size_t> offsets_; // likewise
 };
 
 } // namespace labelmesh

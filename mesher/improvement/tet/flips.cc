@@ -55,20 +55,35 @@ bool is_even(const std::array<int, 4>& p) {
   return inversions % 2 == 0;
 }
 
-// Edge removal of the edge uw: the ring of the cells around it and its best triangulation.
+// The smallest new quality a flip must beat to be taken: a margin above the replaced cells'
+// worst, above 0 (valid) and above the best plan found so far.
+double quality_to_beat(const double old_min, const double best_so_far) {
+  return std::max({old_min + 1e-3, 0.0, best_so_far});
+}
+
+// Edge removal of the edge uw: the ring of the cells around it and its best triangulation. A
+// triangulation whose worst tet is no better than quality_to_beat(old_min, beat) is of no use, so
+// the search skips what cannot beat it; the plan's new_min is then at most that (no plan).
 PlanResult plan_edge_removal(const ImprovementMesh& m, const std::uint32_t u, const std::uint32_t w,
-                             FlipPlan& plan) {
-  std::vector<std::uint32_t> around;
+                             const double beat, FlipPlan& plan) {
+  std::array<std::uint32_t, max_ring> around;
+  int n = 0;
+  Label material = 0;
+  bool mixed = false;
   for (auto c = m.cells_of.begin(u); c != m.cells_of.end(u); ++c)
-    if (m.cell_alive[*c] && m.contains(*c, w))
-      around.push_back(*c);
-  const int n = static_cast<int>(around.size());
+    if (m.cell_alive[*c] && m.contains(*c, w)) {
+      if (n == 0)
+        material = m.mesh.materials[*c];
+      else if (m.mesh.materials[*c] != material)
+        mixed = true;
+      if (n < max_ring)
+        around[n] = *c;
+      ++n;
+    }
   if (n < 3)
     return PlanResult::impossible;
-  const Label material = m.mesh.materials[around[0]];
-  for (const auto c : around)
-    if (m.mesh.materials[c] != material)
-      return PlanResult::blocked;
+  if (mixed)
+    return PlanResult::blocked;
   if (n > max_ring)
     return PlanResult::impossible;
   // (u, w, p, q) positively oriented for each cell; the q of one is the p of the next.
@@ -112,17 +127,18 @@ PlanResult plan_edge_removal(const ImprovementMesh& m, const std::uint32_t u, co
       if (ring[i] == ring[j])
         return PlanResult::impossible;
 
-  plan.removed = around;
+  plan.removed.assign(around.begin(), around.begin() + n);
   plan.material = material;
   plan.old_min = infinity;
-  for (const auto c : around)
-    plan.old_min = std::min(plan.old_min, m.cell_min_dihedral(c));
+  for (int i = 0; i < n; ++i)
+    plan.old_min = std::min(plan.old_min, m.cell_min_dihedral(around[i]));
+  const double floor = quality_to_beat(plan.old_min, beat);
 
-  // Triangle (i, j, k) of the ring gives the tets (ring i, j, k, w) and (ring k, j, i, u).
-  const auto triangle_quality = [&](int i, int j, int k) {
-    return std::min(quality_of(m, {ring[i], ring[j], ring[k], w}),
-                    quality_of(m, {ring[k], ring[j], ring[i], u}));
-  };
+  // Triangle (i, j, k) of the ring gives the tets (ring i, j, k, w) and (ring k, j, i, u). The
+  // best triangulation of the ring's polygon from i to k maximizes its worst tet (dynamic
+  // programming over the middle vertex j). Every sub-polygon starts at floor rather than
+  // -infinity: values at or below it never count, and on the path of a triangulation above it
+  // the choices are the same.
   double best[max_ring][max_ring];
   int choice[max_ring][max_ring];
   for (int i = 0; i + 1 < n; ++i)
@@ -130,35 +146,50 @@ PlanResult plan_edge_removal(const ImprovementMesh& m, const std::uint32_t u, co
   for (int length = 2; length < n; ++length)
     for (int i = 0; i + length < n; ++i) {
       const int k = i + length;
-      best[i][k] = -infinity;
+      best[i][k] = floor;
+      choice[i][k] = -1;
       for (int j = i + 1; j < k; ++j) {
-        const double q = std::min({best[i][j], best[j][k], triangle_quality(i, j, k)});
+        // min(best[i][j], best[j][k], the two tets), with the tets measured only while they
+        // can still raise best[i][k].
+        double q = std::min(best[i][j], best[j][k]);
+        if (!(q > best[i][k]))
+          continue;
+        q = std::min(q, quality_of(m, {ring[i], ring[j], ring[k], w}));
+        if (!(q > best[i][k]))
+          continue;
+        q = std::min(q, quality_of(m, {ring[k], ring[j], ring[i], u}));
         if (q > best[i][k]) {
           best[i][k] = q;
           choice[i][k] = j;
         }
       }
     }
-  plan.new_min = best[0][n - 1];
   plan.added.clear();
-  std::vector<std::pair<int, int>> stack = {{0, n - 1}};
-  while (!stack.empty()) {
-    const auto [i, k] = stack.back();
-    stack.pop_back();
+  if (choice[0][n - 1] < 0) {
+    plan.new_min = -infinity; // nothing beats floor
+    return PlanResult::made;
+  }
+  plan.new_min = best[0][n - 1];
+  std::array<std::pair<int, int>, 2 * max_ring> stack;
+  int top = 0;
+  stack[top++] = {0, n - 1};
+  while (top > 0) {
+    const auto [i, k] = stack[--top];
     if (k - i < 2)
       continue;
     const int j = choice[i][k];
     plan.added.push_back({ring[i], ring[j], ring[k], w});
     plan.added.push_back({ring[k], ring[j], ring[i], u});
-    stack.emplace_back(i, j);
-    stack.emplace_back(j, k);
+    stack[top++] = {i, j};
+    stack[top++] = {j, k};
   }
   return PlanResult::made;
 }
 
-// 2-3 flip of the face of cell c opposite its vertex k.
+// 2-3 flip of the face of cell c opposite its vertex k. Its new tets are measured while they
+// can still beat quality_to_beat(old_min, beat).
 PlanResult plan_face_flip(const ImprovementMesh& m, const std::uint32_t c, const int k,
-                          FlipPlan& plan) {
+                          const double beat, FlipPlan& plan) {
   const auto t = m.mesh.cells[c];
   const auto o = with_vertex_first(k);
   const std::uint32_t d = t[o[0]], a = t[o[1]], b = t[o[2]], f = t[o[3]];
@@ -181,9 +212,11 @@ PlanResult plan_face_flip(const ImprovementMesh& m, const std::uint32_t c, const
   plan.old_min = std::min(m.cell_min_dihedral(c), m.cell_min_dihedral(other));
   // (d, a, b, f) is positive, so the face (a, b, f) turns counter-clockwise seen from e.
   plan.added = {{d, e, a, b}, {d, e, b, f}, {d, e, f, a}};
+  const double floor = quality_to_beat(plan.old_min, beat);
   plan.new_min = infinity;
   for (const auto& tet : plan.added)
-    plan.new_min = std::min(plan.new_min, quality_of(m, tet));
+    if (!((plan.new_min = std::min(plan.new_min, quality_of(m, tet))) > floor))
+      break;
   return PlanResult::made;
 }
 
@@ -206,12 +239,14 @@ bool best_flip(const ImprovementMesh& m, const std::uint32_t c, const double rat
       found = true;
     }
   };
+  // A plan must beat the best one found so far.
+  const auto beat = [&] { return found ? best.new_min : -infinity; };
   const auto t = m.mesh.cells[c];
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j)
-      consider(plan_edge_removal(m, t[i], t[j], plan));
+      consider(plan_edge_removal(m, t[i], t[j], beat(), plan));
   for (int k = 0; k < 4; ++k)
-    consider(plan_face_flip(m, c, k, plan));
+    consider(plan_face_flip(m, c, k, beat(), plan));
   if (all_blocked)
     *all_blocked = blocked_only;
   return found;
