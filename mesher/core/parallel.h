@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstddef>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace labelmesh {
@@ -80,6 +81,30 @@ void parallel_for_blocks(std::size_t n, std::size_t size, unsigned int threads, 
                      [&](const std::size_t block, const unsigned int thread) {
                        body(block, block * size, std::min(n, (block + 1) * size), thread);
                      });
+}
+
+// Grows v's capacity to n and writes once to each new page on all threads before anything is
+// stored there. Memory a process has never touched costs a page fault at its first write; on
+// virtual machines the host serves it, about 2.8 s per GiB on one thread and 1.5 s on two
+// (tests/benchmarks/README.md). A resize in serial code pays all of that on one thread; after
+// this it only writes pages that are there. For vectors of plain values (their new storage holds
+// no objects yet, so what the touch writes is overwritten by the resize).
+template <typename T>
+void reserve_on_threads(std::vector<T>& v, const std::size_t n, const unsigned int threads) {
+  static_assert(std::is_trivially_destructible_v<T>);
+  if (n <= v.capacity())
+    return;
+  v.reserve(n);
+  if (threads <= 1)
+    return;
+  unsigned char* const fresh = reinterpret_cast<unsigned char*>(v.data() + v.size());
+  const std::size_t bytes = (v.capacity() - v.size()) * sizeof(T);
+  constexpr std::size_t page = 4096;
+  parallel_for_chunks((bytes + page - 1) / page, threads,
+                      [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                        for (std::size_t p = begin; p < end; ++p)
+                          static_cast<volatile unsigned char*>(fresh)[p * page] = 0;
+                      });
 }
 
 } // namespace labelmesh

@@ -63,9 +63,20 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int thr
         for (std::size_t v = begin; v < end; ++v) {
           // The outward facets of the cells around v whose smallest vertex is v.
           entries.clear();
-          for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c)
+          for (auto c = cells_of.begin(v); c != cells_of.end(v); ++c) {
+            // A facet of the cell has v as its smallest vertex only if at most one of the cell's
+            // vertices is smaller than v, and then only the facet opposite that one.
+            const auto& cell = mesh.cells[*c];
+            int smaller = 0, opposite = -1;
+            for (int k = 0; k <= dim; ++k)
+              if (cell[k] < v) {
+                ++smaller;
+                opposite = k;
+              }
+            if (smaller > 1)
+              continue;
             for (int k = 0; k <= dim; ++k) {
-              if (mesh.cells[*c][k] == v)
+              if (cell[k] == v || (smaller == 1 && k != opposite))
                 continue;
               Facet f = outward_simplex_facet<dim>(mesh.cells[*c], k);
               const bool even = sort_with_parity(f);
@@ -77,6 +88,7 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int thr
               e.even = even;
               entries.push_back(e);
             }
+          }
           std::sort(entries.begin(), entries.end());
           for (auto e = entries.begin(); e != entries.end();) {
             auto group_end = e + 1;

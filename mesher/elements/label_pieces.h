@@ -16,10 +16,12 @@ struct LabelPieces {
   std::size_t in_mesh = 0;  // ... of those, the ones the mesh keeps
 };
 
-// Per label of `labels` (those meant to be meshed: SimplexBuildStatistics::meshed_labels).
+// Per label of `labels` (those meant to be meshed: SimplexBuildStatistics::meshed_labels). The
+// cells are looked up on `threads` threads.
 template <int dim>
 std::map<Label, LabelPieces>
 count_label_pieces(const LabelVolume<dim>& volume, const SimplexMesh<dim>& mesh,
-                   const std::vector<Label>& labels, std::size_t min_voxels = 1);
+                   const std::vector<Label>& labels, std::size_t min_voxels = 1,
+                   unsigned int threads = 1);
 
 } // namespace labelmesh

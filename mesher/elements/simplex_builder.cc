@@ -132,8 +132,12 @@ public:
     statistics_.n_material_change_edges = hermite->edges().size();
     labels_ = &hermite->point_labels();
     meshed_.assign(labels_->size(), 0);
-    for (std::size_t p = 0; p < labels_->size(); ++p)
-      meshed_[p] = std::binary_search(meshed_labels.begin(), meshed_labels.end(), (*labels_)[p]);
+    parallel_for_chunks(
+        labels_->size(), parameters_.threads, [&](std::size_t begin, std::size_t end, unsigned) {
+          for (std::size_t p = begin; p < end; ++p)
+            meshed_[p] =
+                std::binary_search(meshed_labels.begin(), meshed_labels.end(), (*labels_)[p]);
+        });
 
     log_.begin("minimizers");
     LeafMinimizers<dim> minimizers(volume_, octree_, lattice_, *hermite, parameters_);
@@ -446,6 +450,8 @@ private:
       for (int k = 0; k < 3; ++k)
         (*owned)[k] = {below[k], total[k] - above[k]};
     }
+    reserve_on_threads(cells, offsets[threads].cells, threads);
+    reserve_on_threads(materials, offsets[threads].cells, threads);
     cells.resize(offsets[threads].cells);
     materials.resize(offsets[threads].cells);
     // The whole lattice's cells come in layer order: where each layer begins (for its slabs).
@@ -454,6 +460,8 @@ private:
       cells_before_layer.resize(lattice_.n_points[dim - 1] + 1);
       cells_before_layer.back() = offsets[threads].cells;
     }
+    reserve_on_threads(boundary, offsets[threads].boundary, threads);
+    reserve_on_threads(interfaces, offsets[threads].interfaces, threads);
     boundary.resize(offsets[threads].boundary);
     boundary_ids.resize(offsets[threads].boundary);
     interfaces.resize(offsets[threads].interfaces);
@@ -464,15 +472,35 @@ private:
                           visit_units(begin, end, at, true);
                         });
 
-    // Number the used vertices in provisional order.
-    std::vector<std::uint32_t> number(n_provisional, std::numeric_limits<std::uint32_t>::max());
-    for (const auto& cell : cells)
-      for (const auto v : cell)
-        number[v] = 0;
-    std::uint32_t next = 0;
-    for (std::size_t v = 0; v < n_provisional; ++v)
-      if (number[v] == 0)
-        number[v] = next++;
+    // Number the used vertices in provisional order: mark them (threads may store the same
+    // mark at once: relaxed atomic stores), count per fixed block, then number block by block.
+    constexpr std::uint32_t unused = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> number;
+    reserve_on_threads(number, n_provisional, threads);
+    number.assign(n_provisional, unused);
+    parallel_for_chunks(cells.size(), threads, [&](std::size_t begin, std::size_t end, unsigned) {
+      for (std::size_t c = begin; c < end; ++c)
+        for (const auto v : cells[c])
+          __atomic_store_n(&number[v], 0u, __ATOMIC_RELAXED);
+    });
+    constexpr std::size_t block = std::size_t(1) << 16;
+    std::vector<std::uint32_t> used_before(number_of_blocks(n_provisional, block) + 1, 0);
+    parallel_for_blocks(n_provisional, block, threads,
+                        [&](std::size_t b, std::size_t begin, std::size_t end, unsigned) {
+                          used_before[b + 1] = static_cast<std::uint32_t>(
+                              std::count(number.begin() + begin, number.begin() + end, 0u));
+                        });
+    for (std::size_t b = 1; b < used_before.size(); ++b)
+      used_before[b] += used_before[b - 1];
+    parallel_for_blocks(n_provisional, block, threads,
+                        [&](std::size_t b, std::size_t begin, std::size_t end, unsigned) {
+                          std::uint32_t next = used_before[b];
+                          for (std::size_t v = begin; v < end; ++v)
+                            if (number[v] == 0)
+                              number[v] = next++;
+                        });
+    const std::uint32_t next = used_before.back();
+    reserve_on_threads(mesh.vertices, next, threads);
     mesh.vertices.resize(next);
     if (vertex_ids)
       vertex_ids->resize(next);

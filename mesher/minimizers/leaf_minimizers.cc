@@ -35,7 +35,7 @@ LeafMinimizers<dim>::LeafMinimizers(const LabelVolume<dim>& volume, const Octree
     : volume_(volume), octree_(octree), lattice_(lattice) {
   using Index = std::ptrdiff_t;
   const std::size_t n = lattice.total_cells;
-  this->resize(n);
+  this->resize(n, parameters.threads);
   std::vector<std::size_t> boundary_cells(std::max(1u, parameters.threads), 0);
   parallel_for_chunks(
       n, parameters.threads, [&](std::size_t begin, std::size_t end, unsigned int thread) {

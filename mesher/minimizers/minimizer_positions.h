@@ -5,6 +5,7 @@
 // every minimizer at its centre each element is a regular piece of the grid, so this terminates.
 #pragma once
 
+#include "mesher/core/parallel.h"
 #include "mesher/core/types.h"
 
 #include <cmath>
@@ -51,7 +52,13 @@ public:
   }
 
 protected:
-  void resize(std::size_t n) {
+  // (threads: the new memory is first touched on that many threads.)
+  void resize(std::size_t n, unsigned int threads = 1) {
+    reserve_on_threads(target_, n, threads);
+    reserve_on_threads(centre_, n, threads);
+    reserve_on_threads(level_, n, threads);
+    reserve_on_threads(pulled_, n, threads);
+    reserve_on_threads(has_data_, n, threads);
     target_.assign(n, Point<dim>::Zero());
     centre_.assign(n, Point<dim>::Zero());
     level_.assign(n, 0);

@@ -203,7 +203,8 @@ TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
   const AdaptivityParameters& adaptivity = parameters.meshing.adaptivity;
   report.pieces = count_label_pieces(
       volume, mesh, report.build.meshed_labels,
-      adaptivity.enabled ? std::max<std::size_t>(1, adaptivity.min_component_voxels) : 1);
+      adaptivity.enabled ? std::max<std::size_t>(1, adaptivity.min_component_voxels) : 1,
+      parameters.meshing.threads);
   return result;
 }
 

@@ -71,15 +71,22 @@ MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint
   std::vector<char> late(vertices.size(), 0);
   parallel_for_chunks(
       vertices.size(), threads, [&](const std::size_t begin, const std::size_t end, unsigned int) {
+        // (Locals: a store to a char may alias anything, and would reload every pointer.)
+        const std::uint32_t* const blocks = block_of.data();
+        const auto& cells = m.mesh.cells;
+        const auto& alive = m.cell_alive;
         for (std::size_t i = begin; i < end; ++i) {
           const auto v = vertices[i];
-          const std::uint32_t b = block_of[v];
+          const std::uint32_t b = blocks[v];
           const std::size_t colour = colour_of(b);
-          for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v) && !late[i]; ++c)
-            if (m.cell_alive[*c])
-              for (const auto w : m.mesh.cells[*c])
-                if (block_of[w] != none && block_of[w] != b && colour_of(block_of[w]) == colour)
-                  late[i] = 1;
+          bool is_late = false;
+          for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v) && !is_late; ++c)
+            if (alive[*c])
+              for (const auto w : cells[*c]) {
+                const std::uint32_t bw = blocks[w];
+                is_late = is_late || (bw != none && bw != b && colour_of(bw) == colour);
+              }
+          late[i] = is_late;
         }
       });
   std::vector<std::size_t> sizes(colour_start.back(), 0);
