@@ -153,8 +153,9 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
     return shape.min_liu_joe >= floor.liu_joe && shape.min_dihedral >= floor.dihedral;
   };
   // A vertex is not good if a cell of its star is not: the cells are read in order, the stars
-  // would be read at random. (Threads may mark a vertex at once: relaxed atomic stores.)
-  std::vector<char> in_rough_cell(parameters.interior_smoothing ? n : 0);
+  // would be read at random. One bit per vertex (threads may mark the same word at once: relaxed
+  // atomic ors).
+  std::vector<std::uint64_t> in_rough_cell(parameters.interior_smoothing ? n / 64 + 1 : 0);
   const auto rough_interiors = [&] {
     std::fill(in_rough_cell.begin(), in_rough_cell.end(), 0);
     parallel_for_chunks(
@@ -163,13 +164,14 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
             if (m.cell_alive[c] &&
                 (m.cached_liu_joe[c] < floor.liu_joe || m.cached_dihedral[c] < floor.dihedral))
               for (const auto v : m.mesh.cells[c])
-                __atomic_store_n(&in_rough_cell[v], char(1), __ATOMIC_RELAXED);
+                __atomic_fetch_or(&in_rough_cell[v / 64], std::uint64_t(1) << (v % 64),
+                                  __ATOMIC_RELAXED);
         });
     std::vector<PerThread<std::vector<std::uint32_t>>> found(threads);
     parallel_for_chunks(interiors.size(), threads,
                         [&](std::size_t begin, std::size_t end, unsigned int t) {
                           for (std::size_t i = begin; i < end; ++i)
-                            if (in_rough_cell[interiors[i]])
+                            if (in_rough_cell[interiors[i] / 64] >> (interiors[i] % 64) & 1)
                               found[t].value.push_back(interiors[i]);
                         });
     std::vector<std::uint32_t> rough;

@@ -29,9 +29,11 @@ MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint
     lo = lo.cwiseMin(range_lo[t]);
     hi = hi.cwiseMax(range_hi[t]);
   }
-  // Blocks of about 2048 listed vertices: boundaries stay a small part of a block, and two
-  // threads still find many blocks of each colour.
-  const double blocks = std::clamp(std::cbrt(double(vertices.size()) / 2048), 1.0, 64.0);
+  // Blocks of about 256 listed vertices where the list fills its box. A surface's list fills
+  // few of them, so larger blocks left a colour with a handful, and threads idle at its end
+  // (2048 a block: 1.5 threads busy in the flow at Brodmann 2 mm, 1.7 with 256). A block is
+  // still several edges wide, so that few vertices wait for the end.
+  const double blocks = std::clamp(std::cbrt(double(vertices.size()) / 256), 1.0, 64.0);
   const double width = std::max((hi - lo).maxCoeff() / blocks, 1e-300);
   std::array<std::size_t, 3> n{};
   for (int d = 0; d < 3; ++d)
