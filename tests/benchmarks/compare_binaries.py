@@ -13,6 +13,8 @@ code, not the hour. Not part of the ctest run (tests/benchmarks/README.md).
   --repeat N       runs of each binary (default: 3)
   --warm MIB       touch and free MIB of memory before each run (warm_memory.cc), so that no
                    run pays for memory fresh from the host (default: 0, off)
+  --cool SECONDS   wait this long before each run instead, so that every run pays for it
+                   (memory a process freed goes back to the host within about 20 s)
   --out DIR        meshes and reports (default: /tmp/labelmesh-compare)
 """
 import argparse
@@ -33,6 +35,7 @@ parser.add_argument("--size", default="2")
 parser.add_argument("--threads", default="2")
 parser.add_argument("--repeat", type=int, default=3)
 parser.add_argument("--warm", type=int, default=0)
+parser.add_argument("--cool", type=float, default=0)
 parser.add_argument("--out", default="/tmp/labelmesh-compare")
 args = parser.parse_args()
 out = pathlib.Path(args.out)
@@ -52,6 +55,8 @@ for r in range(args.repeat):
                 f.unlink()
         if args.warm > 0:
             subprocess.run([str(warm), str(args.warm)], check=True)
+        elif args.cool > 0:
+            time.sleep(args.cool)
         print(f"[{time.strftime('%H:%M:%S')}] binary {i}, run {r + 1} of {args.repeat}",
               file=sys.stderr)
         start = time.time()
@@ -65,7 +70,8 @@ for r in range(args.repeat):
                                             phase["seconds"])
 
 print(f"{args.map} --size {args.size} --threads {args.threads}, fastest of {args.repeat} runs"
-      + (f", {args.warm} MiB warmed before each" if args.warm else ""))
+      + (f", {args.warm} MiB warmed before each" if args.warm else "")
+      + (f", {args.cool:g} s idle before each" if args.cool and not args.warm else ""))
 print("| phase | " + " | ".join(f"binary {i}" for i in range(len(args.binaries))) + " |")
 print("|---|" + "---|" * len(args.binaries))
 for name in fastest[0]:
