@@ -83,6 +83,13 @@ void parallel_for_blocks(std::size_t n, std::size_t size, unsigned int threads, 
                      });
 }
 
+// Stores a mark that other threads may store at the same place at once (the same value): a
+// relaxed atomic store, so that the race is well defined and costs nothing.
+template <typename T>
+void store_mark(T& place, const T mark) {
+  __atomic_store_n(&place, mark, __ATOMIC_RELAXED);
+}
+
 // Grows v's capacity to n and writes once to each new page on all threads before anything is
 // stored there. Memory a process has never touched costs a page fault at its first write; on
 // virtual machines the host serves it, about 2.8 s per GiB on one thread and 1.5 s on two

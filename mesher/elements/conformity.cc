@@ -78,10 +78,8 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int thr
             for (int k = 0; k <= dim; ++k) {
               if (cell[k] == v || (smaller == 1 && k != opposite))
                 continue;
-              Facet f = outward_simplex_facet<dim>(mesh.cells[*c], k);
-              const bool even = sort_with_parity(f);
-              if (f[0] != v)
-                continue;
+              Facet f = outward_simplex_facet<dim>(cell, k);
+              const bool even = sort_with_parity(f); // and f[0] == v, by the test above
               Entry e;
               std::copy(f.begin() + 1, f.end(), e.rest.begin());
               e.item = *c;

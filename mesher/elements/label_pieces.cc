@@ -28,9 +28,8 @@ count_label_pieces(const LabelVolume<dim>& volume, const SimplexMesh<dim>& mesh,
         voxel[d] = std::clamp<std::ptrdiff_t>(std::llround(index[d] / volume.spacing[d]), 0,
                                               std::ptrdiff_t(volume.size[d]) - 1);
       const std::uint32_t piece = pieces.of_voxel[volume.linear_index(voxel)];
-      // Threads may mark a piece at once: relaxed atomic stores of the same mark.
       if (pieces.label[piece] == mesh.materials[c])
-        __atomic_store_n(&kept[piece], char(1), __ATOMIC_RELAXED);
+        store_mark(kept[piece], char(1));
     }
   });
   const std::set<Label> meshed(labels.begin(), labels.end());

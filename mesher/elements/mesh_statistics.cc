@@ -1,5 +1,6 @@
 #include "mesher/elements/mesh_statistics.h"
 
+#include "mesher/core/label_sums.h"
 #include "mesher/core/parallel.h"
 #include "mesher/elements/conformity.h"
 #include "mesher/elements/facet_buckets.h"
@@ -20,18 +21,10 @@ double facet_measure(const SimplexMesh<dim>& mesh, const std::array<std::uint32_
 
 namespace {
 
-// What one block of cells adds: per material (the cells of a material come in runs, so a short
-// list searched from its end is enough) and the outer boundary.
+// What one block of cells adds: per material and the outer boundary.
 struct BlockStatistics {
   std::vector<std::pair<Label, MaterialStatistics>> materials;
   double boundary_area = 0;
-
-  MaterialStatistics& of(const Label label) {
-    for (auto m = materials.rbegin(); m != materials.rend(); ++m)
-      if (m->first == label)
-        return m->second;
-    return materials.emplace_back(label, MaterialStatistics{}).second;
-  }
 };
 
 constexpr std::size_t cells_per_block = 1 << 16;
@@ -53,7 +46,7 @@ MeshStatistics compute_statistics(const SimplexMesh<dim>& mesh, const unsigned i
       [&](const std::size_t b, const std::size_t begin, const std::size_t end, unsigned int) {
         BlockStatistics& block = blocks[b];
         for (std::size_t c = begin; c < end; ++c) {
-          MaterialStatistics& m = block.of(mesh.materials[c]);
+          MaterialStatistics& m = label_sum(block.materials, mesh.materials[c]);
           ++m.cells;
           m.volume += cell_measure(mesh, c);
           if (mesh.boundary_facets.empty())

@@ -472,8 +472,8 @@ private:
                           visit_units(begin, end, at, true);
                         });
 
-    // Number the used vertices in provisional order: mark them (threads may store the same
-    // mark at once: relaxed atomic stores), count per fixed block, then number block by block.
+    // Number the used vertices in provisional order: mark them, count per fixed block, then
+    // number block by block.
     constexpr std::uint32_t unused = std::numeric_limits<std::uint32_t>::max();
     std::vector<std::uint32_t> number;
     reserve_on_threads(number, n_provisional, threads);
@@ -481,7 +481,7 @@ private:
     parallel_for_chunks(cells.size(), threads, [&](std::size_t begin, std::size_t end, unsigned) {
       for (std::size_t c = begin; c < end; ++c)
         for (const auto v : cells[c])
-          __atomic_store_n(&number[v], 0u, __ATOMIC_RELAXED);
+          store_mark(number[v], 0u);
     });
     constexpr std::size_t block = std::size_t(1) << 16;
     std::vector<std::uint32_t> used_before(number_of_blocks(n_provisional, block) + 1, 0);

@@ -92,10 +92,7 @@ public:
       total_.below[k] += p.below[k];
     for (std::size_t k = 0; k < p.above.size(); ++k)
       total_.above[k] += p.above[k];
-    for (std::size_t k = 0; k < p.counts.size(); ++k)
-      total_.counts[k] += p.counts[k];
-    total_.underflow += p.underflow;
-    total_.overflow += p.overflow;
+    merge_histogram(p);
   }
 
   // The percentiles and a data-range histogram, on `threads` threads; the same on any number.
@@ -136,12 +133,8 @@ public:
             for (std::size_t i = begin; i < end; ++i)
               add_to_histogram(bins[t], s.histogram.lo, s.histogram.hi, values_[i]);
           });
-      for (const Partial& p : bins) {
-        for (std::size_t b = 0; b < p.counts.size(); ++b)
-          total_.counts[b] += p.counts[b];
-        total_.underflow += p.underflow;
-        total_.overflow += p.overflow;
-      }
+      for (const Partial& p : bins)
+        merge_histogram(p);
     }
     s.histogram.counts = total_.counts;
     s.histogram.underflow = total_.underflow;
@@ -177,6 +170,13 @@ private:
       ++p.counts[bin_of(x, lo, hi, p.counts.size())];
     else
       ++p.counts[0]; // all values equal
+  }
+
+  void merge_histogram(const Partial& p) {
+    for (std::size_t k = 0; k < p.counts.size(); ++k)
+      total_.counts[k] += p.counts[k];
+    total_.underflow += p.underflow;
+    total_.overflow += p.overflow;
   }
 
   // Linear between the order statistics around p (n - 1), like numpy's default; radix selection

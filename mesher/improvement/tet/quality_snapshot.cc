@@ -1,5 +1,6 @@
 #include "mesher/improvement/tet/quality_snapshot.h"
 
+#include "mesher/core/label_sums.h"
 #include "mesher/core/parallel.h"
 #include "mesher/improvement/tet/measures.h"
 #include "mesher/improvement/tet/tet_improvement_parameters.h"
@@ -13,9 +14,8 @@ namespace labelmesh {
 
 std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<char>* alive,
                                          const unsigned int threads) {
-  // Per block of cells, the volume of each material in it (cells of one material come in runs:
-  // the slot of the last one is tried first); merged in block order, so the sums are the same on
-  // any number of threads.
+  // Per block of cells, the volume of each material in it; merged in block order, so the sums
+  // are the same on any number of threads.
   constexpr std::size_t cells_per_block = 1 << 16;
   std::vector<std::vector<std::pair<Label, double>>> blocks(
       number_of_blocks(mesh.n_cells(), cells_per_block));
@@ -23,21 +23,12 @@ std::map<Label, double> material_volumes(const TetMesh& mesh, const std::vector<
   parallel_for_blocks(
       mesh.n_cells(), cells_per_block, threads,
       [&](const std::size_t b, const std::size_t begin, const std::size_t end, unsigned int) {
-        auto& sums = blocks[b];
-        std::size_t slot = 0;
         for (std::size_t c = begin; c < end; ++c) {
           if (alive && !(*alive)[c])
             continue;
-          const Label label = mesh.materials[c];
-          if (slot >= sums.size() || sums[slot].first != label) {
-            slot = 0;
-            while (slot < sums.size() && sums[slot].first != label)
-              ++slot;
-            if (slot == sums.size())
-              sums.emplace_back(label, 0.0);
-          }
           const auto& t = mesh.cells[c];
-          sums[slot].second += tet::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
+          label_sum(blocks[b], mesh.materials[c]) +=
+              tet::signed_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]);
         }
       });
   std::map<Label, double> volumes;
