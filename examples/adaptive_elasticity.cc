@@ -121,10 +121,11 @@ int main(int argc, char** argv) {
   try {
     // 1. Parameters and the image.
     dealii::ParameterHandler prm;
-    ParameterTable table(prm);
+    ParameterTable table; // the mesher's entries, declared in prm
     MeshSettings mesh_settings;
     mesh_settings.meshing.adaptivity.enabled = true;
     mesh_settings.add_parameters(table);
+    declare_parameter_table(table, prm);
     ElasticitySettings<3>::declare_parameters(prm);
     RemeshingLoopSettings::declare_parameters(prm);
     prm.enter_subsection("Image");

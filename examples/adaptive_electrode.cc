@@ -63,11 +63,12 @@ int main(int argc, char** argv) {
     // 1. Parameters: the mesher's (Input, Mesh, Improvement), Poisson and Solver, the loop's,
     // and the electrode's box.
     dealii::ParameterHandler prm;
-    ParameterTable table(prm);
+    ParameterTable table; // the mesher's entries, declared in prm
     MeshSettings mesh_settings;
     mesh_settings.input = "examples/data/brodmann/brodmann.nii.gz";
     mesh_settings.meshing.adaptivity.enabled = true;
     mesh_settings.add_parameters(table);
+    declare_parameter_table(table, prm);
     PoissonSettings<3>::declare_parameters(prm);
     RemeshingLoopSettings::declare_parameters(prm);
     prm.enter_subsection("Electrode");

@@ -82,10 +82,11 @@ int main(int argc, char** argv) {
     // The mesher's entries ("Mesh", "Improvement") are those of labelmesh mesh; cycle 0's octree
     // comes from its adaptive sizes. "Input" is not used: the image is made here.
     dealii::ParameterHandler prm;
-    ParameterTable table(prm);
+    ParameterTable table; // the mesher's entries, declared in prm
     MeshSettings mesh_settings;
     mesh_settings.meshing.adaptivity.enabled = true;
     mesh_settings.add_parameters(table);
+    declare_parameter_table(table, prm);
     Kellogg::declare_parameters(prm);
     RemeshingLoopSettings::declare_parameters(prm);
     SolverSettings::declare_parameters(prm);

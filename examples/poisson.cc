@@ -63,11 +63,12 @@ int main(int argc, char** argv) {
   try {
     // 1. Parameters.
     dealii::ParameterHandler prm;
-    ParameterTable table(prm); // the mesher's entries, bound to mesh_settings
+    ParameterTable table; // the mesher's entries, bound to mesh_settings, declared in prm
     MeshSettings mesh_settings;
     mesh_settings.input = "examples/data/brodmann/brodmann.nii.gz";
     mesh_settings.meshing.size = 4;
     mesh_settings.add_parameters(table);
+    declare_parameter_table(table, prm);
     PoissonSettings<3>::declare_parameters(prm);
     prm.enter_subsection("Output");
     prm.declare_entry("File", "poisson", dealii::Patterns::Anything(),

@@ -1,9 +1,9 @@
 #include "fem/mesh.h"
 
-#include "mesher/dealii/declare_parameters.h"
 #include "mesher/dealii/huge_page_heap_on_ranks.h"
 #include "mesher/dealii/mesh_per_rank.h"
 #include "mesher/dealii/to_dealii.h"
+#include "mesher/parameters/declare_parameters.h"
 #include "mesher/pipeline/make_tet_mesh.h"
 #include "mesher/volume/crop_volume.h"
 #include "mesher/volume/read_label_volume.h"

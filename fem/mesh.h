@@ -4,9 +4,10 @@
 #pragma once
 
 #include "mesher/core/meshing_parameters.h"
-#include "mesher/dealii/parameter_table.h"
+#include "mesher/dealii/declare_parameter_table.h"
 #include "mesher/elements/simplex_mesh.h"
 #include "mesher/improvement/tet/tet_improvement_parameters.h"
+#include "mesher/parameters/parameter_table.h"
 #include "mesher/volume/label_volume.h"
 
 #include <deal.II/base/mpi.h>
@@ -22,7 +23,7 @@ namespace labelmesh::fem {
 
 // The mesh of a problem's .prm file, in the subsections `labelmesh mesh` has: "Input" (Image,
 // and Crop here), "Mesh" (MeshingParameters) and "Improvement" (Improve and the tet
-// improvement), the same entries with the same defaults (mesher/dealii/declare_parameters.h).
+// improvement), the same entries with the same defaults (mesher/parameters/declare_parameters.h).
 struct MeshSettings {
   std::string input; // a label map (any format read_label_volume reads)
   // Voxel index box i0,j0,k0,i1,j1,k1 (half open) to cut out before meshing; empty: all.
@@ -36,7 +37,8 @@ struct MeshSettings {
   TetImprovementParameters improvement;
 
   // Declares the entries, bound to this object (which, like table, must outlive the parsing);
-  // the current field values are the defaults.
+  // the current field values are the defaults. A program reading them with a deal.II
+  // ParameterHandler declares the table there (declare_parameter_table).
   void add_parameters(ParameterTable& table);
   // Relative input paths that do not exist from the working directory are taken relative to
   // search_root (the source tree, so that the bundled maps are found from any build directory).

@@ -1,9 +1,10 @@
 # The mesher: a core library without deal.II (fast to build and test), the ITK image reader, the
-# deal.II adapter, and the command-line tool. The folders are the pipeline's stages.
+# deal.II adapter, and the command-line tool, which does not load deal.II (its 230 libraries cost
+# every run 0.3 s and 140 MiB). The folders are the pipeline's stages.
 
 file(GLOB LABELMESH_CORE_SOURCES CONFIGURE_DEPENDS
   volume/*.cc octree/*.cc hermite/*.cc minimizers/*.cc elements/*.cc quality/*.cc output/*.cc
-  report/*.cc improvement/tet/*.cc improvement/hex/*.cc pipeline/*.cc input/*.cc)
+  report/*.cc improvement/tet/*.cc improvement/hex/*.cc pipeline/*.cc input/*.cc parameters/*.cc)
 list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
 
 # Targets are named labelmesh_*; the aliases labelmesh::core, ::io, ::dealii are the names an
@@ -21,6 +22,11 @@ find_package(Ceres REQUIRED)
 target_link_libraries(labelmesh_core PRIVATE Ceres::ceres)
 # zlib: compressed VTK XML data (input/vtk_data_array.cc: deal.II's .vtu files), private.
 target_link_libraries(labelmesh_core PRIVATE ZLIB::ZLIB)
+# muparser: size functions h(x,y,z) (parameters/size_function.cc), private.
+find_path(LABELMESH_MUPARSER_INCLUDE_DIR muParser.h REQUIRED)
+find_library(LABELMESH_MUPARSER_LIBRARY muparser REQUIRED)
+target_include_directories(labelmesh_core PRIVATE ${LABELMESH_MUPARSER_INCLUDE_DIR})
+target_link_libraries(labelmesh_core PRIVATE ${LABELMESH_MUPARSER_LIBRARY})
 target_compile_options(labelmesh_core PRIVATE -Wall -Wextra)
 
 # Image input through ITK (NIfTI, NRRD, MetaImage, MRC, TIFF, VTK).
@@ -45,7 +51,7 @@ endif()
 file(GLOB LABELMESH_CLI_SOURCES CONFIGURE_DEPENDS cli/*.cc)
 if(LABELMESH_CLI_SOURCES)
   add_executable(labelmesh ${LABELMESH_CLI_SOURCES})
-  target_link_libraries(labelmesh labelmesh_dealii labelmesh_io labelmesh_core)
-  deal_ii_setup_target(labelmesh)
+  target_link_libraries(labelmesh labelmesh_io labelmesh_core)
+  target_compile_options(labelmesh PRIVATE -Wall -Wextra)
   set_target_properties(labelmesh PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 endif()

@@ -1,7 +1,7 @@
 // labelmesh: the command-line tool. `labelmesh mesh IMAGE -o MESH` reads a label map (or a soft
 // segmentation), meshes all its materials at once and writes the mesh, a report and, on request,
 // the interface surfaces. Every option is an entry of one parameter table (run_options.h): a
-// deal.II .prm file (--parameters) and the flags set the same entries, flags last.
+// .prm file in deal.II's syntax (--parameters) and the flags set the same entries, flags last.
 #include "mesher/cli/check_command.h"
 #include "mesher/cli/info_command.h"
 #include "mesher/cli/mesh_command.h"
@@ -26,7 +26,7 @@ const char* usage = R"(usage: labelmesh mesh IMAGE -o MESH [options]
 Meshes every material of a segmented image at once (octree dual contouring for multiple
 materials) into one conforming mesh whose cell material ids are the image's label values.
 
-  --parameters F.prm          read options from a deal.II parameter file (flags override it)
+  --parameters F.prm          read options from a .prm file (deal.II's syntax; flags override it)
 
 Every option below is an entry of the parameter file (its name in brackets). Boolean options
 stand alone (true) or take true / false; --no-OPTION sets one false (e.g. --no-improve).

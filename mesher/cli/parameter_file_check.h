@@ -1,6 +1,6 @@
-// A parameter file is checked before deal.II's ParameterHandler reads it: the handler echoes
-// binary garbage back as a multi-line message, follows an INCLUDE of the file itself until the
-// stack overflows, and reads a directory as an empty file.
+// A parameter file is checked before the parameter table reads it, so that a wrong file is
+// refused in one line that names it: binary garbage is not echoed back, an INCLUDE of the file
+// itself is named as such, and a directory is not read as an empty file.
 #pragma once
 
 #include <string>

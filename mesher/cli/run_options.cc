@@ -2,8 +2,8 @@
 
 #include "mesher/cli/parameter_file_check.h"
 #include "mesher/core/text_lists.h"
-#include "mesher/dealii/declare_parameters.h"
 #include "mesher/output/write_mesh.h"
+#include "mesher/parameters/declare_parameters.h"
 
 #include <cmath>
 #include <iostream>
@@ -23,7 +23,7 @@ std::function<std::string(const std::string&)> set_text(std::string& field) {
 } // namespace
 
 void declare_run_parameters(ParameterTable& table, RunOptions& o) {
-  static const dealii::Patterns::Double seconds(0, 1e7);
+  static const ParameterPattern seconds = ParameterPattern::real(0, 1e7);
   o.mesh.threads = std::max(1u, std::thread::hardware_concurrency());
   table.enter_subsection("Input");
   table.add_parsed("Image", "",
@@ -47,7 +47,7 @@ void declare_run_parameters(ParameterTable& table, RunOptions& o) {
                    "tet or tri (auto: by the image's dimension), or hex / quad: one hexahedron "
                    "per grid point, pillowed and optimized",
                    "elements", set_text(o.elements),
-                   dealii::Patterns::Selection("auto|tet|tri|hex|quad"));
+                   ParameterPattern::selection("auto|tet|tri|hex|quad"));
   declare_parameters(table, o.mesh);
   table.add("Time limit", o.time_limit,
             "Stop cleanly after this many seconds, leaving no output (exit status 124; 0: none)",

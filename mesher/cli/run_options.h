@@ -1,11 +1,11 @@
 // What one `labelmesh mesh` run is asked to do, and the table that fills it: the .prm file and
-// the command-line flags set the same entries (mesher/dealii/parameter_table.h).
+// the command-line flags set the same entries (mesher/parameters/parameter_table.h).
 #pragma once
 
 #include "mesher/core/meshing_parameters.h"
-#include "mesher/dealii/parameter_table.h"
 #include "mesher/improvement/hex/hex_improvement_parameters.h"
 #include "mesher/improvement/tet/tet_improvement_parameters.h"
+#include "mesher/parameters/parameter_table.h"
 #include "mesher/volume/read_label_volume.h"
 
 #include <string>

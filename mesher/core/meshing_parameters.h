@@ -1,5 +1,5 @@
 // Everything that steers the mesher, with the defaults a user gets from the CLI.
-// parameters/*.prm files set the same fields through the CLI (deal.II ParameterHandler).
+// parameters/*.prm files set the same fields through the CLI (mesher/parameters/).
 #pragma once
 
 #include "mesher/core/types.h"
@@ -47,7 +47,7 @@ struct AdaptivityParameters {
   std::vector<SizeBox> size_field;
   std::string size_field_file; // where the CLI read size_field from (an input: never written)
   // A size h(x) at world points (z = 0 in 2D), evaluated at the corners and the centre of a
-  // leaf; called concurrently. The CLI makes it from a deal.II FunctionParser expression.
+  // leaf; called concurrently. The CLI makes it from an expression (parse_size_function).
   std::function<double(const std::array<double, 3>&)> size_function;
 
   // Beyond 2:1 across faces, edges and corners: every leaf within `grading` of its own widths

@@ -11,14 +11,21 @@
 
 namespace labelmesh {
 
+// text without the blanks (spaces, tabs, line ends) at its ends.
+inline std::string trim_blanks(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos)
+    return "";
+  return text.substr(first, text.find_last_not_of(" \t\r\n") - first + 1);
+}
+
 // text split at separator, each piece trimmed of blanks; empty pieces are dropped.
 inline std::vector<std::string> split_list(const std::string& text, const char separator = ',') {
   std::vector<std::string> parts;
   std::string part;
   std::istringstream in(text);
   while (std::getline(in, part, separator)) {
-    part.erase(0, part.find_first_not_of(" \t"));
-    part.erase(part.find_last_not_of(" \t") + 1);
+    part = trim_blanks(part);
     if (!part.empty())
       parts.push_back(part);
   }

@@ -79,9 +79,10 @@ TEST(BoundaryData, ScalarVectorAndFreeComponents) {
 TEST(ParameterFiles, ShippedPoissonAndElasticityFilesParse) {
   for (const std::string name : {"poisson", "elasticity"}) {
     dealii::ParameterHandler prm;
-    ParameterTable table(prm);
+    ParameterTable table; // the mesher's entries, declared in prm
     MeshSettings mesh;
     mesh.add_parameters(table);
+    declare_parameter_table(table, prm);
     if (name == "poisson")
       PoissonSettings<3>::declare_parameters(prm);
     else

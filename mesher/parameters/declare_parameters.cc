@@ -1,13 +1,10 @@
-#include "mesher/dealii/declare_parameters.h"
+#include "mesher/parameters/declare_parameters.h"
 
 #include "mesher/core/text_lists.h"
 #include "mesher/input/read_vtu_field.h"
-
-#include <deal.II/base/function_parser.h>
-#include <deal.II/base/point.h>
+#include "mesher/parameters/size_function.h"
 
 #include <cmath>
-#include <iostream>
 #include <limits>
 #include <sstream>
 #include <thread>
@@ -16,25 +13,22 @@ namespace labelmesh {
 
 namespace {
 
-using dealii::Patterns::Double;
-using dealii::Patterns::Integer;
-
 // A check for ParameterTable::add: the value must be positive.
 template <class T>
 std::function<std::string(const T&)> positive() {
   return [](const T& x) { return x > 0 ? "" : "must be positive"; };
 }
 
-const Integer counts(0, 1000);
-const Double non_negative(0);
-const Double at_least_one(1);
-const Double quarter(0, 0.25);
-const Double half(0, 0.5);
-const Integer smoothing_passes(0, 4);
-const Double fraction(0, 1);
-const Double degrees(0, 90);
-const Integer grading_reach(1, 8);
-const Integer non_negative_count(0);
+const ParameterPattern counts = ParameterPattern::integer(0, 1000);
+const ParameterPattern non_negative = ParameterPattern::real(0);
+const ParameterPattern at_least_one = ParameterPattern::real(1);
+const ParameterPattern quarter = ParameterPattern::real(0, 0.25);
+const ParameterPattern half = ParameterPattern::real(0, 0.5);
+const ParameterPattern smoothing_passes = ParameterPattern::integer(0, 4);
+const ParameterPattern fraction = ParameterPattern::real(0, 1);
+const ParameterPattern degrees = ParameterPattern::real(0, 90);
+const ParameterPattern grading_reach = ParameterPattern::integer(1, 8);
+const ParameterPattern non_negative_count = ParameterPattern::integer(0);
 
 // A positive world size; setting one makes the mesh adaptive.
 std::function<std::string(const double&)> adaptive_size(MeshingParameters& p) {
@@ -159,31 +153,11 @@ void declare_adaptivity(ParameterTable& table, MeshingParameters& p) {
           p.adaptivity.size_function = nullptr;
           return "";
         }
-        auto f = std::make_shared<dealii::FunctionParser<3>>(1);
-        // deal.II prints muparser's diagnosis to std::cerr before it throws: keep it for the
-        // one line of the error instead.
-        std::ostringstream diagnosis;
-        std::streambuf* const cerr_buffer = std::cerr.rdbuf(diagnosis.rdbuf());
-        std::string problem;
         try {
-          f->initialize("x,y,z", text, {{"pi", M_PI}});
-          f->value(dealii::Point<3>()); // muparser compiles lazily: a typo fails here
-        } catch (const std::exception&) {
-          problem = "cannot parse '" + text + "'";
-          const std::string d = diagnosis.str();
-          if (const auto at = d.find("Message:"); at != std::string::npos) {
-            std::string message = d.substr(at + 8, d.find('\n', at) - at - 8);
-            message.erase(0, message.find_first_not_of(" <"));
-            message.erase(message.find_last_not_of(" >") + 1);
-            problem += " (" + message + ")";
-          }
+          p.adaptivity.size_function = parse_size_function(text);
+        } catch (const Error& e) {
+          return e.what();
         }
-        std::cerr.rdbuf(cerr_buffer);
-        if (!problem.empty())
-          return problem;
-        p.adaptivity.size_function = [f](const std::array<double, 3>& x) {
-          return f->value(dealii::Point<3>(x[0], x[1], x[2]));
-        };
         p.adaptivity.enabled = true;
         return "";
       });
@@ -342,7 +316,7 @@ void declare_parameters(ParameterTable& table, MeshingParameters& p) {
         p.threads = n == 0 ? std::max(1u, std::thread::hardware_concurrency()) : n;
         return "";
       },
-      Integer(0, 1024));
+      ParameterPattern::integer(0, 1024));
 }
 
 void declare_parameters(ParameterTable& table, TetImprovementParameters& p) {

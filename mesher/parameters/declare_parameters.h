@@ -6,9 +6,9 @@
 #pragma once
 
 #include "mesher/core/meshing_parameters.h"
-#include "mesher/dealii/parameter_table.h"
 #include "mesher/improvement/hex/hex_improvement_parameters.h"
 #include "mesher/improvement/tet/tet_improvement_parameters.h"
+#include "mesher/parameters/parameter_table.h"
 #include "mesher/volume/read_label_volume.h"
 
 namespace labelmesh {
