@@ -31,20 +31,29 @@ struct Unit {
   std::array<std::size_t, 2 * (dim - 1)> cells; // around the edge, counter-clockwise from +axis
 };
 
+// The grid points at the low and high end of the edge of unit (p, slot), -1 where the box face
+// is; i is p's index.
 template <int dim>
-Unit<dim> make_unit(const LeafLattice<dim>& lattice, std::size_t p, int slot) {
+std::array<std::int64_t, 2> unit_apexes(const LeafLattice<dim>& lattice, std::size_t p, int slot,
+                                        const std::array<Index, std::size_t(dim)>& i) {
+  const int d = slot % dim;
+  if (slot >= dim)
+    return {-1, static_cast<std::int64_t>(p)};
+  if (i[d] + 1 < static_cast<Index>(lattice.n_points[d]))
+    return {static_cast<std::int64_t>(p), static_cast<std::int64_t>(p + lattice.point_stride[d])};
+  return {static_cast<std::int64_t>(p), -1};
+}
+
+template <int dim>
+Unit<dim> make_unit(const LeafLattice<dim>& lattice, std::size_t p, int slot,
+                    const std::array<Index, std::size_t(dim)>& i) {
   Unit<dim> unit;
   unit.axis = slot % dim;
   unit.backward = slot >= dim;
   const int d = unit.axis;
-  const auto i = lattice.point_index(p);
-  if (unit.backward)
-    unit.high_apex = static_cast<std::int64_t>(p);
-  else {
-    unit.low_apex = static_cast<std::int64_t>(p);
-    if (i[d] + 1 < static_cast<Index>(lattice.n_points[d]))
-      unit.high_apex = static_cast<std::int64_t>(p + lattice.point_stride[d]);
-  }
+  const auto apexes = unit_apexes(lattice, p, slot, i);
+  unit.low_apex = apexes[0];
+  unit.high_apex = apexes[1];
   std::array<Index, dim> s;
   s[d] = unit.backward ? 0 : i[d] + 1;
   if constexpr (dim == 2) {
@@ -68,6 +77,11 @@ Unit<dim> make_unit(const LeafLattice<dim>& lattice, std::size_t p, int slot) {
     }
   }
   return unit;
+}
+
+template <int dim>
+Unit<dim> make_unit(const LeafLattice<dim>& lattice, std::size_t p, int slot) {
+  return make_unit(lattice, p, slot, lattice.point_index(p));
 }
 
 // The facets of a unit's base (the minimizers' segment or quad) for a diagonal choice, ordered so
@@ -190,10 +204,10 @@ private:
 
   std::size_t n_units() const { return lattice_.total_points * 2 * dim; }
 
-  bool unit_exists(std::size_t p, int slot) const {
-    if (slot < dim)
-      return true;
-    return lattice_.point_index(p)[slot - dim] == 0;
+  // Backward units (half edges to the box) exist only at the first grid point along their axis;
+  // i is the point's index.
+  static bool unit_exists(int slot, const std::array<Index, dim>& i) {
+    return slot < dim || i[slot - dim] == 0;
   }
 
   // The simplices of a unit for a diagonal: each is (base facet reversed as needed, apex) so that
@@ -247,7 +261,11 @@ private:
   // Picks the better diagonal of the unit; returns false (and the cells to pull) if even the
   // better one has a simplex below the threshold.
   bool settle(std::size_t p, int slot, std::vector<std::size_t>& bad) {
-    const Unit<dim> unit = make_unit(lattice_, p, slot);
+    return settle(p, slot, lattice_.point_index(p), bad);
+  }
+  bool settle(std::size_t p, int slot, const std::array<Index, dim>& i,
+              std::vector<std::size_t>& bad) {
+    const Unit<dim> unit = make_unit(lattice_, p, slot, i);
     int best = 0;
     if constexpr (dim == 3) {
       const double q0 = evaluate(unit, 0, nullptr), q1 = evaluate(unit, 1, nullptr);
@@ -266,10 +284,13 @@ private:
     std::vector<std::vector<std::size_t>> bad_per_thread(threads);
     parallel_for_chunks(lattice_.total_points, threads,
                         [&](std::size_t begin, std::size_t end, unsigned int thread) {
-                          for (std::size_t p = begin; p < end; ++p)
+                          for (std::size_t p = begin; p < end; ++p) {
+                            const auto i = lattice_.point_index(p); // once for the 2 dim units
                             for (int slot = 0; slot < 2 * dim; ++slot)
-                              if (unit_exists(p, slot) && touches_meshed(p, slot))
-                                settle(p, slot, bad_per_thread[thread]);
+                              if (unit_exists(slot, i) &&
+                                  touches_meshed(unit_apexes(lattice_, p, slot, i)))
+                                settle(p, slot, i, bad_per_thread[thread]);
+                          }
                         });
     std::vector<std::size_t> bad;
     for (auto& b : bad_per_thread)
@@ -300,8 +321,10 @@ private:
   }
 
   bool touches_meshed(std::size_t p, int slot) const {
-    const Unit<dim> unit = make_unit(lattice_, p, slot);
-    return is_meshed(unit.low_apex) || is_meshed(unit.high_apex);
+    return touches_meshed(unit_apexes(lattice_, p, slot, lattice_.point_index(p)));
+  }
+  bool touches_meshed(const std::array<std::int64_t, 2>& apexes) const {
+    return is_meshed(apexes[0]) || is_meshed(apexes[1]);
   }
 
   // Units whose base contains cell s: the cell's edges (and half edges to the box).
@@ -366,12 +389,15 @@ private:
       for (std::size_t p = begin; p < end; ++p) {
         if (note_layers && p == next_layer * layer_points)
           cells_before_layer[next_layer++] = at.cells;
+        const int part = part_of(p);
+        if (part == 3)
+          continue;
+        const auto i = lattice_.point_index(p); // once for the 2 dim units
         for (int slot = 0; slot < 2 * dim; ++slot) {
-          const int part = part_of(p);
-          if (part == 3 || !unit_exists(p, slot) || !touches_meshed(p, slot))
+          if (!unit_exists(slot, i) || !touches_meshed(unit_apexes(lattice_, p, slot, i)))
             continue;
           const Counts start = at;
-          const Unit<dim> unit = make_unit(lattice_, p, slot);
+          const Unit<dim> unit = make_unit(lattice_, p, slot, i);
           const int diagonal = diagonal_[p * 2 * dim + slot];
           for_each_simplex(unit, diagonal,
                            [&](const std::array<std::size_t, dim>& facet, std::int64_t apex, bool) {

@@ -37,6 +37,7 @@ LeafMinimizers<dim>::LeafMinimizers(const LabelVolume<dim>& volume, const Octree
   const std::size_t n = lattice.total_cells;
   this->resize(n, parameters.threads);
   std::vector<std::size_t> boundary_cells(std::max(1u, parameters.threads), 0);
+  const std::vector<Label>& labels = hermite.point_labels();
   parallel_for_chunks(
       n, parameters.threads, [&](std::size_t begin, std::size_t end, unsigned int thread) {
         CellMinimizer<dim> minimizer(parameters.qef_truncation, parameters.cell_margin);
@@ -59,7 +60,12 @@ LeafMinimizers<dim>::LeafMinimizers(const LabelVolume<dim>& volume, const Octree
               }
               if (!real)
                 continue;
-              if (const auto* edge = hermite.find(lattice.point(k), d))
+              // An edge is a material change edge exactly where its ends' labels differ: most
+              // are not, and need no search of the edge list.
+              const std::size_t p = lattice.point(k);
+              if (!labels.empty() && labels[p] == labels[p + lattice.point_stride[d]])
+                continue;
+              if (const auto* edge = hermite.find(p, d))
                 minimizer.add(edge->position, edge->normal);
             }
           this->set(s, box.centre(), minimizer.solve(box), !minimizer.empty());
