@@ -50,10 +50,10 @@ struct SimplexPipeline {
   }
   static const SimplexMesh<dim>& surfaces(const SimplexMesh<dim>& mesh) { return mesh; }
   static void write_pictures(const TetMeshResult<dim>& result, const std::string& report,
-                             OutputFiles& outputs) {
+                             OutputFiles& outputs, unsigned int threads) {
     write_histogram_svg(result.report.quality, svg_name(report));
     outputs.written(svg_name(report));
-    write_cross_section_svg(result.mesh, section_name(report));
+    write_cross_section_svg(result.mesh, section_name(report), 2, threads);
     outputs.written(section_name(report));
   }
   static std::string improvement_text(const TetMeshReport& report) {
@@ -91,7 +91,7 @@ struct CubePipeline {
     return surfaces;
   }
   static void write_pictures(const HexMeshResult<dim>& result, const std::string& report,
-                             OutputFiles& outputs) {
+                             OutputFiles& outputs, unsigned int) {
     write_cube_histogram_svg(result.report.quality, svg_name(report));
     outputs.written(svg_name(report));
   }
@@ -143,7 +143,9 @@ int run(const RunOptions& o) {
   report.phases = &log;
   Pipeline::set(report, result);
   if (!o.report.empty()) {
-    Pipeline::write_pictures(result, o.report, outputs);
+    log.begin("pictures"); // the report's own writing is the one step it cannot time
+    Pipeline::write_pictures(result, o.report, outputs, o.mesh.threads);
+    log.end();
     AtomicFile file(o.report);
     file.stream() << to_json(report);
     file.commit();

@@ -13,7 +13,7 @@ template <int dim>
 std::map<Label, LabelPieces>
 count_label_pieces(const LabelVolume<dim>& volume, const SimplexMesh<dim>& mesh,
                    const std::vector<Label>& labels, std::size_t min_voxels, unsigned int threads) {
-  const VoxelComponents pieces = voxel_components(volume);
+  const VoxelComponents pieces = voxel_components(volume, threads);
   std::vector<char> kept(pieces.label.size(), 0);
   const Matrix<dim> to_index = volume.direction.inverse();
   parallel_for_chunks(mesh.n_cells(), threads, [&](std::size_t begin, std::size_t end, unsigned) {

@@ -320,7 +320,7 @@ void keep_components(const LabelVolume<dim>& volume, const AdaptivityParameters&
                      unsigned int threads, LabelOctree<dim>& octree) {
   if (adaptivity.min_component_voxels == 0)
     return;
-  const VoxelComponents pieces = voxel_components(volume);
+  const VoxelComponents pieces = voxel_components(volume, threads);
   std::vector<std::uint32_t> candidates;
   for (std::size_t c = 0; c < pieces.label.size(); ++c)
     if (pieces.n_voxels[c] >= adaptivity.min_component_voxels)

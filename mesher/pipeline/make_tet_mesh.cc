@@ -200,11 +200,15 @@ TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
               " vertices");
 
   check_finished_mesh(mesh, parameters.check_conformity, report, log, parameters.meshing.threads);
+  if (log)
+    log->begin("label pieces");
   const AdaptivityParameters& adaptivity = parameters.meshing.adaptivity;
   report.pieces = count_label_pieces(
       volume, mesh, report.build.meshed_labels,
       adaptivity.enabled ? std::max<std::size_t>(1, adaptivity.min_component_voxels) : 1,
       parameters.meshing.threads);
+  if (log)
+    log->end();
   return result;
 }
 

@@ -8,9 +8,10 @@
 
 namespace labelmesh {
 
-// axis: the normal of the cutting plane (3D only), at the middle of the mesh's bounding box.
+// axis: the normal of the cutting plane (3D only), at the middle of the mesh's bounding box. The
+// same picture on any number of threads.
 template <int dim>
 void write_cross_section_svg(const SimplexMesh<dim>& mesh, const std::string& filename,
-                             int axis = 2);
+                             int axis = 2, unsigned int threads = 1);
 
 } // namespace labelmesh

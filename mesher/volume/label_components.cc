@@ -1,13 +1,15 @@
 #include "mesher/volume/label_components.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/core/union_find.h"
 
+#include <algorithm>
 #include <limits>
 
 namespace labelmesh {
 
 template <int dim>
-VoxelComponents voxel_components(const LabelVolume<dim>& volume) {
+VoxelComponents voxel_components(const LabelVolume<dim>& volume, const unsigned int threads) {
   const std::size_t n = volume.n_points();
   if (n >= std::numeric_limits<std::uint32_t>::max())
     throw Error("counting connected components needs fewer than 2^32 voxels, the image has " +
@@ -18,18 +20,34 @@ VoxelComponents voxel_components(const LabelVolume<dim>& volume) {
   for (int d = 1; d < dim; ++d)
     stride[d] = stride[d - 1] * volume.size[d - 1];
 
-  // Scan order: each voxel joins its already visited face neighbours (one step back per axis).
-  std::array<std::size_t, dim> i{};
-  for (std::size_t p = 0; p < n; ++p) {
-    const Label l = volume.labels[p];
-    const auto x = static_cast<std::uint32_t>(p);
-    for (int d = 0; d < dim; ++d)
-      if (i[d] > 0 && volume.labels[p - stride[d]] == l)
-        forest.join(x, static_cast<std::uint32_t>(p - stride[d]));
-    for (int d = 0; d < dim && ++i[d] == volume.size[d]; ++d)
-      if (d + 1 < dim)
-        i[d] = 0;
-  }
+  // Runs of whole layers (along the last axis), one per thread. Within a run each voxel joins its
+  // face neighbours one step back, in scan order; a run's joins touch only its own voxels (a
+  // set's root is its smallest voxel), so the runs go at once. Then each run's first layer joins
+  // the layer before it. The roots, the sets' smallest voxels, are those of one pass.
+  const std::size_t layer = stride[dim - 1], layers = volume.size[dim - 1];
+  const std::size_t runs = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(layers, 1));
+  const auto run_begin = [&](const std::size_t r) { return layers * r / runs * layer; };
+  parallel_for_chunks(runs, threads, [&](std::size_t first, std::size_t last, unsigned int) {
+    for (std::size_t r = first; r < last; ++r) {
+      const std::size_t begin = run_begin(r), end = run_begin(r + 1);
+      std::array<std::size_t, dim> i{};
+      i[dim - 1] = begin / layer;
+      for (std::size_t p = begin; p < end; ++p) {
+        const Label l = volume.labels[p];
+        const auto x = static_cast<std::uint32_t>(p);
+        for (int d = 0; d < dim; ++d)
+          if ((d + 1 < dim ? i[d] > 0 : p >= begin + layer) && volume.labels[p - stride[d]] == l)
+            forest.join(x, static_cast<std::uint32_t>(p - stride[d]));
+        for (int d = 0; d < dim && ++i[d] == volume.size[d]; ++d)
+          if (d + 1 < dim)
+            i[d] = 0;
+      }
+    }
+  });
+  for (std::size_t r = 1; r < runs; ++r)
+    for (std::size_t p = run_begin(r); p < run_begin(r) + layer; ++p)
+      if (volume.labels[p - layer] == volume.labels[p])
+        forest.join(static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(p - layer));
   // A root is its component's first voxel (union-find keeps the smaller index): numbering the
   // roots in scan order numbers every voxel in one more pass, the parents being visited first.
   VoxelComponents result;
@@ -76,8 +94,8 @@ std::map<Label, LabelComponents<dim>> label_components(const LabelVolume<dim>& v
   return result;
 }
 
-template VoxelComponents voxel_components(const LabelVolume<2>&);
-template VoxelComponents voxel_components(const LabelVolume<3>&);
+template VoxelComponents voxel_components(const LabelVolume<2>&, unsigned int);
+template VoxelComponents voxel_components(const LabelVolume<3>&, unsigned int);
 template std::map<Label, LabelComponents<2>> label_components(const LabelVolume<2>&);
 template std::map<Label, LabelComponents<3>> label_components(const LabelVolume<3>&);
 

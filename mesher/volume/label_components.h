@@ -21,10 +21,10 @@ struct VoxelComponents {
   std::vector<std::size_t> first_voxel; // linear index of its first voxel in scan order
 };
 
-// One union-find pass over the voxels (linear time, one uint32 per voxel). Throws Error for
-// volumes of 2^32 voxels or more.
+// One union-find pass over the voxels (linear time, one uint32 per voxel), the same components in
+// the same order on any number of threads. Throws Error for volumes of 2^32 voxels or more.
 template <int dim>
-VoxelComponents voxel_components(const LabelVolume<dim>& volume);
+VoxelComponents voxel_components(const LabelVolume<dim>& volume, unsigned int threads = 1);
 
 template <int dim>
 struct LabelComponents {

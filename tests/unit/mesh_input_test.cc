@@ -321,5 +321,28 @@ TEST(LabelComponents, PhantomsMatchBreadthFirstSearch) {
     EXPECT_EQ(c2.at(label).components, n) << label;
 }
 
+// Runs of layers on threads find the same pieces, numbered alike, as one pass; and pieces that
+// cross the runs' borders (the noise's, the spheres') are one piece each.
+TEST(LabelComponents, TheSamePiecesOnAnyNumberOfThreads) {
+  const auto check = [](const auto& volume) {
+    const VoxelComponents one = voxel_components(volume, 1);
+    const auto reference = reference_components(volume);
+    std::size_t total = 0;
+    for (const auto& [label, n] : reference)
+      total += n;
+    EXPECT_EQ(one.label.size(), total);
+    for (const unsigned int threads : {2u, 3u, 7u}) {
+      const VoxelComponents many = voxel_components(volume, threads);
+      EXPECT_EQ(many.of_voxel, one.of_voxel) << threads;
+      EXPECT_EQ(many.label, one.label) << threads;
+      EXPECT_EQ(many.n_voxels, one.n_voxels) << threads;
+      EXPECT_EQ(many.first_voxel, one.first_voxel) << threads;
+    }
+  };
+  check(phantoms::random_noise<3>(23, 3, 11));
+  check(phantoms::nested_spheres<3>(20));
+  check(phantoms::random_noise<2>(41, 4, 5));
+}
+
 } // namespace
 } // namespace labelmesh
