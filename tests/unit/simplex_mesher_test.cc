@@ -313,7 +313,15 @@ TEST(CrossSection, DrawsEveryCutTetrahedron) {
   }
   EXPECT_GT(cut, 0u);
   EXPECT_EQ(polygons, cut);
+  // The same picture, byte for byte, from the cut on several threads.
+  const auto threaded = std::filesystem::temp_directory_path() / "labelmesh-section-test-3.svg";
+  write_cross_section_svg(mesh, threaded.string(), 2, 3);
+  std::ifstream in3(threaded);
+  std::stringstream text3;
+  text3 << in3.rdbuf();
+  EXPECT_EQ(text3.str(), svg);
   std::filesystem::remove(file);
+  std::filesystem::remove(threaded);
 }
 
 } // namespace
