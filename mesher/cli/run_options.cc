@@ -96,7 +96,7 @@ RunOptions parse_command_line(int argc, char** argv) {
       arg = "--output";
     if (arg.rfind("--", 0) != 0) {
       if (!o.input.empty() && i > 2 && table.find_flag(argv[i - 1]) &&
-          table.find_flag(argv[i - 1])->is_bool)
+          table.find_flag(argv[i - 1])->is_bool())
         throw Error(std::string(argv[i - 1]) + " expects true or false, got '" + arg + "'");
       if (!o.input.empty())
         throw Error("more than one input image given ('" + o.input + "', '" + arg + "')");
@@ -110,7 +110,7 @@ RunOptions parse_command_line(int argc, char** argv) {
       arg = arg.substr(0, eq);
     } else if (arg != "--parameters" && !table.find_flag(arg))
       throw Error("unknown option '" + arg + "' (see labelmesh --help)");
-    else if (const auto* flag = table.find_flag(arg); flag && flag->is_bool) {
+    else if (const auto* flag = table.find_flag(arg); flag && flag->is_bool()) {
       // A Boolean flag takes true / false if one follows, else stands alone.
       const bool next_is_value =
           flag->flag == arg && i + 1 < argc &&

@@ -84,7 +84,7 @@ std::string ParameterPattern::description() const {
         return std::string("MAX_DOUBLE");
       if (x == std::numeric_limits<double>::lowest())
         return std::string("-MAX_DOUBLE");
-      return number_text(x);
+      return parameter_text::write(x);
     };
     return "Double " + bound(lower_) + "..." + bound(upper_) + " (inclusive)";
   }
@@ -94,26 +94,30 @@ std::string ParameterPattern::description() const {
   return "";
 }
 
-std::string number_text(double value) {
+namespace parameter_text {
+
+std::string write(double value) {
   std::ostringstream out;
   out << value;
   return out.str();
 }
 
-std::string number_text(long long value) {
+std::string write(long long value) {
   return std::to_string(value);
 }
 
-double parse_double(const std::string& text) {
+double read_double(const std::string& text) {
   double value = 0;
   std::istringstream(text) >> value;
   return value;
 }
 
-long long parse_integer(const std::string& text) {
+long long read_integer(const std::string& text) {
   long long value = 0;
   std::istringstream(text) >> value;
   return value;
 }
+
+} // namespace parameter_text
 
 } // namespace labelmesh

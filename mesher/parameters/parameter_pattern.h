@@ -63,10 +63,13 @@ struct ParameterValue<std::string> {
   static std::string to_value(const std::string& text) { return text; }
 };
 
-std::string number_text(double value);
-std::string number_text(long long value);
-double parse_double(const std::string& text);
-long long parse_integer(const std::string& text);
+// Numbers to and from .prm text, with the stream defaults (as deal.II).
+namespace parameter_text {
+std::string write(double value);
+std::string write(long long value);
+double read_double(const std::string& text);
+long long read_integer(const std::string& text);
+} // namespace parameter_text
 
 template <class T>
 struct ParameterValue<T, std::enable_if_t<std::is_integral_v<T> && !std::is_same_v<T, bool>>> {
@@ -78,8 +81,12 @@ struct ParameterValue<T, std::enable_if_t<std::is_integral_v<T> && !std::is_same
                             : 0,
         int(std::min<long long>(std::numeric_limits<T>::max(), std::numeric_limits<int>::max())));
   }
-  static std::string to_string(T value) { return number_text(static_cast<long long>(value)); }
-  static T to_value(const std::string& text) { return static_cast<T>(parse_integer(text)); }
+  static std::string to_string(T value) {
+    return parameter_text::write(static_cast<long long>(value));
+  }
+  static T to_value(const std::string& text) {
+    return static_cast<T>(parameter_text::read_integer(text));
+  }
 };
 
 template <class T>
@@ -87,8 +94,12 @@ struct ParameterValue<T, std::enable_if_t<std::is_floating_point_v<T>>> {
   static ParameterPattern pattern() {
     return ParameterPattern::real(std::numeric_limits<T>::lowest(), std::numeric_limits<T>::max());
   }
-  static std::string to_string(T value) { return number_text(static_cast<double>(value)); }
-  static T to_value(const std::string& text) { return static_cast<T>(parse_double(text)); }
+  static std::string to_string(T value) {
+    return parameter_text::write(static_cast<double>(value));
+  }
+  static T to_value(const std::string& text) {
+    return static_cast<T>(parameter_text::read_double(text));
+  }
 };
 
 } // namespace labelmesh

@@ -141,22 +141,16 @@ void ParameterTable::add_entry(const std::string& entry, const std::string& defa
   std::string prefix;
   for (const auto& p : prefixes_)
     prefix += p;
-  Flag f;
-  f.flag = "--" + (flag.empty() ? prefix + flag_of(entry) : flag);
-  f.subsections = subsections_;
-  f.entry = entry;
-  f.documentation = documentation;
-  f.is_bool = pattern.kind() == ParameterPattern::Kind::boolean;
-  if (find_flag(f.flag))
-    throw Error("internal error: flag " + f.flag + " declared twice");
+  const std::string flag_text = "--" + (flag.empty() ? prefix + flag_of(entry) : flag);
+  if (find_flag(flag_text))
+    throw Error("internal error: flag " + flag_text + " declared twice");
   if (find_entry(subsections_, entry) >= 0)
     throw Error("internal error: entry " + path_text(subsections_, entry) + " declared twice");
   if (!pattern.match(default_text))
     throw Error("internal error: the default of " + path_text(subsections_, entry) + ", '" +
                 default_text + "', is not " + pattern.description());
-  flags_.push_back(f);
-  entries_.push_back({subsections_, entry, documentation, default_text, default_text, pattern,
-                      std::move(apply), false});
+  entries_.push_back({subsections_, entry, flag_text, documentation, default_text, default_text,
+                      pattern, std::move(apply), false});
   open_.back()->entries.push_back(entries_.size() - 1);
   // As deal.II's add_action: the action sees the default once, when it is declared.
   this->apply(entries_.size() - 1, default_text, false);
@@ -293,32 +287,31 @@ void ParameterTable::parse_stream(std::istream& in, const std::string& filename,
                 "' is not closed with 'end'");
 }
 
-const ParameterTable::Flag* ParameterTable::find_flag(const std::string& flag) const {
-  for (const auto& f : flags_)
-    if (f.flag == flag)
-      return &f;
+const ParameterTable::Entry* ParameterTable::find_flag(const std::string& flag) const {
+  for (const auto& e : entries_)
+    if (e.flag == flag)
+      return &e;
   if (flag.rfind("--no-", 0) == 0)
-    for (const auto& f : flags_)
-      if (f.is_bool && f.flag == "--" + flag.substr(5))
-        return &f;
+    for (const auto& e : entries_)
+      if (e.is_bool() && e.flag == "--" + flag.substr(5))
+        return &e;
   return nullptr;
 }
 
 void ParameterTable::set_flag(const std::string& flag, const std::string& value) {
-  const Flag* f = find_flag(flag);
-  if (!f)
+  const Entry* e = find_flag(flag);
+  if (!e)
     throw Error("unknown option '" + flag + "' (see labelmesh --help)");
-  const std::size_t i = std::size_t(f - flags_.data());
-  const bool negated = f->flag != flag;
+  const bool negated = e->flag != flag;
   if (negated && value != "true")
     throw Error(flag + " takes no value");
   const std::string text = negated ? "false" : value;
-  if (!entries_[i].pattern.match(text))
-    throw Error(flag + " expects " + entries_[i].pattern.description() + ", got '" + text + "'");
+  if (!e->pattern.match(text))
+    throw Error(flag + " expects " + e->pattern.description() + ", got '" + text + "'");
   try {
-    apply(i, text);
-  } catch (const Error& e) {
-    throw Error(flag + ": " + e.what());
+    apply(std::size_t(e - entries_.data()), text);
+  } catch (const Error& error) {
+    throw Error(flag + ": " + error.what());
   }
 }
 
@@ -337,19 +330,18 @@ void ParameterTable::print_parameters(std::ostream& out) const {
 std::string ParameterTable::flag_help() const {
   std::ostringstream out;
   std::vector<std::string> section;
-  for (std::size_t i = 0; i < flags_.size(); ++i) {
-    const Flag& f = flags_[i];
-    if (f.subsections != section) {
-      section = f.subsections;
+  for (const Entry& e : entries_) {
+    if (e.subsections != section) {
+      section = e.subsections;
       std::string title;
       for (const auto& s : section)
         title += (title.empty() ? "" : " / ") + s;
       out << "\n" << title << " (.prm subsection \"" << title << "\"):\n";
     }
-    std::string head = "  " + f.flag + (f.is_bool ? "" : " " + std::string("X"));
-    std::string text = f.documentation;
-    const std::string& d = entries_[i].default_text;
-    text += " [" + f.entry + (d.empty() ? "" : "; default " + d) + "]";
+    std::string head = "  " + e.flag + (e.is_bool() ? "" : " " + std::string("X"));
+    std::string text = e.documentation;
+    const std::string& d = e.default_text;
+    text += " [" + e.name + (d.empty() ? "" : "; default " + d) + "]";
     // Wrap the text at 100 columns, indented at column 30.
     std::istringstream words(text);
     std::string word, line = head.size() < 29 ? head + std::string(30 - head.size(), ' ') : head;

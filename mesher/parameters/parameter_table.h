@@ -29,22 +29,18 @@ class ParameterTable {
   };
 
 public:
-  struct Flag {
-    std::string flag; // "--size"
-    std::vector<std::string> subsections;
-    std::string entry;
-    std::string documentation;
-    bool is_bool = false;
-  };
-
-  // One declared entry: where it is, what it takes, and what setting it does.
+  // One declared entry: where it is, its flag, what it takes, and what setting it does.
   struct Entry {
     std::vector<std::string> subsections;
-    std::string name, documentation, default_text, value_text;
+    std::string name;
+    std::string flag; // "--size"
+    std::string documentation, default_text, value_text;
     ParameterPattern pattern;
     // Returns what is wrong with a value ("" if nothing): it sets the fields.
     std::function<std::string(const std::string&)> apply;
     bool set = false; // by the file or a flag
+
+    bool is_bool() const { return pattern.kind() == ParameterPattern::Kind::boolean; }
   };
 
   // A subsection: its entries (indices into entries()) and its subsections, in the order they
@@ -99,11 +95,10 @@ public:
   // counts as set (was_set).
   void apply(std::size_t i, const std::string& text, bool mark = true);
   // The entry a flag sets, nullptr if it is none ("--no-X" gives X's entry).
-  const Flag* find_flag(const std::string& flag) const;
+  const Entry* find_flag(const std::string& flag) const;
   // Whether the entry (subsections "/" entry: "Mesh/Size") was set by the file or a flag.
   bool was_set(const std::string& path) const;
 
-  const std::vector<Flag>& flags() const { return flags_; }
   const std::vector<Entry>& entries() const { return entries_; }
   const Section& root() const { return root_; }
   // The full .prm file of the current values, as deal.II prints it (PRM, in declaration order).
@@ -123,7 +118,6 @@ private:
   Section root_;
   std::vector<Section*> open_; // the subsections entered, innermost last (root first)
   std::vector<std::string> subsections_, prefixes_;
-  std::vector<Flag> flags_; // per entry
   std::vector<Entry> entries_;
 };
 
