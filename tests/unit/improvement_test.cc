@@ -643,5 +643,31 @@ TEST(MoveSchedule, BlocksOfOneColourShareNoCell) {
   EXPECT_LT(schedule.last().size(), listed.size() / 20); // few wait for the end
 }
 
+TEST(StarChanges, AVertexIsTriedAgainOnlyOnceItsStarMoved) {
+  auto mesh = mesh_tetrahedra(phantoms::voronoi_polycrystal(24, 12, 3), {});
+  tet::ImprovementMesh m(mesh, 0);
+  tet::StarChanges changes(mesh.n_vertices());
+  const std::uint32_t v = mesh.cells[mesh.n_cells() / 2][0];
+  std::vector<char> in_star(mesh.n_vertices(), 0);
+  for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
+    for (const auto w : mesh.cells[*c])
+      in_star[w] = 1;
+  const auto far =
+      static_cast<std::uint32_t>(std::find(in_star.begin(), in_star.end(), 0) - in_star.begin());
+  const auto& first_cell = mesh.cells[*m.cells_of.begin(v)];
+  const std::uint32_t neighbour = first_cell[0] == v ? first_cell[1] : first_cell[0];
+  ASSERT_LT(far, mesh.n_vertices());
+  EXPECT_TRUE(changes.changed_since_last_try(m, v)); // never tried
+  EXPECT_FALSE(changes.changed_since_last_try(m, v));
+  changes.count_move(far); // outside the star: no change
+  EXPECT_FALSE(changes.changed_since_last_try(m, v));
+  changes.count_move(neighbour);
+  EXPECT_TRUE(changes.changed_since_last_try(m, v));
+  EXPECT_FALSE(changes.changed_since_last_try(m, v));
+  changes.count_move(v); // its own move too
+  EXPECT_TRUE(changes.changed_since_last_try(m, v));
+  EXPECT_TRUE(changes.changed_since_last_try(m, neighbour)); // each vertex on its own
+}
+
 } // namespace
 } // namespace labelmesh

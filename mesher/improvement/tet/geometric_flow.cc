@@ -179,6 +179,10 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
       rough.insert(rough.end(), f.value.begin(), f.value.end());
     return rough;
   };
+  // Curve and interior moves depend on their vertex's star alone (surface moves on each
+  // interface's volume balance too): one refused, or not needed, is tried again only once the
+  // star changed.
+  StarChanges changes(n);
   std::vector<PerThread<GeometricFlowStatistics>> counts(threads);
   const auto count_move = [&](const bool moved, std::size_t GeometricFlowStatistics::*kind,
                               const unsigned int t) {
@@ -255,31 +259,36 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
                          if (!(displacement[i].norm() > 1e-3 * summary.shortest_edge))
                            return;
                          const Point<3> d = clamp_to(displacement[i], 0.25 * summary.shortest_edge);
-                         count_move(try_move(m, v, d, floor, cap, &summary, &log),
-                                    &GeometricFlowStatistics::surface_moves, t);
+                         const bool moved = try_move(m, v, d, floor, cap, &summary, &log);
+                         if (moved)
+                           changes.count_move(v);
+                         count_move(moved, &GeometricFlowStatistics::surface_moves, t);
                        });
-    move_independently(m, curve_schedule, threads,
-                       [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
-                         const auto v = curves[i];
-                         const auto* p = m.curve_begin(v);
-                         if (m.curve_end(v) - p != 2)
-                           return;
-                         const Point<3> tangent = m.curve_tangent(v);
-                         const Point<3> mid = 0.5 * (x[p[0]] + x[p[1]]);
-                         const Point<3> d =
-                             m.keep_on_box_faces(v, mu * (mid - x[v]).dot(tangent) * tangent);
-                         const auto summary = m.star_summary(v);
-                         count_move(try_move(m, v, clamp_to(d, 0.25 * summary.shortest_edge), floor,
-                                             cap, &summary, &log),
-                                    &GeometricFlowStatistics::curve_moves, t);
-                       });
+    move_independently(
+        m, curve_schedule, threads,
+        [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
+          const auto v = curves[i];
+          const auto* p = m.curve_begin(v);
+          if (m.curve_end(v) - p != 2 || !changes.changed_since_last_try(m, v))
+            return;
+          const Point<3> tangent = m.curve_tangent(v);
+          const Point<3> mid = 0.5 * (x[p[0]] + x[p[1]]);
+          const Point<3> d = m.keep_on_box_faces(v, mu * (mid - x[v]).dot(tangent) * tangent);
+          const auto summary = m.star_summary(v);
+          const bool moved =
+              try_move(m, v, clamp_to(d, 0.25 * summary.shortest_edge), floor, cap, &summary, &log);
+          if (moved)
+            changes.count_move(v);
+          count_move(moved, &GeometricFlowStatistics::curve_moves, t);
+        });
     if (!parameters.interior_smoothing)
       continue;
     const std::vector<std::uint32_t> rough = rough_interiors();
     move_independently(m, MoveSchedule(m, rough), threads,
                        [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
                          const auto v = rough[i];
-                         if (is_good(v)) // its neighbours' moves made it good
+                         // (good: its neighbours' moves made it so)
+                         if (!changes.changed_since_last_try(m, v) || is_good(v))
                            return;
                          Point<3> weighted = Point<3>::Zero();
                          double total = 0;
@@ -293,9 +302,11 @@ GeometricFlowStatistics smooth_by_geometric_flow(ImprovementMesh& m,
                          }
                          if (!(total > 0))
                            return;
-                         count_move(
-                             try_move(m, v, weighted / total - x[v], floor, cap, nullptr, &log),
-                             &GeometricFlowStatistics::interior_moves, t);
+                         const bool moved =
+                             try_move(m, v, weighted / total - x[v], floor, cap, nullptr, &log);
+                         if (moved)
+                           changes.count_move(v);
+                         count_move(moved, &GeometricFlowStatistics::interior_moves, t);
                        });
   }
   for (const auto& [c] : counts) {

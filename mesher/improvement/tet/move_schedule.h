@@ -47,6 +47,36 @@ private:
   std::vector<std::uint32_t> positions_, last_;
 };
 
+// Which stars changed since a vertex's last try. A move whose outcome depends on its vertex's
+// star alone (its positions and cached figures) and that was refused, or not needed, would be
+// refused again until a vertex of the star moves: each vertex counts its moves, and a try
+// remembers its star's sum of counts. Read and written inside move_independently: no vertex of
+// the star moves while its vertex is tried, so there are no races. The sums are 32-bit: equal
+// sums of different counts would need 2^32 moves in one star.
+class StarChanges {
+public:
+  explicit StarChanges(const std::size_t n_vertices)
+      : moves_(n_vertices, 0), at_try_(n_vertices, 0), tried_(n_vertices, 0) {}
+
+  // Whether v's star changed since v was last tried (true at the first try); records this try.
+  bool changed_since_last_try(const ImprovementMesh& mesh, const std::uint32_t v) {
+    std::uint32_t sum = 0;
+    for (auto c = mesh.cells_of.begin(v); c != mesh.cells_of.end(v); ++c)
+      if (mesh.cell_alive[*c])
+        for (const auto w : mesh.mesh.cells[*c])
+          sum += moves_[w];
+    const bool changed = !tried_[v] || sum != at_try_[v];
+    at_try_[v] = sum;
+    tried_[v] = 1;
+    return changed;
+  }
+  void count_move(const std::uint32_t v) { ++moves_[v]; }
+
+private:
+  std::vector<std::uint32_t> moves_, at_try_;
+  std::vector<char> tried_;
+};
+
 // Calls move(position, log, thread) for every listed position; log is the DriftLog of the
 // position's block, for ImprovementMesh::record_move.
 template <typename Move>

@@ -178,18 +178,25 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
   const unsigned int threads = std::max(1u, parameters.threads);
   std::vector<PerThread<std::size_t>> moves(threads);
   const MoveSchedule schedule(m, vertices);
+  // Between flips a vertex's optimization depends on its star alone: the sweeps after the first
+  // try only the vertices whose star changed.
+  StarChanges changes(m.mesh.n_vertices());
   for (unsigned int sweep = 0; sweep < parameters.optimization_sweeps; ++sweep) {
     std::fill(moves.begin(), moves.end(), PerThread<std::size_t>{});
     move_independently(m, schedule, threads,
                        [&](const std::uint32_t i, DriftLog& log, const unsigned int t) {
                          const auto v = vertices[i];
+                         if (!changes.changed_since_last_try(m, v))
+                           return;
                          const auto shape = m.cached_star_shape(v);
                          if (shape.min_dihedral >= parameters.sliver_dihedral_threshold &&
                              shape.min_liu_joe >= parameters.sliver_quality_threshold)
                            return;
                          if (optimize_vertex(m, v, parameters.max_feature_displacement,
-                                             parameters.edge_ratio_threshold, 0, &log))
+                                             parameters.edge_ratio_threshold, 0, &log)) {
+                           changes.count_move(v);
                            ++moves[t].value;
+                         }
                        });
     const std::size_t sweep_moves = total_of(moves);
     statistics.moves += sweep_moves;
