@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <random>
 #include <tuple>
 
@@ -607,13 +608,10 @@ TEST(TetImprovement, ReportedFiguresAreThoseOfTheResult) {
 
 // The schedule's promise: every listed vertex moves once, and no two vertices that move at once
 // (blocks of one colour) share a cell.
-TEST(MoveSchedule, BlocksOfOneColourShareNoCell) {
-  auto mesh = mesh_tetrahedra(phantoms::voronoi_polycrystal(40, 24, 3), {});
-  tet::ImprovementMesh m(mesh, 0);
-  std::vector<std::uint32_t> listed;
-  for (std::uint32_t v = 0; v < mesh.n_vertices(); v += 2) // every other vertex
-    listed.push_back(v);
-  const tet::MoveSchedule schedule(m, listed);
+// Within each colour a cell's moving vertices all lie in one block, and every listed vertex
+// moves once. Returns the largest number of blocks in one colour.
+std::size_t expect_independent_blocks(const TetMesh& mesh, const std::vector<std::uint32_t>& listed,
+                                      const tet::MoveSchedule& schedule) {
   std::vector<int> times(listed.size(), 0);
   std::vector<std::size_t> block_of(mesh.n_vertices(), std::size_t(-1));
   std::size_t largest_colour = 0;
@@ -625,7 +623,6 @@ TEST(MoveSchedule, BlocksOfOneColourShareNoCell) {
         ++times[*i];
         block_of[listed[*i]] = b;
       }
-    // Within the colour: a cell's moving vertices all lie in one block.
     for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
       std::size_t block = std::size_t(-1);
       for (const auto v : mesh.cells[c])
@@ -639,8 +636,50 @@ TEST(MoveSchedule, BlocksOfOneColourShareNoCell) {
   for (const auto i : schedule.last())
     ++times[i];
   EXPECT_EQ(std::count(times.begin(), times.end(), 1), std::ptrdiff_t(listed.size()));
-  EXPECT_GE(largest_colour, 2u);                         // blocks to share between threads
-  EXPECT_LT(schedule.last().size(), listed.size() / 20); // few wait for the end
+  return largest_colour;
+}
+
+using LateTest = tet::MoveSchedule::LateTest;
+
+// The vertices that wait for the end are found cell by cell (long lists) or star by star
+// (short ones): both ways are tested.
+class MoveSchedule : public ::testing::TestWithParam<LateTest> {};
+
+TEST_P(MoveSchedule, BlocksOfOneColourShareNoCell) {
+  auto mesh = mesh_tetrahedra(phantoms::voronoi_polycrystal(40, 24, 3), {});
+  tet::ImprovementMesh m(mesh, 0);
+  std::vector<std::uint32_t> listed;
+  for (std::uint32_t v = 0; v < mesh.n_vertices(); v += 2) // every other vertex
+    listed.push_back(v);
+  const tet::MoveSchedule schedule(m, listed, GetParam());
+  EXPECT_GE(expect_independent_blocks(mesh, listed, schedule), 2u); // blocks to share out
+  EXPECT_LT(schedule.last().size(), listed.size() / 20);            // few wait for the end
+}
+
+INSTANTIATE_TEST_SUITE_P(LateTests, MoveSchedule,
+                         ::testing::Values(LateTest::by_cells, LateTest::by_stars));
+
+TEST(MoveSchedule, BothTestsOfWhoWaitsFindTheSameVertices) {
+  auto mesh = mesh_tetrahedra(phantoms::voronoi_polycrystal(40, 24, 3), {});
+  // Graded along x (a schedule needs no valid cells): edges at large x span several blocks.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& x : mesh.vertices) {
+    lo = std::min(lo, x[0]);
+    hi = std::max(hi, x[0]);
+  }
+  for (auto& x : mesh.vertices)
+    x[0] = std::exp(20 * (x[0] - lo) / (hi - lo));
+  tet::ImprovementMesh m(mesh, 0);
+  std::vector<std::uint32_t> listed(mesh.n_vertices());
+  std::iota(listed.begin(), listed.end(), 0u);
+  const tet::MoveSchedule by_cells(m, listed, LateTest::by_cells);
+  const tet::MoveSchedule by_stars(m, listed, LateTest::by_stars);
+  EXPECT_GT(by_cells.last().size(), listed.size() / 100); // many wait
+  EXPECT_EQ(by_cells.last(), by_stars.last());
+  ASSERT_EQ(by_cells.n_blocks(), by_stars.n_blocks());
+  for (std::size_t b = 0; b < by_cells.n_blocks(); ++b)
+    EXPECT_TRUE(std::equal(by_cells.begin(b), by_cells.end(b), by_stars.begin(b), by_stars.end(b)));
+  expect_independent_blocks(mesh, listed, by_cells);
 }
 
 TEST(StarChanges, AVertexIsTriedAgainOnlyOnceItsStarMoved) {

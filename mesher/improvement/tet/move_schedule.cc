@@ -6,7 +6,8 @@
 
 namespace labelmesh::tet {
 
-MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint32_t>& vertices) {
+MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint32_t>& vertices,
+                           const LateTest late_test) {
   const auto& x = m.mesh.vertices;
   // The passes over the list run on the mesh's threads; each writes only its own entries (the
   // bounding box: minima and maxima, the same in any order).
@@ -65,32 +66,69 @@ MoveSchedule::MoveSchedule(const ImprovementMesh& m, const std::vector<std::uint
                           block_of[vertices[i]] =
                               static_cast<std::uint32_t>(number(block_of_point(x[vertices[i]])));
                       });
-  const auto colour_of = [&](const std::size_t block) {
-    return std::size_t(std::upper_bound(colour_start.begin(), colour_start.end(), block) -
-                       colour_start.begin() - 1);
-  };
-  // A vertex is late if a listed neighbour is in another block of its colour.
+  // The colour of each block, looked up (a search of colour_start per neighbour cost more than
+  // the rest of the test).
+  std::vector<std::uint8_t> colour_of_block(colour_start.back());
+  for (std::size_t c = 0; c < 8; ++c)
+    std::fill(colour_of_block.begin() + colour_start[c],
+              colour_of_block.begin() + colour_start[c + 1], std::uint8_t(c));
+  const std::uint8_t* const colour_of = colour_of_block.data();
+  // A vertex is late if a listed neighbour (one sharing a cell) is in another block of its
+  // colour. Lists of more than a hundredth of the cells or so are tested cell by cell: one pass
+  // in memory order over all cells, the block numbers in cache, took a third of the time of
+  // reading every listed star's cells at random (Brodmann 2 mm). Short lists star by star. Both
+  // find the same late vertices.
   std::vector<char> late(vertices.size(), 0);
-  parallel_for_chunks(
-      vertices.size(), threads, [&](const std::size_t begin, const std::size_t end, unsigned int) {
-        // (Locals: a store to a char may alias anything, and would reload every pointer.)
-        const std::uint32_t* const blocks = block_of.data();
-        const auto& cells = m.mesh.cells;
-        const auto& alive = m.cell_alive;
-        for (std::size_t i = begin; i < end; ++i) {
-          const auto v = vertices[i];
-          const std::uint32_t b = blocks[v];
-          const std::size_t colour = colour_of(b);
-          bool is_late = false;
-          for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v) && !is_late; ++c)
-            if (alive[*c])
-              for (const auto w : cells[*c]) {
-                const std::uint32_t bw = blocks[w];
-                is_late = is_late || (bw != none && bw != b && colour_of(bw) == colour);
-              }
-          late[i] = is_late;
-        }
-      });
+  const auto& cells = m.mesh.cells;
+  const auto& alive = m.cell_alive;
+  const std::uint32_t* const block_numbers = block_of.data();
+  if (late_test == LateTest::by_cells ||
+      (late_test == LateTest::automatic && vertices.size() * 128 > cells.size())) {
+    std::vector<char> late_vertex(m.mesh.n_vertices(), 0);
+    parallel_for_chunks(
+        cells.size(), threads, [&](const std::size_t begin, const std::size_t end, unsigned int) {
+          char* const marks = late_vertex.data(); // (a local: a char store may alias anything)
+          for (std::size_t c = begin; c < end; ++c) {
+            if (!alive[c])
+              continue;
+            const auto& t = cells[c];
+            const std::array<std::uint32_t, 4> b = {block_numbers[t[0]], block_numbers[t[1]],
+                                                    block_numbers[t[2]], block_numbers[t[3]]};
+            for (int i = 0; i < 4; ++i)
+              for (int j = i + 1; j < 4; ++j)
+                if (b[i] != none && b[j] != none && b[i] != b[j] &&
+                    colour_of[b[i]] == colour_of[b[j]]) {
+                  // Threads may mark one vertex at once, with the same value.
+                  __atomic_store_n(&marks[t[i]], char(1), __ATOMIC_RELAXED);
+                  __atomic_store_n(&marks[t[j]], char(1), __ATOMIC_RELAXED);
+                }
+          }
+        });
+    parallel_for_chunks(vertices.size(), threads,
+                        [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                          for (std::size_t i = begin; i < end; ++i)
+                            late[i] = late_vertex[vertices[i]];
+                        });
+  } else {
+    parallel_for_chunks(
+        vertices.size(), threads,
+        [&](const std::size_t begin, const std::size_t end, unsigned int) {
+          // (Locals: a store to a char may alias anything, and would reload every pointer.)
+          for (std::size_t i = begin; i < end; ++i) {
+            const auto v = vertices[i];
+            const std::uint32_t b = block_numbers[v];
+            const std::uint8_t colour = colour_of[b];
+            bool is_late = false;
+            for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v) && !is_late; ++c)
+              if (alive[*c])
+                for (const auto w : cells[*c]) {
+                  const std::uint32_t bw = block_numbers[w];
+                  is_late = is_late || (bw != none && bw != b && colour_of[bw] == colour);
+                }
+            late[i] = is_late;
+          }
+        });
+  }
   std::vector<std::size_t> sizes(colour_start.back(), 0);
   for (std::size_t i = 0; i < vertices.size(); ++i)
     if (late[i])

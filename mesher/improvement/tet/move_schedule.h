@@ -22,8 +22,13 @@ namespace labelmesh::tet {
 
 class MoveSchedule {
 public:
+  // How the vertices that wait for the end are found: the same ones either way, at different
+  // costs (by_cells for lists of more than about a hundredth of the cells).
+  enum class LateTest { automatic, by_cells, by_stars };
+
   // The positions 0..vertices.size()-1 of a list of distinct vertices.
-  MoveSchedule(const ImprovementMesh& mesh, const std::vector<std::uint32_t>& vertices);
+  MoveSchedule(const ImprovementMesh& mesh, const std::vector<std::uint32_t>& vertices,
+               LateTest late_test = LateTest::automatic);
 
   // Colours in turn; blocks of one colour at once.
   std::size_t n_colours() const { return colour_offsets_.size() - 1; }
