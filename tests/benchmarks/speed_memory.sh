@@ -15,6 +15,9 @@
 #                      tables give the fastest of the N for each phase and end to end, the
 #                      largest peak memory. On a shared machine a single run of a
 #                      memory-bound phase can be twice as slow as the next.
+#   --warm MIB         touch and free MIB of memory before each run (warm_memory.cc), so that
+#                      no run pays for memory the host took back (README: "Threads without
+#                      false sharing"); default 0: off
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -26,6 +29,7 @@ cases=brodmann-2,brodmann-1,spheres-128
 growth=64,128,256,512
 threads=1,2
 repeat=1
+warm=0
 command_line="$0 $*"
 while [[ $# -gt 0 ]]; do
   case $1 in
@@ -35,6 +39,7 @@ while [[ $# -gt 0 ]]; do
     --growth) growth=$2; shift ;;
     --threads) threads=$2; shift ;;
     --repeat) repeat=$2; shift ;;
+    --warm) warm=$2; shift ;;
     -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "speed_memory.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
@@ -51,6 +56,7 @@ if [[ ! -x $labelmesh ]]; then
     { echo "labelmesh build failed, see $out/build.log" >&2; exit 1; }
 fi
 c++ -O2 -std=c++17 "$here/hard_label_maps.cc" -o "$out/hard_label_maps"
+[[ $warm -gt 0 ]] && c++ -O2 "$here/warm_memory.cc" -o "$out/warm_memory"
 
 image_of() {
   case $1 in
@@ -73,6 +79,7 @@ run() { # name image size threads repetition
   local name=$1 image=$2 size=$3 t=$4 r=$5
   log "$name: --size $size --threads $t (run $r of $repeat)"
   rm -f "$out/$name-t$t-r$r.json"
+  [[ $warm -gt 0 ]] && "$out/warm_memory" "$warm"
   /usr/bin/time -o "$out/$name-t$t-r$r.time" -f "%U %S %e %M" "$labelmesh" mesh "$image" \
     -o "$out/$name.vtu" --size "$size" --threads "$t" --report "$out/$name-t$t-r$r.json" \
     >"$out/$name-t$t-r$r.log" 2>&1 || log "$name: labelmesh failed, see $out/$name-t$t-r$r.log"
