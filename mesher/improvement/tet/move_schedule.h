@@ -56,8 +56,10 @@ private:
 // star alone (its positions and cached figures) and that was refused, or not needed, would be
 // refused again until a vertex of the star moves: each vertex counts its moves, and a try
 // remembers its star's sum of counts. Read and written inside move_independently: no vertex of
-// the star moves while its vertex is tried, so there are no races. The sums are 32-bit: equal
-// sums of different counts would need 2^32 moves in one star.
+// the star moves while its vertex is tried, so there are no races. Counts and sums are 16-bit
+// (5 bytes a vertex beside meshes of tens of millions of cells): equal sums could hide a change
+// only if the star moved a multiple of 65536 times between two tries, and it moves a few hundred
+// times per pass over the schedules at most.
 class StarChanges {
 public:
   explicit StarChanges(const std::size_t n_vertices)
@@ -65,20 +67,20 @@ public:
 
   // Whether v's star changed since v was last tried (true at the first try); records this try.
   bool changed_since_last_try(const ImprovementMesh& mesh, const std::uint32_t v) {
-    std::uint32_t sum = 0;
+    std::uint16_t sum = 0;
     for (auto c = mesh.cells_of.begin(v); c != mesh.cells_of.end(v); ++c)
       if (mesh.cell_alive[*c])
         for (const auto w : mesh.mesh.cells[*c])
-          sum += moves_[w];
+          sum = static_cast<std::uint16_t>(sum + moves_[w]);
     const bool changed = !tried_[v] || sum != at_try_[v];
     at_try_[v] = sum;
     tried_[v] = 1;
     return changed;
   }
-  void count_move(const std::uint32_t v) { ++moves_[v]; }
+  void count_move(const std::uint32_t v) { moves_[v] = static_cast<std::uint16_t>(moves_[v] + 1); }
 
 private:
-  std::vector<std::uint32_t> moves_, at_try_;
+  std::vector<std::uint16_t> moves_, at_try_;
   std::vector<char> tried_;
 };
 
