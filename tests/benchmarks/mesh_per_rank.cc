@@ -13,8 +13,8 @@
 // Rank 0 prints one line per rank: the slab's layers, the owned and ghost cells, the seconds of
 // the meshing (improvement included) and of deal.II's side (the description and the
 // triangulation), the peak resident memory after meshing and at the end (getrusage: the
-// process's maximum), and for improved meshes the smallest dihedral angle and the share of cells
-// below 25 degrees.
+// process's maximum), the resident memory at the start (the libraries), and for improved meshes
+// the smallest dihedral angle and the share of cells below 25 degrees.
 #include "mesher/dealii/mesh_per_rank.h"
 #include "mesher/dealii/huge_page_heap_on_ranks.h"
 #include "mesher/dealii/to_dealii.h"
@@ -27,6 +27,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 
@@ -38,12 +39,25 @@ double seconds_since(const std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// The process's resident memory now (VmRSS), in MiB; 0 where /proc does not tell.
+double resident_mib() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmRSS:", 0) == 0)
+      return std::stod(line.substr(6)) / 1024;
+  return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
   dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   const MPI_Comm comm = MPI_COMM_WORLD;
   const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(comm);
+  // What the process holds before it meshes (the loaded libraries, MPI): the peaks above it are
+  // what meshing adds.
+  const double resident_at_start = resident_mib();
   // The heap on huge pages, as fem::label_map_triangulation has it (LABELMESH_HUGE_PAGES=0:
   // without).
   reserve_huge_page_heap_on_ranks(comm);
@@ -66,7 +80,8 @@ int main(int argc, char** argv) {
     parameters.threads = unsigned(std::stoul(argv[3]));
 
     // layers begin, end, owned, ghosts, mesh s, tria s, peaks, min dihedral, cells below 25
-    std::vector<double> row(10, 0);
+    std::vector<double> row(11, 0);
+    row[10] = resident_at_start;
     std::size_t n_slabs = 0;
     const auto meshing = std::chrono::steady_clock::now();
     if (serial) {
@@ -133,7 +148,7 @@ int main(int argc, char** argv) {
                                        : std::string("mesh_per_rank")))
                 << "\n"
                 << "rank  layers      owned cells  ghost cells  mesh s  tria s  peak MiB after "
-                   "meshing  peak MiB"
+                   "meshing  peak MiB  MiB at start"
                 << (improved ? "  min dihedral  % below 25" : "") << "\n";
       for (unsigned int r = 0; r < rows.size(); ++r) {
         const auto& x = rows[r];
@@ -141,7 +156,8 @@ int main(int argc, char** argv) {
                   << x[1] << "  " << std::setw(11) << std::size_t(x[2]) << "  " << std::setw(11)
                   << std::size_t(x[3]) << "  " << std::fixed << std::setprecision(2) << std::setw(6)
                   << x[4] << "  " << std::setw(6) << x[5] << "  " << std::setprecision(0)
-                  << std::setw(22) << x[6] << "  " << std::setw(8) << x[7];
+                  << std::setw(22) << x[6] << "  " << std::setw(8) << x[7] << "  " << std::setw(12)
+                  << x[10];
         if (improved)
           std::cout << std::setprecision(2) << "  " << std::setw(12) << x[8] << "  "
                     << std::setprecision(3) << std::setw(10) << 100 * x[9] / std::max(1.0, x[2]);
