@@ -607,9 +607,8 @@ TEST(TetImprovement, ReportedFiguresAreThoseOfTheResult) {
 }
 
 // The schedule's promise: every listed vertex moves once, and no two vertices that move at once
-// (blocks of one colour) share a cell.
-// Within each colour a cell's moving vertices all lie in one block, and every listed vertex
-// moves once. Returns the largest number of blocks in one colour.
+// (blocks of one colour) share a cell, so a cell's moving vertices of one colour lie in one block.
+// Returns the largest number of blocks in one colour.
 std::size_t expect_independent_blocks(const TetMesh& mesh, const std::vector<std::uint32_t>& listed,
                                       const tet::MoveSchedule& schedule) {
   std::vector<int> times(listed.size(), 0);
