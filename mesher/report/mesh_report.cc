@@ -174,6 +174,7 @@ std::string to_json(const MeshReport<dim>& r) {
     for (const auto& phase : r.phases->phases()) {
       o << (first ? "\n" : ",\n") << "    {\"name\": " << quoted(phase.name)
         << ", \"seconds\": " << number(phase.seconds)
+        << ", \"cpu_seconds\": " << number(phase.cpu_seconds)
         << ", \"peak_memory_mib\": " << number(phase.peak_memory_mib) << "}";
       total += phase.seconds;
       first = false;

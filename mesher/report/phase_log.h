@@ -1,4 +1,6 @@
-// Time and peak memory of each pipeline phase, and progress lines for long runs.
+// Time, processor time and peak memory of each pipeline phase, and progress lines for long runs.
+// A phase's processor seconds over its seconds is how many threads it kept busy: what its
+// speed-up on more threads can be at most, whatever else the machine is running.
 #pragma once
 
 #include <chrono>
@@ -33,6 +35,7 @@ public:
     std::string name;
     double seconds;
     double peak_memory_mib;
+    double cpu_seconds; // all threads of the process
   };
 
   explicit PhaseLog(bool verbose = false) : verbose_(verbose) {}
@@ -42,6 +45,7 @@ public:
     std::lock_guard<std::mutex> lock(mutex_);
     current_ = name;
     start_ = std::chrono::steady_clock::now();
+    start_cpu_ = process_cpu_seconds();
     print("labelmesh: " + name + " ...");
   }
 
@@ -51,10 +55,10 @@ public:
       return;
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    phases_.push_back({current_, seconds, peak_memory_mib()});
+    phases_.push_back({current_, seconds, peak_memory_mib(), process_cpu_seconds() - start_cpu_});
     std::ostringstream line;
-    line << "labelmesh: " << current_ << " done in " << seconds << " s (peak "
-         << phases_.back().peak_memory_mib << " MiB)";
+    line << "labelmesh: " << current_ << " done in " << seconds << " s (cpu "
+         << phases_.back().cpu_seconds << " s, peak " << phases_.back().peak_memory_mib << " MiB)";
     print(line.str());
     current_.clear();
   }
@@ -99,6 +103,7 @@ private:
   bool verbose_;
   std::string current_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  double start_cpu_ = 0;
   mutable std::chrono::steady_clock::time_point last_line_ = start_;
   std::vector<Phase> phases_;
   mutable std::mutex mutex_; // progress lines come from worker threads and the watchdog

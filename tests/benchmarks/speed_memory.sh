@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Speed and memory of the mesher itself (tests/benchmarks/README.md, "Speed, memory and threads"):
-# every phase's time on 1 and 2 threads and its speed-up, the peak memory per element and per
-# voxel, and the growth with the number of voxels (nested spheres from 64^3 to 512^3 at 2
-# voxels). Not part of the ctest run; CGAL Mesh_3 beside labelmesh is run_benchmarks.sh.
+# every phase's time on 1 and 2 threads, its speed-up and its busy threads (processor seconds
+# over seconds), the peak memory per element and per voxel, and the growth with the number of
+# voxels (nested spheres from 64^3 to 512^3 at 2 voxels). Not part of the ctest run; CGAL Mesh_3 beside labelmesh is run_benchmarks.sh.
 #
 #   tests/benchmarks/speed_memory.sh [options]
 #
@@ -121,9 +121,11 @@ def load(name):
         return None
     best = runs[0]
     for r in runs[1:]:
-        fastest = {p["name"]: p["seconds"] for p in r["phases"]}
+        fastest = {p["name"]: p for p in r["phases"]}
         for p in best["phases"]:
-            p["seconds"] = min(p["seconds"], fastest.get(p["name"], p["seconds"]))
+            q = fastest.get(p["name"])
+            if q is not None and q["seconds"] < p["seconds"]:
+                p["seconds"], p["cpu_seconds"] = q["seconds"], q.get("cpu_seconds")
         best["total_seconds"] = min(best["total_seconds"], r["total_seconds"])
         for key in ("peak_memory_mib", "peak_bytes_per_element", "peak_bytes_per_voxel"):
             best[key] = max(best[key], r[key])
@@ -156,16 +158,21 @@ if len(threads) > 1:
         ra, rb = load(f"{c}-t{a}"), load(f"{c}-t{b}")
         if not ra or not rb:
             continue
+        # Busy threads: the phase's processor seconds over its seconds on b threads, how many
+        # threads the code kept working. A speed-up below it means that each thread ran slower
+        # beside the other (a shared core, cache or memory bus), not that the code waited.
         print(f"\n{c}: seconds per phase on {a} and {b} threads:\n")
-        print(f"| phase | {a} thr | {b} thr | speed-up |")
-        print("|---|---|---|---|")
-        pb = {p["name"]: p["seconds"] for p in rb["phases"]}
+        print(f"| phase | {a} thr | {b} thr | speed-up | busy threads on {b} |")
+        print("|---|---|---|---|---|")
+        pb = {p["name"]: p for p in rb["phases"]}
+        busy = lambda p: f"{p['cpu_seconds'] / p['seconds']:.2f}" if p.get("cpu_seconds") is not None and p["seconds"] > 0 else ""
         for p in ra["phases"]:
-            s = pb.get(p["name"])
-            if s is not None:
-                print(f"| {p['name']} | {p['seconds']:.3f} | {s:.3f} | {p['seconds'] / s:.2f} |")
+            q = pb.get(p["name"])
+            if q is not None:
+                print(f"| {p['name']} | {p['seconds']:.3f} | {q['seconds']:.3f} | {p['seconds'] / q['seconds']:.2f} | {busy(q)} |")
+        cpu = sum(p.get("cpu_seconds") or 0 for p in rb["phases"])
         print(f"| all phases | {ra['total_seconds']:.2f} | {rb['total_seconds']:.2f} | "
-              f"{ra['total_seconds'] / rb['total_seconds']:.2f} |")
+              f"{ra['total_seconds'] / rb['total_seconds']:.2f} | {cpu / rb['total_seconds']:.2f} |")
 if growth:
     print(f"\nGrowth with voxels: nested spheres at 2 voxels, {last} threads:\n")
     print("| voxels | tets | wall s | microseconds per tet | peak MiB | bytes per tet |")

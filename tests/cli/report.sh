@@ -94,13 +94,16 @@ for k in ("non_positive_cells", "facets_shared_by_more_than_two_cells", "open_fa
         fail("conformity %s = %s" % (k, c[k]))
 '
 
-report_check "phases: each has seconds and peak_memory_mib" '
+report_check "phases: each has seconds, cpu_seconds (one thread: at most its seconds) and peak_memory_mib" '
 phases = r["phases"]
 if len(phases) < 3:
     fail("only %d phases" % len(phases))
 for p in phases:
     if not p.get("name") or not finite(p.get("seconds")) or p["seconds"] < 0:
         fail("phase %s: seconds" % p)
+    # getrusage counts in ticks of the kernel: allow a few of them.
+    if not finite(p.get("cpu_seconds")) or not 0 <= p["cpu_seconds"] <= p["seconds"] + 0.02:
+        fail("phase %s: cpu_seconds on one thread" % p)
     if not finite(p.get("peak_memory_mib")) or not p["peak_memory_mib"] > 0:
         fail("phase %s: peak_memory_mib" % p)
 if not finite(r["total_seconds"]) or not finite(r["peak_memory_mib"]) or r["peak_memory_mib"] <= 0:
