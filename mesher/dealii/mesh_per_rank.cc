@@ -246,6 +246,41 @@ void free_voxels(LabelVolume<dim>* volume) {
   std::vector<std::vector<float>>().swap(volume->fractions);
 }
 
+// Enough for the two repair rounds label maps usually take (Brodmann at 1 and 2 mm: 2 and 1).
+constexpr std::size_t first_margin = 6;
+
+// The elements of slab (with one ghost layer), meshed again with a wider margin until the repair
+// ended within it (lattice_slab.h): then its cells are the whole lattice's, whatever margin its
+// neighbours needed, so a rank decides this alone. slab comes back with the margin used, build
+// with the last meshing's statistics; attempts counts the meshings. voxels_to_free (the volume
+// itself, or null): its voxels are freed once the repair has ended within the margin, before the
+// elements are emitted, where a rank's peak is.
+template <int dim>
+SimplexSlabMesh<dim>
+mesh_slab_until_exact(const LabelVolume<dim>& volume, const MeshingParameters& parameters,
+                      LatticeSlab& slab, PhaseLog* log, SimplexBuildStatistics& build,
+                      unsigned int& attempts, LabelVolume<dim>* voxels_to_free) {
+  slab.ghost_layers = 1; // a unit's elements share vertices with the next layer's only
+  for (;;) {
+    ++attempts;
+    build = {};
+    bool exact = false;
+    SimplexSlabMesh<dim> result = mesh_simplex_slab(volume, parameters, slab, log, &build,
+                                                    [&](const unsigned int repair_rounds) {
+                                                      exact = margin_suffices(slab, repair_rounds);
+                                                      if (exact)
+                                                        free_voxels(voxels_to_free);
+                                                      return exact;
+                                                    });
+    if (exact)
+      return result;
+    slab.margin = result.repair_rounds + 3 + slab.ghost_layers;
+    if (log)
+      log->note("repair rounds reach beyond the slab's margin: meshing again with " +
+                std::to_string(slab.margin) + " layers");
+  }
+}
+
 // A rank's part of the mesh while it is improved: vertices in the order of their numbers in
 // the whole lattice (as in the whole mesh), per cell its slab (or n_slabs + cut in a band).
 struct RankMesh {
@@ -673,33 +708,29 @@ void mesh_and_improve(const LabelVolume<3>& volume, LabelVolume<3>* voxels_to_fr
   report.first_slab = n_slabs * rank / n_ranks;
   report.end_slab = n_slabs * (rank + 1) / n_ranks;
 
-  // 1. The raw elements of this rank's slabs, with their ghost layers.
+  // 1. The raw elements of this rank's slabs, with their ghost layers, each meshed again with a
+  //    wider margin until its repair ended within it (mesh_slab_until_exact).
   std::vector<SimplexSlabMesh<3>> slabs;
-  std::size_t margin = 6;
-  for (;;) {
-    ++report.attempts;
-    unsigned int rounds = 0;
-    on_every_rank(comm, [&] {
-      if (tria.n_active_cells() != 0)
-        throw Error("mesh_per_rank needs an empty triangulation");
-      const auto all = partition_into_slabs(volume, parameters, n_slabs, 1, margin);
-      slabs.clear();
-      for (std::size_t s = report.first_slab; s < report.end_slab; ++s) {
-        LatticeSlab slab = all[s];
-        slab.ghost_layers = 1;
-        slabs.push_back(mesh_simplex_slab(volume, parameters, slab, log,
-                                          s == report.first_slab ? &report.build : nullptr));
-        rounds = std::max(rounds, slabs.back().repair_rounds);
-        if (s == report.first_slab)
-          report.slab = slab;
+  on_every_rank(comm, [&] {
+    if (tria.n_active_cells() != 0)
+      throw Error("mesh_per_rank needs an empty triangulation");
+    const auto all = partition_into_slabs(volume, parameters, n_slabs, 1, first_margin);
+    for (std::size_t s = report.first_slab; s < report.end_slab; ++s) {
+      const bool first = s == report.first_slab;
+      LatticeSlab slab = all[s];
+      SimplexBuildStatistics build;
+      slabs.push_back(mesh_slab_until_exact(volume, parameters, slab, log, build, report.attempts,
+                                            s + 1 == report.end_slab ? voxels_to_free : nullptr));
+      if (first) {
+        report.slab = slab;
+        report.build = std::move(build);
       }
-    });
-    report.repair_rounds = dealii::Utilities::MPI::max(rounds, comm);
-    if (margin_suffices(report.slab, report.repair_rounds))
-      break;
-    margin = report.repair_rounds + 3 + report.slab.ghost_layers;
-  }
-  free_voxels(voxels_to_free);
+    }
+  });
+  unsigned int rounds = 0;
+  for (const auto& slab : slabs)
+    rounds = std::max(rounds, slab.repair_rounds);
+  report.repair_rounds = dealii::Utilities::MPI::max(rounds, comm);
   // Each slab on its own, its ghost cells dropped: shared with a neighbour slab are the
   // vertices of those cells.
   std::vector<RankMesh> pieces;
@@ -886,31 +917,17 @@ PerRankMeshReport mesh_on_ranks(const LabelVolume<dim>& volume, LabelVolume<dim>
     return report;
   }
 
-  // 1. This rank's slab, meshed again with a wider margin until every rank's repair ended
-  //    within it (lattice_slab.h): then the cells are the whole mesh's.
+  // 1. This rank's slab, meshed again with a wider margin until its repair ended within it
+  //    (mesh_slab_until_exact): then the cells are the whole mesh's.
   SimplexSlabMesh<dim> slab;
-  // Enough for the two repair rounds label maps usually take (Brodmann at 1 and 2 mm: 2 and 1).
-  std::size_t margin = 6;
-  for (;;) {
-    ++report.attempts;
-    on_every_rank(comm, [&] {
-      if (tria.n_active_cells() != 0)
-        throw Error("mesh_per_rank needs an empty triangulation");
-      report.slab = partition_into_slabs(volume, parameters, n_ranks, 1, margin)[rank];
-      report.slab.ghost_layers = 1; // a unit's elements share vertices with the next layer's only
-      report.build = {};
-      slab = {};
-      slab = mesh_simplex_slab(volume, parameters, report.slab, log, &report.build);
-    });
-    report.repair_rounds = dealii::Utilities::MPI::max(slab.repair_rounds, comm);
-    if (margin_suffices(report.slab, report.repair_rounds))
-      break;
-    margin = report.repair_rounds + 3 + report.slab.ghost_layers;
-    if (log)
-      log->note("repair rounds reach beyond the slabs' margins: meshing again with " +
-                std::to_string(margin) + " layers");
-  }
-  free_voxels(voxels_to_free);
+  on_every_rank(comm, [&] {
+    if (tria.n_active_cells() != 0)
+      throw Error("mesh_per_rank needs an empty triangulation");
+    report.slab = partition_into_slabs(volume, parameters, n_ranks, 1, first_margin)[rank];
+    slab = mesh_slab_until_exact(volume, parameters, report.slab, log, report.build,
+                                 report.attempts, voxels_to_free);
+  });
+  report.repair_rounds = dealii::Utilities::MPI::max(slab.repair_rounds, comm);
 
   report.seconds_meshing =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -5,9 +5,9 @@
 // the same vertices, cells, material and boundary ids, and coarse cell c is the whole mesh's
 // cell c, on any number of ranks.
 //
-// Communication is small: a maximum of the repair rounds (a slab whose margin was too narrow
-// meshes again with a wider one, on all ranks), the ranks' cell counts (coarse cell ids), and
-// errors, so that bad input stops every rank with the same message.
+// Communication is small: a maximum of the repair rounds (for the report: a slab whose margin was
+// too narrow for its repair meshes again with a wider one, on its own rank), the ranks' cell
+// counts (coarse cell ids), and errors, so that bad input stops every rank with the same message.
 //
 // With improvement (tetrahedra), the image is cut into `slabs` slabs, each rank taking a
 // contiguous group of them, and improve_in_slabs' two steps run per rank: its slabs, then the
@@ -46,7 +46,7 @@ struct PerRankMeshReport {
   std::size_t ghost_cells = 0;    // this rank's
   std::size_t global_cells = 0;   // all ranks'
   unsigned int repair_rounds = 0; // the most of any rank
-  unsigned int attempts = 0;      // meshings, with wider margins after the first
+  unsigned int attempts = 0;      // this rank's meshings of its slabs, with wider margins
   SimplexBuildStatistics build;   // this rank's (first) slab
   // With improvement: the slabs of the image, this rank's, and the reports of its slabs and
   // bands.
@@ -71,8 +71,9 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
                                 const PerRankImprovement& improvement = {});
 
 // The same, and the volume's voxels (labels and fractions; not its geometry) are freed as soon
-// as the elements exist: the improvement and deal.II's description, where the peaks are, then
-// run without the image.
+// as the validity repair of the rank's (last) slab has ended within its margin: the emitted
+// elements, the improvement and deal.II's description, where the peaks are, then run without
+// the image.
 template <int dim>
 PerRankMeshReport mesh_per_rank(LabelVolume<dim>&& volume, const MeshingParameters& parameters,
                                 dealii::parallel::fullydistributed::Triangulation<dim>& tria,

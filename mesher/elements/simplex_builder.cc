@@ -115,8 +115,10 @@ public:
                      : whole_),
         lattice_(octree_), slab_(slab) {}
 
+  // after_repair: as mesh_simplex_slab's; when it returns false, run returns an empty mesh.
   SimplexMesh<dim> run(std::vector<std::uint64_t>* vertex_ids = nullptr,
-                       std::array<IndexRange, 3>* owned = nullptr) {
+                       std::array<IndexRange, 3>* owned = nullptr,
+                       const AfterSlabRepair& after_repair = {}) {
     const auto meshed_labels = select_meshed_labels(volume_, parameters_);
     statistics_.meshed_labels = meshed_labels;
     if (slab_ && (slab_->n_layers != whole_.n_points()[dim - 1] || slab_->begin >= slab_->end ||
@@ -164,6 +166,10 @@ public:
 
     log_.begin("elements");
     choose_diagonals_and_repair();
+    if (after_repair && !after_repair(statistics_.repair_rounds)) {
+      log_.end();
+      return {};
+    }
     SimplexMesh<dim> mesh = emit(vertex_ids, owned);
     log_.end();
     return mesh;
@@ -661,7 +667,8 @@ SimplexMesh<dim> mesh_simplices(const LabelVolume<dim>& volume, const MeshingPar
 template <int dim>
 SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
                                        const MeshingParameters& parameters, const LatticeSlab& slab,
-                                       PhaseLog* log, SimplexBuildStatistics* statistics) {
+                                       PhaseLog* log, SimplexBuildStatistics* statistics,
+                                       const AfterSlabRepair& after_repair) {
   if (parameters.adaptivity.enabled)
     throw Error("meshing in slabs needs uniform leaves (no adaptive octree yet)");
   PhaseLog quiet;
@@ -670,7 +677,7 @@ SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
   SimplexBuilder<dim> builder(volume, parameters, log ? *log : quiet, s, &slab);
   SimplexSlabMesh<dim> result;
   std::array<IndexRange, 3> owned;
-  result.mesh = builder.run(&result.vertex_ids, &owned);
+  result.mesh = builder.run(&result.vertex_ids, &owned, after_repair);
   result.cells_owned = owned[0];
   result.boundary_owned = owned[1];
   result.interfaces_owned = owned[2];
@@ -680,10 +687,10 @@ SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
 
 template SimplexSlabMesh<2> mesh_simplex_slab<2>(const LabelVolume<2>&, const MeshingParameters&,
                                                  const LatticeSlab&, PhaseLog*,
-                                                 SimplexBuildStatistics*);
+                                                 SimplexBuildStatistics*, const AfterSlabRepair&);
 template SimplexSlabMesh<3> mesh_simplex_slab<3>(const LabelVolume<3>&, const MeshingParameters&,
                                                  const LatticeSlab&, PhaseLog*,
-                                                 SimplexBuildStatistics*);
+                                                 SimplexBuildStatistics*, const AfterSlabRepair&);
 template SimplexMesh<2> mesh_simplices<2>(const LabelVolume<2>&, const MeshingParameters&,
                                           PhaseLog*, SimplexBuildStatistics*);
 template SimplexMesh<3> mesh_simplices<3>(const LabelVolume<3>&, const MeshingParameters&,

@@ -19,6 +19,7 @@
 #include "mesher/report/phase_log.h"
 #include "mesher/volume/label_volume.h"
 
+#include <functional>
 #include <optional>
 
 namespace labelmesh {
@@ -70,13 +71,21 @@ inline TriMesh mesh_triangles(const LabelVolume<2>& volume, const MeshingParamet
   return mesh_simplices<2>(volume, parameters, log, statistics);
 }
 
+// Called by mesh_simplex_slab once the validity repair has ended, with its rounds, before the
+// elements are emitted. false stops there: the result has repair_rounds and no elements (a margin
+// too narrow for the rounds: mesh again with a wider one). Emitting reads none of the volume's
+// voxels, so a caller that owns the volume may free them here, when the peak of the elements is
+// still to come.
+using AfterSlabRepair = std::function<bool(unsigned int repair_rounds)>;
+
 // The elements one slab of the uniform leaf lattice owns (lattice_slab.h): those of
 // mesh_simplices on the whole image, with their numbers in the whole lattice.
 template <int dim>
 SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
                                        const MeshingParameters& parameters, const LatticeSlab& slab,
                                        PhaseLog* log = nullptr,
-                                       SimplexBuildStatistics* statistics = nullptr);
+                                       SimplexBuildStatistics* statistics = nullptr,
+                                       const AfterSlabRepair& after_repair = {});
 
 // The labels the parameters select from those present in the volume (sorted); throws Error if a
 // requested label is absent or nothing is left to mesh.

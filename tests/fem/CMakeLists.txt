@@ -22,7 +22,8 @@ if(LABELMESH_MPIRUN)
       ElasticityBarExactAndEqualToSerial MeshingErrorOnRankZeroReachesEveryRank
       RemeshingLoopGivesTheSerialMeshesAndErrors MeshPerRankIsTheWholeMesh
       PoissonOnAMeshPerRankIsTheSerialSolution MeshPerRankErrorsReachEveryRank
-      ImprovedMeshPerRankIsTheOneRankMesh)
+      ImprovedMeshPerRankIsTheOneRankMesh
+      MeshPerRankMeshesASlabAgainWhereItsRepairReachesFurther)
     add_test(NAME fem.mpi.TwoRanks.${name}
       COMMAND ${LABELMESH_MPIRUN} -np 2 --allow-run-as-root --oversubscribe
         $<TARGET_FILE:fem_mpi_tests> --gtest_filter=TwoRanks.${name})

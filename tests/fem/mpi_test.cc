@@ -400,3 +400,45 @@ TEST(TwoRanks, ImprovedMeshPerRankIsTheOneRankMesh) {
     EXPECT_TRUE(serial == reference) << "slabs " << slabs;
   }
 }
+
+TEST(TwoRanks, MeshPerRankMeshesASlabAgainWhereItsRepairReachesFurther) {
+  // Elements pulled back at 40% of their regular volume: 9 repair rounds on the whole image, more
+  // than the first margin of 6 layers holds, so a rank meshes its slab again with a wider one,
+  // alone, and frees the voxels it was given only once the repair ended within the margin. The
+  // cells are still the whole mesh's.
+  const auto volume = phantoms::sector_junctions(32, 7);
+  MeshingParameters parameters;
+  parameters.min_relative_volume = 0.4;
+  for (const bool improve : {false, true}) {
+    PerRankImprovement improvement;
+    improvement.improve = improve;
+    improvement.parameters.slabs = 3;
+    improvement.parameters.threads = 1;
+    LabelVolume<3> given = volume;
+    dealii::parallel::fullydistributed::Triangulation<3> tria(world);
+    const PerRankMeshReport report =
+        mesh_per_rank(std::move(given), parameters, tria, nullptr, improvement);
+    EXPECT_TRUE(given.labels.empty());
+    EXPECT_GE(report.repair_rounds, 3u) << "the first margin suffices: nothing is tested";
+    const unsigned int slabs_here = improve ? unsigned(report.end_slab - report.first_slab) : 1;
+    EXPECT_GT(dealii::Utilities::MPI::max(report.attempts - slabs_here, world), 0u)
+        << "no slab was meshed again";
+    // Each slab's margin holds its own repair, not necessarily the other ranks'.
+    EXPECT_TRUE(margin_suffices(report.slab, report.build.repair_rounds));
+    if (!improve) {
+      expect_cells_of_the_whole_mesh(tria, mesh_tetrahedra(volume, parameters));
+      continue;
+    }
+    // Improved: the cells of one rank alone with the same slabs, which keeps its voxels.
+    dealii::parallel::fullydistributed::Triangulation<3> alone(MPI_COMM_SELF);
+    mesh_per_rank(volume, parameters, alone, nullptr, improvement);
+    double volume_here = 0, volume_alone = 0;
+    const auto here = owned_cell_keys(tria, volume_here);
+    const auto reference = owned_cell_keys(alone, volume_alone);
+    EXPECT_EQ(dealii::Utilities::MPI::sum(here.size(), world), reference.size());
+    std::size_t missing = 0;
+    for (const auto& key : here)
+      missing += !std::binary_search(reference.begin(), reference.end(), key);
+    EXPECT_EQ(missing, 0u);
+  }
+}

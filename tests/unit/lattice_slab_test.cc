@@ -151,6 +151,42 @@ TEST(LatticeSlabs, MakeTheWholeMeshInTwoDimensions) {
   expect_slabs_make_the_whole_mesh<2>(phantoms::nested_spheres<2>(64), {}, 3);
 }
 
+TEST(LatticeSlabs, EmitTheElementsWithoutTheVoxels) {
+  // What meshing per rank relies on to free the image before the elements' peak: once the
+  // repair has ended, the voxels are not read again. Here they are overwritten instead (a label
+  // that is not in the image, fractions of nothing), and the slab's elements are still those of
+  // the untouched image. A hook that says no stops the build with the repair's rounds.
+  for (const auto& volume :
+       {phantoms::sector_junctions(24, 7), phantoms::nested_spheres<3>(24, 0.25, 0.40, true)}) {
+    LatticeSlab slab = partition_into_slabs<3>(volume, {}, 2)[1];
+    slab.ghost_layers = 1;
+    const SimplexSlabMesh<3> reference = mesh_simplex_slab<3>(volume, {}, slab);
+    ASSERT_GT(reference.mesh.n_cells(), 0u);
+    LabelVolume<3> overwritten = volume;
+    unsigned int calls = 0;
+    const SimplexSlabMesh<3> result = mesh_simplex_slab<3>(
+        overwritten, {}, slab, nullptr, nullptr, [&](const unsigned int rounds) {
+          ++calls;
+          EXPECT_EQ(rounds, reference.repair_rounds);
+          std::fill(overwritten.labels.begin(), overwritten.labels.end(), Label(1234));
+          for (auto& fraction : overwritten.fractions)
+            std::fill(fraction.begin(), fraction.end(), 0.f);
+          return true;
+        });
+    EXPECT_EQ(calls, 1u);
+    EXPECT_EQ(result.mesh.cells, reference.mesh.cells);
+    EXPECT_TRUE(result.mesh.vertices == reference.mesh.vertices);
+    EXPECT_EQ(result.mesh.materials, reference.mesh.materials);
+    EXPECT_EQ(result.mesh.interface_materials, reference.mesh.interface_materials);
+    EXPECT_EQ(result.vertex_ids, reference.vertex_ids);
+
+    const SimplexSlabMesh<3> stopped = mesh_simplex_slab<3>(volume, {}, slab, nullptr, nullptr,
+                                                            [](unsigned int) { return false; });
+    EXPECT_EQ(stopped.mesh.n_cells(), 0u);
+    EXPECT_EQ(stopped.repair_rounds, reference.repair_rounds);
+  }
+}
+
 TEST(LatticeSlabs, PartitionBalancesMeshedVoxels) {
   // The spheres' meshed voxels gather at the middle layers: equal shares make the middle slabs
   // thin.
