@@ -719,14 +719,18 @@ void mesh_and_improve(const LabelVolume<3>& volume, LabelVolume<3>* voxels_to_fr
       const bool first = s == report.first_slab;
       LatticeSlab slab = all[s];
       SimplexBuildStatistics build;
-      slabs.push_back(mesh_slab_until_exact(volume, parameters, slab, log, build, report.attempts,
-                                            s + 1 == report.end_slab ? voxels_to_free : nullptr));
+      // The voxels stay until the last slab's elements exist. Freed before its elements (as
+      // without improvement), they leave a hole in the heap that makes the improvement's peak
+      // larger, not smaller: 1517 MiB instead of 1270 for Brodmann at 1 mm in 2 slabs on 1 rank.
+      slabs.push_back(
+          mesh_slab_until_exact<3>(volume, parameters, slab, log, build, report.attempts, nullptr));
       if (first) {
         report.slab = slab;
         report.build = std::move(build);
       }
     }
   });
+  free_voxels(voxels_to_free);
   unsigned int rounds = 0;
   for (const auto& slab : slabs)
     rounds = std::max(rounds, slab.repair_rounds);

@@ -71,9 +71,10 @@ PerRankMeshReport mesh_per_rank(const LabelVolume<dim>& volume, const MeshingPar
                                 const PerRankImprovement& improvement = {});
 
 // The same, and the volume's voxels (labels and fractions; not its geometry) are freed as soon
-// as the validity repair of the rank's (last) slab has ended within its margin: the emitted
-// elements, the improvement and deal.II's description, where the peaks are, then run without
-// the image.
+// as they are not needed: raw, once the validity repair of the rank's slab has ended within its
+// margin, so that the elements are emitted without them; improved, once the elements of the
+// rank's slabs exist. The peaks (the elements, or the improvement, and deal.II's description)
+// are then reached without the image.
 template <int dim>
 PerRankMeshReport mesh_per_rank(LabelVolume<dim>&& volume, const MeshingParameters& parameters,
                                 dealii::parallel::fullydistributed::Triangulation<dim>& tria,
