@@ -285,11 +285,13 @@ private:
 
   void choose_diagonals_and_repair() {
     diagonal_.assign(n_units(), 0);
-    // First pass over all units, in fixed chunks so the result is thread independent.
+    // First pass over all units, in blocks taken by the threads as they become free (the units
+    // that touch meshed points gather where the labels are). Each unit's diagonal is its own,
+    // and the cells to pull are sorted below: the same on any number of threads.
     const unsigned int threads = std::max(1u, parameters_.threads);
     std::vector<std::vector<std::size_t>> bad_per_thread(threads);
-    parallel_for_chunks(lattice_.total_points, threads,
-                        [&](std::size_t begin, std::size_t end, unsigned int thread) {
+    parallel_for_blocks(lattice_.total_points, 1 << 12, threads,
+                        [&](std::size_t, std::size_t begin, std::size_t end, unsigned int thread) {
                           for (std::size_t p = begin; p < end; ++p) {
                             const auto i = lattice_.point_index(p); // once for the 2 dim units
                             for (int slot = 0; slot < 2 * dim; ++slot)

@@ -4,6 +4,7 @@
 #include "mesher/hermite/interface_crossing.h"
 
 #include <algorithm>
+#include <optional>
 
 namespace labelmesh {
 
@@ -46,33 +47,38 @@ HermiteData<dim>::HermiteData(const LabelVolume<dim>& volume, const Octree<dim>&
   if (adjust_point_labels)
     adjust_point_labels(point_labels_, n);
 
-  std::vector<std::vector<MaterialChangeEdge<dim>>> found(std::max(1u, threads) * 8);
+  // Material change edges gather where the labels are (a brain's lower slices hold few): many
+  // chunks of points, taken by the threads as they become free, keep both busy. Merged in chunk
+  // order, the edges are the same on any number of threads.
+  std::vector<std::vector<MaterialChangeEdge<dim>>> found(
+      std::min<std::size_t>(std::max<std::size_t>(n_points / 4096, 1), 256));
   const std::size_t chunks = found.size();
-  parallel_for_chunks(chunks, threads, [&](std::size_t cbegin, std::size_t cend, unsigned int) {
-    MaterialField<dim> field(volume, smoothing_passes);
-    for (std::size_t c = cbegin; c < cend; ++c) {
-      const std::size_t begin = n_points * c / chunks, end = n_points * (c + 1) / chunks;
-      for (std::size_t p = begin; p < end; ++p) {
-        const auto index = unravel<dim>(p, n);
-        for (int axis = 0; axis < dim; ++axis) {
-          if (index[axis] + 1 >= static_cast<std::ptrdiff_t>(n[axis]))
-            continue;
-          std::size_t q = p, stride = 1;
-          for (int d = 0; d < axis; ++d)
-            stride *= n[d];
-          q += stride;
-          const Label a = point_labels_[p], b = point_labels_[q];
-          if (a == b)
-            continue;
-          MaterialChangeEdge<dim> edge;
-          edge.point = p;
-          edge.axis = axis;
-          edge.lower = a;
-          edge.upper = b;
-          locate_interface<dim>(field, voxel_index(index), axis, octree.stride(), a, b,
-                                midpoints && !volume.has_fractions(), edge.position, edge.normal);
-          found[c].push_back(edge);
-        }
+  std::vector<std::optional<MaterialField<dim>>> fields(std::max(1u, threads));
+  parallel_for_tasks(chunks, threads, [&](const std::size_t c, const unsigned int thread) {
+    if (!fields[thread])
+      fields[thread].emplace(volume, smoothing_passes);
+    const MaterialField<dim>& field = *fields[thread];
+    const std::size_t begin = n_points * c / chunks, end = n_points * (c + 1) / chunks;
+    for (std::size_t p = begin; p < end; ++p) {
+      const auto index = unravel<dim>(p, n);
+      for (int axis = 0; axis < dim; ++axis) {
+        if (index[axis] + 1 >= static_cast<std::ptrdiff_t>(n[axis]))
+          continue;
+        std::size_t q = p, stride = 1;
+        for (int d = 0; d < axis; ++d)
+          stride *= n[d];
+        q += stride;
+        const Label a = point_labels_[p], b = point_labels_[q];
+        if (a == b)
+          continue;
+        MaterialChangeEdge<dim> edge;
+        edge.point = p;
+        edge.axis = axis;
+        edge.lower = a;
+        edge.upper = b;
+        locate_interface<dim>(field, voxel_index(index), axis, octree.stride(), a, b,
+                              midpoints && !volume.has_fractions(), edge.position, edge.normal);
+        found[c].push_back(edge);
       }
     }
   });

@@ -3,6 +3,7 @@
 #include "mesher/core/parallel.h"
 
 #include <algorithm>
+#include <optional>
 
 namespace labelmesh {
 
@@ -38,9 +39,15 @@ LeafMinimizers<dim>::LeafMinimizers(const LabelVolume<dim>& volume, const Octree
   this->resize(n, parameters.threads);
   std::vector<std::size_t> boundary_cells(std::max(1u, parameters.threads), 0);
   const std::vector<Label>& labels = hermite.point_labels();
-  parallel_for_chunks(
-      n, parameters.threads, [&](std::size_t begin, std::size_t end, unsigned int thread) {
-        CellMinimizer<dim> minimizer(parameters.qef_truncation, parameters.cell_margin);
+  // Blocks taken by the threads as they become free: the cells with Hermite data, the costly
+  // ones, gather where the labels are. Each cell's minimizer is its own, on any thread.
+  std::vector<std::optional<CellMinimizer<dim>>> minimizers(std::max(1u, parameters.threads));
+  parallel_for_blocks(
+      n, 1 << 12, parameters.threads,
+      [&](std::size_t, std::size_t begin, std::size_t end, unsigned int thread) {
+        if (!minimizers[thread])
+          minimizers[thread].emplace(parameters.qef_truncation, parameters.cell_margin);
+        CellMinimizer<dim>& minimizer = *minimizers[thread];
         for (std::size_t s = begin; s < end; ++s) {
           const auto box = cell_box(s);
           const auto c = lattice.cell_index(s);
