@@ -9,6 +9,7 @@
 #include "mesher/quality/triangle_quality.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -139,8 +140,9 @@ public:
     s.histogram.counts = total_.counts;
     s.histogram.underflow = total_.underflow;
     s.histogram.overflow = total_.overflow;
-    s.p01 = percentile(0.01, threads);
-    s.p99 = percentile(0.99, threads);
+    const std::array<double, 2> p = percentiles({0.01, 0.99}, threads);
+    s.p01 = p[0];
+    s.p99 = p[1];
     // The float copy must not report values outside the exact range.
     s.p01 = std::clamp(s.p01, s.min, s.max);
     s.p99 = std::clamp(s.p99, s.min, s.max);
@@ -180,15 +182,25 @@ private:
   }
 
   // Linear between the order statistics around p (n - 1), like numpy's default; radix selection
-  // finds them in four passes over the floats, without reordering them.
-  double percentile(const double p, const unsigned int threads) const {
-    const double pos = p * (values_.size() - 1);
-    const std::size_t k = static_cast<std::size_t>(pos);
-    const auto [lo, hi] = order_statistics(
+  // finds them for both p in two passes over the floats, without reordering them.
+  std::array<double, 2> percentiles(const std::array<double, 2>& p,
+                                    const unsigned int threads) const {
+    std::array<double, 2> position;
+    std::vector<std::size_t> k(2);
+    for (int j = 0; j < 2; ++j) {
+      position[j] = p[j] * (values_.size() - 1);
+      k[j] = static_cast<std::size_t>(position[j]);
+    }
+    const auto around = order_statistics(
         values_.size(), k, [](std::size_t) { return true; },
         [&](const std::size_t i) { return values_[i]; }, threads);
-    const double fraction = pos - k;
-    return fraction == 0. ? lo : lo + fraction * (double(hi) - double(lo));
+    std::array<double, 2> result;
+    for (int j = 0; j < 2; ++j) {
+      const auto [lo, hi] = around[j];
+      const double fraction = position[j] - k[j];
+      result[j] = fraction == 0. ? lo : lo + fraction * (double(hi) - double(lo));
+    }
+    return result;
   }
 
   FigureSpec spec_;

@@ -330,6 +330,21 @@ TEST(OrderStatistics, MatchSortingExactly) {
       EXPECT_EQ(kth, used[k]) << "k " << k;
       EXPECT_EQ(next, used[std::min(k + 1, used.size() - 1)]) << "k " << k;
     }
+  // Several ks in one call share its two passes: ks in one upper bin (ties at 25, the k-th and
+  // the next key in different bins), in different bins, repeated, in any order.
+  const std::vector<std::size_t> ks = {used.size() - 1,     0,
+                                       used.size() / 100,   used.size() / 2,
+                                       used.size() / 2 + 1, used.size() / 100,
+                                       used.size() - 2};
+  for (const unsigned int threads : {1u, 3u}) {
+    const auto around = order_statistics(
+        values.size(), ks, use, [&](const std::size_t i) { return values[i]; }, threads);
+    ASSERT_EQ(around.size(), ks.size());
+    for (std::size_t j = 0; j < ks.size(); ++j) {
+      EXPECT_EQ(around[j].first, used[ks[j]]) << "k " << ks[j];
+      EXPECT_EQ(around[j].second, used[std::min(ks[j] + 1, used.size() - 1)]) << "k " << ks[j];
+    }
+  }
 }
 
 } // namespace
