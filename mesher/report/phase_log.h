@@ -1,6 +1,7 @@
 // Time, processor time and peak memory of each pipeline phase, and progress lines for long runs.
-// A phase's processor seconds over its seconds is how many threads it kept busy: what its
-// speed-up on more threads can be at most, whatever else the machine is running.
+// A phase's processor seconds over its seconds is how many threads it kept busy on average,
+// whatever else the machine is running; its speed-up falls short of that where the threads slow
+// each other (a shared core, cache or memory bus).
 #pragma once
 
 #include <chrono>
