@@ -3,7 +3,7 @@
 # every run 0.3 s and 140 MiB). The folders are the pipeline's stages.
 
 file(GLOB LABELMESH_CORE_SOURCES CONFIGURE_DEPENDS
-  volume/*.cc octree/*.cc hermite/*.cc minimizers/*.cc elements/*.cc quality/*.cc output/*.cc
+  core/*.cc volume/*.cc octree/*.cc hermite/*.cc minimizers/*.cc elements/*.cc quality/*.cc output/*.cc
   report/*.cc improvement/tet/*.cc improvement/hex/*.cc pipeline/*.cc input/*.cc parameters/*.cc)
 list(FILTER LABELMESH_CORE_SOURCES EXCLUDE REGEX ".*/volume/read_.*\\.cc$")
 

@@ -111,15 +111,9 @@ std::uint64_t check_meshing_memory(const LabelVolume<dim>& volume,
     return require_adaptive_meshing_memory(volume, parameters);
   const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
   std::size_t n_meshed = 0;
-  Label last = volume.labels.front();
-  bool last_meshed = std::binary_search(meshed.begin(), meshed.end(), last);
-  for (const Label l : volume.labels) {
-    if (l != last) {
-      last = l;
-      last_meshed = std::binary_search(meshed.begin(), meshed.end(), l);
-    }
-    n_meshed += last_meshed;
-  }
+  for (const auto& [label, count] : count_voxels(volume, parameters.threads))
+    if (std::binary_search(meshed.begin(), meshed.end(), label))
+      n_meshed += count;
   const double share = std::max(min_meshed_share, double(n_meshed) / double(volume.n_points()));
   return require_meshing_memory(volume, share, parameters, cubes, false);
 }

@@ -2,6 +2,8 @@
 // its own results, so the output does not depend on the number of threads.
 #pragma once
 
+#include "mesher/core/worker_pool.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
@@ -28,6 +30,29 @@ T total_of(const std::vector<PerThread<T>>& per_thread) {
   return sum;
 }
 
+// Calls executor(t) for every t in [0, n) at once, each on its own thread (the caller is 0): on
+// the kept workers (worker_pool.h), or on threads started for it where those are busy.
+template <typename Executor>
+void run_executors(const unsigned int n, const Executor& executor) {
+  const auto job = [](void* context, const unsigned int t) {
+    (*static_cast<const Executor*>(context))(t);
+  };
+  if (internal::run_on_workers(n, job, const_cast<Executor*>(&executor)))
+    return;
+  std::vector<std::thread> started;
+  for (unsigned int t = 1; t < n; ++t)
+    started.emplace_back([&, t] { executor(t); });
+  try {
+    executor(0);
+  } catch (...) {
+    for (auto& thread : started)
+      thread.join();
+    throw;
+  }
+  for (auto& thread : started)
+    thread.join();
+}
+
 // Calls body(begin, end, thread) on `threads` contiguous ranges covering [0, n).
 template <typename Body>
 void parallel_for_chunks(std::size_t n, unsigned int threads, const Body& body) {
@@ -37,11 +62,8 @@ void parallel_for_chunks(std::size_t n, unsigned int threads, const Body& body) 
     body(std::size_t(0), n, 0u);
     return;
   }
-  std::vector<std::thread> pool;
-  for (unsigned int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] { body(n * t / threads, n * (t + 1) / threads, t); });
-  for (auto& thread : pool)
-    thread.join();
+  run_executors(threads,
+                [&](const unsigned int t) { body(n * t / threads, n * (t + 1) / threads, t); });
 }
 
 // Calls body(task, thread) for every task in [0, n), `threads` threads taking the next task as
@@ -56,14 +78,10 @@ void parallel_for_tasks(std::size_t n, unsigned int threads, const Body& body) {
     return;
   }
   std::atomic<std::size_t> next{0};
-  std::vector<std::thread> pool;
-  for (unsigned int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      for (std::size_t task = next++; task < n; task = next++)
-        body(task, t);
-    });
-  for (auto& thread : pool)
-    thread.join();
+  run_executors(threads, [&](const unsigned int t) {
+    for (std::size_t task = next++; task < n; task = next++)
+      body(task, t);
+  });
 }
 
 // The number of blocks parallel_for_blocks makes of [0, n).
@@ -81,6 +99,29 @@ void parallel_for_blocks(std::size_t n, std::size_t size, unsigned int threads, 
                      [&](const std::size_t block, const unsigned int thread) {
                        body(block, block * size, std::min(n, (block + 1) * size), thread);
                      });
+}
+
+// Sorts v ascending on `threads` threads: each sorts a contiguous chunk, then neighbouring runs
+// are merged in pairs. The same sequence as std::sort for any number of threads wherever `<` is
+// a total order on the values (equal values are the same bits).
+template <typename T>
+void sort_on_threads(std::vector<T>& v, const unsigned int threads) {
+  const std::size_t n = v.size();
+  const unsigned int runs = std::max(1u, std::min<unsigned int>(threads, unsigned(n / 4096 + 1)));
+  const auto bound = [&](const std::size_t r) { return n * r / runs; };
+  parallel_for_tasks(runs, runs, [&](const std::size_t r, unsigned int) {
+    std::sort(v.begin() + std::ptrdiff_t(bound(r)), v.begin() + std::ptrdiff_t(bound(r + 1)));
+  });
+  for (std::size_t width = 1; width < runs; width *= 2) {
+    const std::size_t pairs = (runs + 2 * width - 1) / (2 * width);
+    parallel_for_tasks(pairs, threads, [&](const std::size_t p, unsigned int) {
+      const std::size_t lo = bound(2 * width * p),
+                        mid = bound(std::min<std::size_t>(runs, 2 * width * p + width)),
+                        hi = bound(std::min<std::size_t>(runs, 2 * width * (p + 1)));
+      std::inplace_merge(v.begin() + std::ptrdiff_t(lo), v.begin() + std::ptrdiff_t(mid),
+                         v.begin() + std::ptrdiff_t(hi));
+    });
+  }
 }
 
 // Stores a mark that other threads may store at the same place at once (the same value): a

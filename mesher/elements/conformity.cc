@@ -112,7 +112,7 @@ ConformityReport check_conformity(const SimplexMesh<dim>& mesh, unsigned int thr
     report.boundary_facets += c.boundary_facets;
     report.interface_facets += c.interface_facets;
   }
-  tally.finish();
+  tally.finish(threads);
   return report;
 }
 

@@ -5,6 +5,7 @@
 // sets there, cyclic order here) and in what a facet's direction is: they pass that in.
 #pragma once
 
+#include "mesher/core/parallel.h"
 #include "mesher/elements/conformity.h"
 
 #include <algorithm>
@@ -79,7 +80,7 @@ public:
 
   // Once every facet is added: the listed facets no cell has, and the vertices no cell uses or
   // that share their position with another.
-  void finish() {
+  void finish(const unsigned int threads) {
     for (const char m : boundary_matched_)
       if (!m)
         ++report_.unmatched_boundary_facets;
@@ -87,19 +88,23 @@ public:
       if (!m)
         ++report_.interface_mismatches;
 
-    std::vector<char> used(mesh_.n_vertices(), 0);
-    for (const auto& cell : mesh_.cells)
-      for (const auto v : cell)
-        used[v] = 1;
-    for (const char u : used)
-      if (!u)
-        ++report_.unused_vertices;
-    std::vector<std::array<double, dim>> positions(mesh_.n_vertices());
-    for (std::size_t v = 0; v < mesh_.n_vertices(); ++v)
-      for (int d = 0; d < dim; ++d)
-        positions[v][d] = mesh_.vertices[v][d];
-    std::sort(positions.begin(), positions.end());
-    for (std::size_t v = 1; v < positions.size(); ++v)
+    const std::size_t n = mesh_.n_vertices();
+    std::vector<char> used(n, 0);
+    parallel_for_chunks(mesh_.n_cells(), threads,
+                        [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                          for (std::size_t c = begin; c < end; ++c)
+                            for (const auto v : mesh_.cells[c])
+                              store_mark(used[v], char(1));
+                        });
+    report_.unused_vertices += std::size_t(std::count(used.begin(), used.end(), char(0)));
+    std::vector<std::array<double, dim>> positions(n);
+    parallel_for_chunks(n, threads, [&](const std::size_t begin, const std::size_t end, unsigned) {
+      for (std::size_t v = begin; v < end; ++v)
+        for (int d = 0; d < dim; ++d)
+          positions[v][d] = mesh_.vertices[v][d];
+    });
+    sort_on_threads(positions, threads);
+    for (std::size_t v = 1; v < n; ++v)
       if (positions[v] == positions[v - 1])
         ++report_.duplicate_vertices;
   }

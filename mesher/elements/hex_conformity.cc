@@ -108,7 +108,7 @@ ConformityReport check_conformity(const CubeMesh<dim>& mesh) {
         [&] { return find_all<dim>(interfaces, e->key); }, report);
     e = group_end;
   }
-  tally.finish();
+  tally.finish(1);
   return report;
 }
 

@@ -620,17 +620,10 @@ std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
                                         const MeshingParameters& parameters) {
   if (volume.n_points() == 0 || volume.labels.size() != volume.n_points())
     throw Error("the label volume is empty");
-  // Distinct labels without copying the image (a 1024^3 map is 4 GiB of labels): neighbouring
-  // voxels mostly share a label, so a set is consulted only where the label changes.
-  std::set<Label> distinct;
-  Label last = volume.labels.front();
-  distinct.insert(last);
-  for (const Label l : volume.labels)
-    if (l != last) {
-      distinct.insert(l);
-      last = l;
-    }
-  const std::vector<Label> present(distinct.begin(), distinct.end());
+  // The distinct labels, on all threads.
+  std::vector<Label> present;
+  for (const auto& [label, count] : count_voxels(volume, parameters.threads))
+    present.push_back(label);
   std::vector<Label> selected;
   if (!parameters.meshed_labels.empty()) {
     for (const Label l : parameters.meshed_labels) {

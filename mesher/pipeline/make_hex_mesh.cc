@@ -13,7 +13,8 @@ HexMeshResult<dim> make_cube_mesh(const LabelVolume<dim>& volume,
   CubeMesh<dim>& mesh = result.mesh;
   HexMeshReport& report = result.report;
   mesh = mesh_cubes<dim>(volume, parameters.meshing, log, &report.build);
-  report.vanished_labels = check_labels_kept(volume, report.build, mesh.materials, log);
+  report.vanished_labels =
+      check_labels_kept(volume, report.build, mesh.materials, log, parameters.meshing.threads);
 
   if (parameters.improve) {
     if (log)

@@ -146,7 +146,8 @@ TetMeshResult<dim> make_simplex_mesh_passes(const LabelVolume<dim>& volume,
     n_leaves = 0;
     for (const auto n : report.build.leaves_per_level)
       n_leaves += n;
-    report.vanished_labels = check_labels_kept(volume, report.build, mesh.materials, log);
+    report.vanished_labels =
+        check_labels_kept(volume, report.build, mesh.materials, log, meshing.threads);
     if constexpr (dim == 3) {
       if (!parameters.improve)
         break;

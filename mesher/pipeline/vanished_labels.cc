@@ -7,20 +7,27 @@
 namespace labelmesh {
 
 template <int dim>
-std::vector<std::pair<Label, std::size_t>> vanished_labels(const LabelVolume<dim>& volume,
-                                                           const std::vector<Label>& meshed,
-                                                           const std::vector<Label>& materials) {
-  const std::set<Label> present(materials.begin(), materials.end());
-  std::map<Label, std::size_t> voxels;
+std::vector<std::pair<Label, std::size_t>>
+vanished_labels(const LabelVolume<dim>& volume, const std::vector<Label>& meshed,
+                const std::vector<Label>& materials, const unsigned int threads) {
+  // Cells of one material mostly come in runs: the set is consulted only where it changes.
+  std::set<Label> present;
+  for (std::size_t c = 0; c < materials.size(); ++c)
+    if (c == 0 || materials[c] != materials[c - 1])
+      present.insert(materials[c]);
+  std::vector<Label> lost;
   for (const Label l : meshed)
     if (!present.count(l))
-      voxels[l] = 0;
-  if (voxels.empty())
+      lost.push_back(l);
+  if (lost.empty())
     return {};
-  for (const Label l : volume.labels)
-    if (const auto it = voxels.find(l); it != voxels.end())
-      ++it->second;
-  return {voxels.begin(), voxels.end()};
+  const auto counts = count_voxels(volume, threads);
+  std::vector<std::pair<Label, std::size_t>> vanished;
+  for (const Label l : lost) {
+    const auto it = counts.find(l);
+    vanished.emplace_back(l, it == counts.end() ? 0 : it->second);
+  }
+  return vanished;
 }
 
 namespace {
@@ -44,8 +51,9 @@ std::string label_list(const std::vector<std::pair<Label, std::size_t>>& vanishe
 template <int dim>
 std::vector<std::pair<Label, std::size_t>>
 check_labels_kept(const LabelVolume<dim>& volume, const SimplexBuildStatistics& build,
-                  const std::vector<Label>& materials, const PhaseLog* log) {
-  auto vanished = vanished_labels(volume, build.meshed_labels, materials);
+                  const std::vector<Label>& materials, const PhaseLog* log,
+                  const unsigned int threads) {
+  auto vanished = vanished_labels(volume, build.meshed_labels, materials, threads);
   std::ostringstream size;
   size << build.leaf_size;
   if (materials.empty())
@@ -57,16 +65,20 @@ check_labels_kept(const LabelVolume<dim>& volume, const SimplexBuildStatistics& 
   return vanished;
 }
 
-template std::vector<std::pair<Label, std::size_t>>
-vanished_labels<2>(const LabelVolume<2>&, const std::vector<Label>&, const std::vector<Label>&);
-template std::vector<std::pair<Label, std::size_t>>
-vanished_labels<3>(const LabelVolume<3>&, const std::vector<Label>&, const std::vector<Label>&);
+template std::vector<std::pair<Label, std::size_t>> vanished_labels<2>(const LabelVolume<2>&,
+                                                                       const std::vector<Label>&,
+                                                                       const std::vector<Label>&,
+                                                                       unsigned int);
+template std::vector<std::pair<Label, std::size_t>> vanished_labels<3>(const LabelVolume<3>&,
+                                                                       const std::vector<Label>&,
+                                                                       const std::vector<Label>&,
+                                                                       unsigned int);
 
 template std::vector<std::pair<Label, std::size_t>>
 check_labels_kept<2>(const LabelVolume<2>&, const SimplexBuildStatistics&,
-                     const std::vector<Label>&, const PhaseLog*);
+                     const std::vector<Label>&, const PhaseLog*, unsigned int);
 template std::vector<std::pair<Label, std::size_t>>
 check_labels_kept<3>(const LabelVolume<3>&, const SimplexBuildStatistics&,
-                     const std::vector<Label>&, const PhaseLog*);
+                     const std::vector<Label>&, const PhaseLog*, unsigned int);
 
 } // namespace labelmesh

@@ -15,9 +15,9 @@ namespace labelmesh {
 
 // The labels of meshed (sorted) that are not among materials, with their voxel counts.
 template <int dim>
-std::vector<std::pair<Label, std::size_t>> vanished_labels(const LabelVolume<dim>& volume,
-                                                           const std::vector<Label>& meshed,
-                                                           const std::vector<Label>& materials);
+std::vector<std::pair<Label, std::size_t>>
+vanished_labels(const LabelVolume<dim>& volume, const std::vector<Label>& meshed,
+                const std::vector<Label>& materials, unsigned int threads = 1);
 
 // The vanished labels of a freshly built mesh (build.meshed_labels against materials). Throws
 // Error if no meshed label is left ("use a smaller --size"); otherwise notes the lost ones in
@@ -25,6 +25,7 @@ std::vector<std::pair<Label, std::size_t>> vanished_labels(const LabelVolume<dim
 template <int dim>
 std::vector<std::pair<Label, std::size_t>>
 check_labels_kept(const LabelVolume<dim>& volume, const SimplexBuildStatistics& build,
-                  const std::vector<Label>& materials, const PhaseLog* log);
+                  const std::vector<Label>& materials, const PhaseLog* log,
+                  unsigned int threads = 1);
 
 } // namespace labelmesh

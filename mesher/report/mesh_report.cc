@@ -124,7 +124,7 @@ std::string to_json(const MeshReport<dim>& r) {
     << ", \"total_volume\": " << number(r.statistics().total_volume)
     << ", \"boundary_area\": " << number(r.statistics().boundary_area) << "},\n";
 
-  const auto counts = count_voxels(v);
+  const auto counts = count_voxels(v, r.parameters ? r.parameters->threads : 1u);
   const double voxel = voxel_measure(v);
   o << "  \"materials\": [";
   bool first = true;
@@ -234,7 +234,7 @@ std::string to_text(const MeshReport<dim>& r) {
         (r.cube_mesh && (f.name == "scaled_jacobian" || f.name == "condition")))
       o << "  " << f.name << ": min " << f.min << ", 1st percentile " << f.p01 << ", max " << f.max
         << "\n";
-  const auto counts = count_voxels(*r.volume);
+  const auto counts = count_voxels(*r.volume, r.parameters ? r.parameters->threads : 1u);
   const double voxel = voxel_measure(*r.volume);
   double worst = 0;
   Label worst_label = 0;

@@ -6,6 +6,7 @@
 // faces the mesh boundary lies on, reaches half a voxel beyond the outermost centres.
 #pragma once
 
+#include "mesher/core/parallel.h"
 #include "mesher/core/types.h"
 
 #include <cstddef>
@@ -57,19 +58,34 @@ struct LabelVolume {
   }
 };
 
-// Voxel count of every label in the volume.
+// Voxel count of every label in the volume, on fixed blocks of voxels merged in block order.
 template <int dim>
-std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume) {
+std::map<Label, std::size_t> count_voxels(const LabelVolume<dim>& volume,
+                                          const unsigned int threads = 1) {
+  constexpr std::size_t voxels_per_block = std::size_t(1) << 20;
+  const std::size_t n = volume.labels.size();
+  std::vector<std::map<Label, std::size_t>> per_block(number_of_blocks(n, voxels_per_block));
+  parallel_for_blocks(
+      n, voxels_per_block, threads,
+      [&](const std::size_t b, const std::size_t begin, const std::size_t end, unsigned int) {
+        // Neighbouring voxels mostly share a label: the map is consulted only
+        // where it changes.
+        auto& counts = per_block[b];
+        Label last = 0;
+        std::size_t* slot = nullptr;
+        for (std::size_t v = begin; v < end; ++v) {
+          const Label l = volume.labels[v];
+          if (!slot || l != last) {
+            slot = &counts[l];
+            last = l;
+          }
+          ++*slot;
+        }
+      });
   std::map<Label, std::size_t> counts;
-  Label last = 0;
-  std::size_t* slot = nullptr;
-  for (const Label l : volume.labels) {
-    if (!slot || l != last) {
-      slot = &counts[l];
-      last = l;
-    }
-    ++*slot;
-  }
+  for (const auto& block : per_block)
+    for (const auto& [label, count] : block)
+      counts[label] += count;
   return counts;
 }
 

@@ -272,11 +272,18 @@ FlipRefusal check_flips(const ImprovementMesh& m, const std::uint32_t c,
 
 FlipStatistics flip_slivers(ImprovementMesh& m, const TetImprovementParameters& parameters) {
   FlipStatistics statistics;
-  std::vector<std::pair<double, std::uint32_t>> candidates;
-  for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
-    if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
-      candidates.emplace_back(m.cached_dihedral[c], c);
   const unsigned int threads = std::max(1u, parameters.threads);
+  // (Sorted below: the order they are found in does not matter.)
+  std::vector<PerThread<std::vector<std::pair<double, std::uint32_t>>>> found_on(threads);
+  parallel_for_chunks(m.mesh.n_cells(), threads,
+                      [&](const std::size_t begin, const std::size_t end, const unsigned int t) {
+                        for (auto c = std::uint32_t(begin); c < end; ++c)
+                          if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
+                            found_on[t].value.emplace_back(m.cached_dihedral[c], c);
+                      });
+  std::vector<std::pair<double, std::uint32_t>> candidates;
+  for (const auto& f : found_on)
+    candidates.insert(candidates.end(), f.value.begin(), f.value.end());
   std::vector<FlipPlan> plans;
   std::vector<char> found;
   for (unsigned int round = 0; round < parameters.max_flip_rounds && !candidates.empty(); ++round) {

@@ -1,5 +1,6 @@
 #include "mesher/improvement/tet/improve_tet_mesh.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/improvement/tet/edge_contraction.h"
 #include "mesher/improvement/tet/flips.h"
 #include "mesher/improvement/tet/geometric_flow.h"
@@ -191,21 +192,28 @@ bool improved(const QualitySnapshot& before, const QualitySnapshot& after,
 std::vector<char> around_bad_cells(const ImprovementMesh& m, const TetImprovementParameters& p) {
   std::vector<char> bad_vertex(m.mesh.n_vertices(), 0), active(m.mesh.n_vertices(), 0);
   const auto& x = m.mesh.vertices;
-  for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c) {
-    if (!m.cell_alive[c])
-      continue;
-    const auto& t = m.mesh.cells[c];
-    if (is_sliver_candidate(m, c, p) ||
-        edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]) > p.edge_ratio_threshold)
-      for (const auto v : t)
-        bad_vertex[v] = 1;
-  }
-  for (std::uint32_t v = 0; v < bad_vertex.size(); ++v)
-    if (bad_vertex[v])
-      for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
-        if (m.cell_alive[*c])
-          for (const auto w : m.mesh.cells[*c])
-            active[w] = 1;
+  const unsigned int threads = std::max(1u, p.threads);
+  parallel_for_chunks(
+      m.mesh.n_cells(), threads, [&](const std::size_t begin, const std::size_t end, unsigned int) {
+        for (auto c = std::uint32_t(begin); c < end; ++c) {
+          if (!m.cell_alive[c])
+            continue;
+          const auto& t = m.mesh.cells[c];
+          if (is_sliver_candidate(m, c, p) ||
+              edge_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]) > p.edge_ratio_threshold)
+            for (const auto v : t)
+              store_mark(bad_vertex[v], char(1));
+        }
+      });
+  parallel_for_chunks(bad_vertex.size(), threads,
+                      [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                        for (auto v = std::uint32_t(begin); v < end; ++v)
+                          if (bad_vertex[v])
+                            for (auto c = m.cells_of.begin(v); c != m.cells_of.end(v); ++c)
+                              if (m.cell_alive[*c])
+                                for (const auto w : m.mesh.cells[*c])
+                                  store_mark(active[w], char(1));
+                      });
   return active;
 }
 

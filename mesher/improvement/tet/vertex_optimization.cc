@@ -1,5 +1,6 @@
 #include "mesher/improvement/tet/vertex_optimization.h"
 
+#include "mesher/core/parallel.h"
 #include "mesher/improvement/tet/measures.h"
 #include "mesher/improvement/tet/move_schedule.h"
 #include "mesher/quality/order_statistics.h"
@@ -165,17 +166,26 @@ bool optimize_vertex(ImprovementMesh& m, const std::uint32_t v, const double fea
 VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
                                                const TetImprovementParameters& parameters) {
   VertexOptimizationStatistics statistics;
-  std::vector<char> candidate(m.mesh.n_vertices(), 0);
-  for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
-    if (m.cell_alive[c] && is_sliver_candidate(m, c, parameters))
-      for (const auto v : m.mesh.cells[c])
-        candidate[v] = 1;
+  const unsigned int threads = std::max(1u, parameters.threads);
+  // The vertices of the cells that pass test(c), marked on all threads.
+  const auto mark_vertices_of_cells = [&](const auto& test) {
+    std::vector<char> marked(m.mesh.n_vertices(), 0);
+    parallel_for_chunks(m.mesh.n_cells(), threads,
+                        [&](const std::size_t begin, const std::size_t end, unsigned int) {
+                          for (auto c = std::uint32_t(begin); c < end; ++c)
+                            if (m.cell_alive[c] && test(c))
+                              for (const auto v : m.mesh.cells[c])
+                                store_mark(marked[v], char(1));
+                        });
+    return marked;
+  };
+  const std::vector<char> candidate = mark_vertices_of_cells(
+      [&](const std::uint32_t c) { return is_sliver_candidate(m, c, parameters); });
   std::vector<std::uint32_t> vertices;
   for (std::uint32_t v = 0; v < candidate.size(); ++v)
     if (candidate[v] && m.vertex_alive[v] && m.dimension[v] != corner)
       vertices.push_back(v);
   statistics.candidates = vertices.size();
-  const unsigned int threads = std::max(1u, parameters.threads);
   std::vector<PerThread<std::size_t>> moves(threads);
   const MoveSchedule schedule(m, vertices);
   // Between flips a vertex's optimization depends on its star alone: the sweeps after the first
@@ -215,16 +225,12 @@ VertexOptimizationStatistics optimize_vertices(ImprovementMesh& m,
             [&](const std::size_t c) { return m.cached_dihedral[c]; }, threads)
                 .first < parameters.target_p01_dihedral)
       floor = parameters.target_p01_dihedral;
-    std::vector<char> corner_candidate(m.mesh.n_vertices(), 0);
-    for (std::uint32_t c = 0; c < m.mesh.n_cells(); ++c)
-      if (m.cell_alive[c] &&
-          (m.cached_dihedral[c] < floor || m.cached_liu_joe[c] < parameters.target_min_liu_joe))
-        for (const auto v : m.mesh.cells[c])
-          if (m.dimension[v] == corner && m.vertex_alive[v])
-            corner_candidate[v] = 1;
+    const std::vector<char> below = mark_vertices_of_cells([&](const std::uint32_t c) {
+      return m.cached_dihedral[c] < floor || m.cached_liu_joe[c] < parameters.target_min_liu_joe;
+    });
     std::vector<std::uint32_t> corners;
-    for (std::uint32_t v = 0; v < corner_candidate.size(); ++v)
-      if (corner_candidate[v])
+    for (std::uint32_t v = 0; v < below.size(); ++v)
+      if (below[v] && m.dimension[v] == corner && m.vertex_alive[v])
         corners.push_back(v);
     std::fill(moves.begin(), moves.end(), PerThread<std::size_t>{});
     move_independently(m, MoveSchedule(m, corners), threads,
