@@ -1,6 +1,8 @@
 // The threads that parallel.h's loops run on: started once and kept, so that a loop costs a
 // wake-up instead of starting and joining threads (about 80 microseconds for two threads on this
 // project's 2-core machines, and a run makes about a thousand loops).
+// TBB, which deal.II brings, is not used: the command-line tool does not load it, and here the
+// executors are threads of their own, executor t on range t, exactly as before.
 #pragma once
 
 namespace labelmesh::internal {
