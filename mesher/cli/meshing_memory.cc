@@ -109,9 +109,13 @@ std::uint64_t check_meshing_memory(const LabelVolume<dim>& volume,
                                    const MeshingParameters& parameters, bool cubes) {
   if (parameters.adaptivity.enabled && !cubes)
     return require_adaptive_meshing_memory(volume, parameters);
-  const std::vector<Label> meshed = select_meshed_labels(volume, parameters);
+  if (volume.n_points() == 0 || volume.labels.size() != volume.n_points())
+    throw Error("the label volume is empty");
+  // One pass over the image for both.
+  const auto counts = count_voxels(volume, parameters.threads);
+  const std::vector<Label> meshed = select_meshed_labels(counts, parameters);
   std::size_t n_meshed = 0;
-  for (const auto& [label, count] : count_voxels(volume, parameters.threads))
+  for (const auto& [label, count] : counts)
     if (std::binary_search(meshed.begin(), meshed.end(), label))
       n_meshed += count;
   const double share = std::max(min_meshed_share, double(n_meshed) / double(volume.n_points()));

@@ -620,9 +620,13 @@ std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
                                         const MeshingParameters& parameters) {
   if (volume.n_points() == 0 || volume.labels.size() != volume.n_points())
     throw Error("the label volume is empty");
-  // The distinct labels, on all threads.
+  return select_meshed_labels(count_voxels(volume, parameters.threads), parameters);
+}
+
+std::vector<Label> select_meshed_labels(const std::map<Label, std::size_t>& voxel_counts,
+                                        const MeshingParameters& parameters) {
   std::vector<Label> present;
-  for (const auto& [label, count] : count_voxels(volume, parameters.threads))
+  for (const auto& [label, count] : voxel_counts)
     present.push_back(label);
   std::vector<Label> selected;
   if (!parameters.meshed_labels.empty()) {

@@ -20,6 +20,7 @@
 #include "mesher/volume/label_volume.h"
 
 #include <functional>
+#include <map>
 #include <optional>
 
 namespace labelmesh {
@@ -91,6 +92,9 @@ SimplexSlabMesh<dim> mesh_simplex_slab(const LabelVolume<dim>& volume,
 // requested label is absent or nothing is left to mesh.
 template <int dim>
 std::vector<Label> select_meshed_labels(const LabelVolume<dim>& volume,
+                                        const MeshingParameters& parameters);
+// The same from the volume's voxel counts (count_voxels), for callers that need those too.
+std::vector<Label> select_meshed_labels(const std::map<Label, std::size_t>& voxel_counts,
                                         const MeshingParameters& parameters);
 
 // Leaf level for a target size: the power of two of voxels closest to it.

@@ -40,17 +40,23 @@ TEST(ParallelForBlocks, VisitsEveryIndexOnceInFixedBlocks) {
 }
 
 // Every executor of a loop runs at once, each on a thread of its own: a barrier that needs all of
-// them would never open otherwise (a pool that ran two executors on one thread hangs here).
+// them would not open otherwise (a pool that ran two executors on one thread gives up on it here
+// after 10 s).
 TEST(RunExecutors, RunsAllExecutorsAtOnceOnDistinctThreads) {
   for (const unsigned int n : {2u, 3u, 2u, 5u}) {
     std::atomic<unsigned int> arrived{0};
     std::vector<std::thread::id> ids(n);
+    std::vector<char> saw_everyone(n, 0);
     run_executors(n, [&](const unsigned int t) {
       ids[t] = std::this_thread::get_id();
       ++arrived;
-      while (arrived.load() < n)
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (arrived.load() < n && std::chrono::steady_clock::now() < until)
         std::this_thread::yield();
+      saw_everyone[t] = arrived.load() == n;
     });
+    EXPECT_EQ(std::count(saw_everyone.begin(), saw_everyone.end(), 1), std::ptrdiff_t(n))
+        << n << " executors";
     EXPECT_EQ(ids[0], std::this_thread::get_id()); // the caller is executor 0
     std::sort(ids.begin(), ids.end());
     EXPECT_EQ(std::unique(ids.begin(), ids.end()), ids.end()) << n << " executors";
